@@ -1,0 +1,137 @@
+"""Record (or replay and compare) seeded episodes of every v0 grasp env: the refactor guard.
+
+Each env runs ``N_RANDOM`` episodes with seeded uniform actions and ``N_SCRIPTED`` with the
+privileged scripted agent. Per step we keep the action, observation, reward, termination
+flags and every numeric ``info`` entry; per episode the reset observation, the reset
+``info["object"]`` and the final MuJoCo state (qpos, qvel, act, ctrl, time).
+
+Replaying (``tests/test_golden_episodes.py``) feeds the *recorded* actions back, so one
+deviation cannot snowball through the scripted agent's feedback; the scripted agent's own
+action is recomputed on every replayed step and compared with the recorded one.
+
+    python tests/golden/record.py            # writes tests/golden/episodes_v0.npz
+
+The recording was made on main at commit bd540d9 (before the mechanics/env refactor).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import grasp_env  # noqa: E402,F401  (registers the envs)
+
+ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
+N_RANDOM = 100
+N_SCRIPTED = 100
+SEED_BASE = 7_000_000
+#: info keys recorded per step (numbers and bools; ``object`` is recorded at reset).
+INFO_KEYS = (
+    "epsilon", "force_closure", "wrench_residual", "contact_count", "fingers_in_contact",
+    "min_grip_force", "grip_feasible", "tendon_tension", "tension_needed", "is_success",
+    "released", "sim_unstable",
+    "reward_approach", "reward_contact", "reward_closure", "reward_force_closure",
+    "reward_equilibrium", "reward_hold", "reward_effort", "reward_drop",
+)
+OBJECT_KEYS = ("size", "height", "mass", "mu")
+PATH = Path(__file__).with_name("episodes_v0.npz")
+
+
+def episode_plan() -> list[tuple[str, str, int]]:
+    """(env id, policy, seed) of every recorded episode, in recording order."""
+    plan = []
+    for e, env_id in enumerate(ENV_IDS):
+        for i in range(N_RANDOM):
+            plan.append((env_id, "random", SEED_BASE + 10_000 * e + i))
+        for i in range(N_SCRIPTED):
+            plan.append((env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i))
+    return plan
+
+
+def _object_size(obj: dict[str, Any]) -> float:
+    return float(obj["radius"] if "radius" in obj else obj["base"])
+
+
+def run_episode(env: gym.Env, policy: str, seed: int,
+                actions: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """One episode; with ``actions`` given, replay them (and record the scripted agent's
+    own action beside each, in ``agent_action``)."""
+    from agents.scripted import MechanicsGripAgent
+
+    obs, info = env.reset(seed=seed)
+    obj = info["object"]
+    agent = MechanicsGripAgent(env) if policy == "scripted" else None
+    rng = np.random.default_rng(seed)
+    rec: dict[str, list] = {k: [] for k in ("action", "agent_action", "obs", "reward",
+                                            "terminated", "truncated", *INFO_KEYS)}
+    reset_obs = obs
+    t = 0
+    while True:
+        if agent is not None:
+            own = np.asarray(agent.predict(obs), dtype=np.float32)
+        else:
+            own = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+        if actions is not None:
+            if t >= len(actions):
+                raise AssertionError(f"episode {seed} runs longer than recorded ({t} steps)")
+            act = actions[t]
+        else:
+            act = own
+        obs, reward, terminated, truncated, info = env.step(act)
+        rec["action"].append(act)
+        rec["agent_action"].append(own)
+        rec["obs"].append(obs)
+        rec["reward"].append(reward)
+        rec["terminated"].append(terminated)
+        rec["truncated"].append(truncated)
+        for k in INFO_KEYS:
+            rec[k].append(float(info[k]))
+        t += 1
+        if terminated or truncated:
+            break
+    d = env.unwrapped.data
+    out = {k: np.asarray(v) for k, v in rec.items()}
+    out["reset_obs"] = np.asarray(reset_obs)
+    out["object"] = np.array([_object_size(obj), *(float(obj[k]) for k in OBJECT_KEYS[1:])])
+    out["final_state"] = np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, [d.time]])
+    return out
+
+
+def record() -> dict[str, np.ndarray]:
+    arrays: dict[str, np.ndarray] = {}
+    envs = {env_id: gym.make(env_id) for env_id in ENV_IDS}
+    for n, (env_id, policy, seed) in enumerate(episode_plan()):
+        ep = run_episode(envs[env_id], policy, seed)
+        for k, v in ep.items():
+            if k == "agent_action":
+                continue
+            arrays[f"{n}/{k}"] = v
+    for env in envs.values():
+        env.close()
+    return arrays
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=PATH)
+    args = p.parse_args(argv)
+    arrays = record()
+    np.savez_compressed(args.out, **arrays)
+    n = len(episode_plan())
+    steps = sum(arrays[f"{i}/reward"].size for i in range(n))
+    print(f"wrote {args.out} ({n} episodes, {steps} steps, "
+          f"{args.out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,81 @@
+"""The v0 envs reproduce the recording made before the mechanics/env refactor.
+
+``tests/golden/episodes_v0.npz`` holds 400 seeded episodes (per env 100 with uniform random
+actions, 100 with the scripted agent) recorded on main at bd540d9 by
+``tests/golden/record.py``. Replaying the recorded actions must give the same observations,
+rewards, flags, info values and final MuJoCo state, and the scripted agent must choose the
+recorded action on every step.
+
+Comparison: bitwise (``==``, NaN/inf included) for everything, except the keys listed in
+:data:`REORDERED`, whose computation was rewritten with the same mathematics but another
+order of floating-point operations: those must agree within 1e-12 (absolute + relative).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_SPEC = importlib.util.spec_from_file_location(
+    "golden_record", Path(__file__).with_name("golden") / "record.py")
+R = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(R)
+
+#: key -> why it is compared within 1e-12 instead of bitwise (empty: all bitwise).
+REORDERED: dict[str, str] = {}
+TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def recording() -> dict[str, np.ndarray]:
+    with np.load(R.PATH) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module")
+def envs():
+    import gymnasium as gym
+
+    made = {env_id: gym.make(env_id) for env_id in R.ENV_IDS}
+    yield made
+    for env in made.values():
+        env.close()
+
+
+def _same(key: str, got: np.ndarray, want: np.ndarray) -> None:
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape, f"{key}: shape {got.shape} != recorded {want.shape}"
+    if key.split("/")[-1] in REORDERED:
+        np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=key)
+    else:
+        np.testing.assert_array_equal(got, want, err_msg=key, strict=True)
+
+
+@pytest.mark.parametrize("env_id", R.ENV_IDS)
+@pytest.mark.parametrize("policy", ["random", "scripted"])
+def test_replay_matches_recording(recording, envs, env_id, policy):
+    plan = R.episode_plan()
+    checked = 0
+    for n, (eid, pol, seed) in enumerate(plan):
+        if eid != env_id or pol != policy:
+            continue
+        ep = R.run_episode(envs[env_id], policy, seed, actions=recording[f"{n}/action"])
+        for key, value in ep.items():
+            if key == "agent_action":
+                if policy == "scripted":
+                    _same(f"{n}/agent_action", value, recording[f"{n}/action"])
+                continue
+            _same(f"{n}/{key}", value, recording[f"{n}/{key}"])
+        checked += 1
+    assert checked == (R.N_RANDOM if policy == "random" else R.N_SCRIPTED)
+
+
+def test_recording_covers_outcomes(recording):
+    """The recording exercises holds, drops and both phases (else it would prove little)."""
+    plan = R.episode_plan()
+    success = [bool(recording[f"{n}/is_success"][-1]) for n in range(len(plan))]
+    dropped = [bool(recording[f"{n}/terminated"][-1]) for n in range(len(plan))]
+    assert sum(success) >= 50 and sum(dropped) >= 50
