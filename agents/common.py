@@ -47,20 +47,7 @@ import yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
-#: Step-info keys the grasp envs report as metrics (logged as ``metrics/<key>``).
-#: ``tension_needed`` is the env's analytic minimum of ``tendon_tension`` (tendon statics for
-#: the minimum grip); ``min_grip_force`` is the minimum total contact normal force.
-METRIC_KEYS: tuple[str, ...] = (
-    "epsilon",
-    "wrench_residual",
-    "tendon_tension",
-    "tension_needed",
-    "min_grip_force",
-    "force_closure",
-    "fingers_in_contact",
-)
-#: Step-info keys starting with this prefix are reward terms (logged as ``reward/<term>``).
-REWARD_PREFIX = "reward_"
+from grasp_env.envs.info import METRIC_KEYS, REWARD_PREFIX  # noqa: E402  (the env's contract)
 
 MAX_SEED = 100_000  # exclusive; keeps the seed blocks below disjoint
 MAX_ENVS = 100

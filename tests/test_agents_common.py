@@ -279,7 +279,7 @@ def test_agent_registry_and_plugin_discovery(tmp_path: Path, monkeypatch) -> Non
 
 def test_importing_agents_is_light() -> None:
     code = ("import sys, agents, agents.common; "
-            "print(any(m.startswith(('stable_baselines3', 'torch', 'grasp_env')) "
+            "print(any(m.startswith(('stable_baselines3', 'torch', 'mujoco', 'numba')) "
             "for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
                          text=True, env=dict(os.environ))

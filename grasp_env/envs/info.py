@@ -1,0 +1,41 @@
+"""The grasp envs' ``info`` contract: which keys every step reports, and what they mean.
+
+Plain data (no MuJoCo import), defined here once and imported by the env, by ``train``
+(what it logs) and by ``eval`` (what it tabulates).
+"""
+
+from __future__ import annotations
+
+#: Keys of ``info`` on every ``step`` (the unstable-step path included), with their meaning.
+STEP_INFO: dict[str, str] = {
+    "epsilon": "Ferrari-Canny epsilon of the hand-object contacts (0 = no force closure)",
+    "force_closure": "True if the contacts are force closure (epsilon > 0)",
+    "wrench_residual": "|net wrench of contact forces + gravity| / weight (0 balanced, 1 free fall)",
+    "contact_count": "number of active hand-object contacts",
+    "fingers_in_contact": "distinct fingers (palm excluded) touching the object",
+    "min_grip_force": "least total contact normal force (N) that carries the weight; inf if none",
+    "grip_feasible": "True if the current contacts can carry the weight (min-grip LP feasible)",
+    "tendon_tension": "sum of the applied tendon tensions, N",
+    "tension_needed": "sum of the tendon tensions the statics need for the minimum grip, N",
+    "is_success": "the episode's success flag (see the env's Episode End section)",
+    "released": "True once the support is gone and gravity acts",
+    "sim_unstable": "True on the step where the physics blew up (the episode truncates)",
+}
+STEP_INFO_KEYS: tuple[str, ...] = tuple(STEP_INFO)
+
+#: Step-info keys the grasp envs report as metrics (logged as ``metrics/<key>``).
+#: ``tension_needed`` is the env's analytic minimum of ``tendon_tension`` (tendon statics for
+#: the minimum grip); ``min_grip_force`` is the minimum total contact normal force.
+METRIC_KEYS: tuple[str, ...] = (
+    "epsilon",
+    "wrench_residual",
+    "tendon_tension",
+    "tension_needed",
+    "min_grip_force",
+    "force_closure",
+    "fingers_in_contact",
+)
+#: Step-info keys starting with this prefix are reward terms (logged as ``reward/<term>``).
+REWARD_PREFIX = "reward_"
+
+__all__ = ["STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
