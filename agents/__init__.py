@@ -1,8 +1,9 @@
-"""Reference agents, shared train/eval helpers and PPO hyperparameters.
+"""Agents: the ``Agent`` protocol, the built-in and scripted agents, PPO hyperparameters.
 
 Importing ``agents`` is light (NumPy + Gymnasium): SB3/torch are imported only when a PPO
 checkpoint is loaded, and env-specific agents live in their own modules, imported on demand
-by :func:`agents.policies.available_agents`.
+by :func:`agents.policies.available_agents`. The train/eval command-line plumbing lives in
+``cli_toolbox``.
 """
 
 from agents.policies import Agent, available_agents, make_agent, register_agent

@@ -32,15 +32,14 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
-from agents.common import (
-    CheckpointError,
+from cli_toolbox.checkpoints import (
     CheckpointFiles,
-    UsageError,
     check_spaces,
     load_ppo,
     load_vecnormalize,
     resolve_checkpoint,
 )
+from cli_toolbox.errors import CheckpointError, UsageError
 
 
 @runtime_checkable
@@ -67,7 +66,7 @@ class AgentEntry:
 _REGISTRY: dict[str, AgentEntry] = {}
 _PLUGIN_ERRORS: dict[str, str] = {}
 _DISCOVERED = False
-_CORE_MODULES = {"common", "policies"}
+_CORE_MODULES = {"policies"}
 
 
 def register_agent(

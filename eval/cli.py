@@ -16,19 +16,14 @@ from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from agents.common import (  # noqa: E402
-    UsageError,
-    atomic_write_text,
-    check_seed,
-    collect_versions,
-    eval_episode_seeds,
-    make_env,
-    parse_dataclass,
-    parse_key_values,
-    read_state,
-    run_cli,
-    set_torch_threads,
-)
+from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values  # noqa: E402
+from cli_toolbox.atomic import atomic_write_text  # noqa: E402
+from cli_toolbox.checkpoints import read_state  # noqa: E402
+from cli_toolbox.envs import make_env  # noqa: E402
+from cli_toolbox.errors import UsageError, run_cli  # noqa: E402
+from cli_toolbox.provenance import collect_versions  # noqa: E402
+from cli_toolbox.runtime import set_torch_threads  # noqa: E402
+from cli_toolbox.seeds import check_seed, eval_episode_seeds  # noqa: E402
 from eval.config import EvalConfig  # noqa: E402
 
 DESCRIPTION = (

@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import field
 from typing import Any
 
-from agents.common import UsageError
+from cli_toolbox.errors import UsageError
 
 
 def _help(text: str, **extra: Any) -> dict[str, Any]:

@@ -10,7 +10,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.common import REWARD_PREFIX, info_scalars, scalar_metric
+from cli_toolbox.info_scalars import info_scalars, scalar_metric
+from grasp_env.envs.info import REWARD_PREFIX
 from agents.policies import Agent
 
 #: Standard gravity (m/s^2) to turn an object mass into a weight when the env gives none.

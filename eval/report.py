@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.common import METRIC_KEYS
+from grasp_env.envs.info import METRIC_KEYS
 from eval.episodes import EpisodeRecord
 from eval.stats import assign_bin, quantile_bins, success_summary
 

@@ -27,7 +27,8 @@ from typing import Any
 
 import yaml
 
-from agents.common import UsageError, atomic_write_text, run_cli
+from cli_toolbox.atomic import atomic_write_text
+from cli_toolbox.errors import UsageError, run_cli
 from eval.config import EvalConfig
 
 _FIELDS = {f.name for f in dataclasses.fields(EvalConfig)} - {"out"}

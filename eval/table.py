@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.common import UsageError, atomic_write_text, run_cli
+from cli_toolbox.atomic import atomic_write_text
+from cli_toolbox.errors import UsageError, run_cli
 from eval.report import TABLE_COLUMNS, markdown_table, table_row
 
 

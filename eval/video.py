@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.common import UsageError
+from cli_toolbox.errors import UsageError
 
 
 def ffmpeg_available() -> bool:

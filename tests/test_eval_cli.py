@@ -222,7 +222,7 @@ def test_video_is_rendered_headless(tmp_path: Path) -> None:
 
 
 def test_suite_runs_a_manifest_into_one_table(run_dir: Path, tmp_path: Path) -> None:
-    from agents.common import UsageError
+    from cli_toolbox.errors import UsageError
     from eval.suite import run_suite
 
     manifest = tmp_path / "suite.yml"

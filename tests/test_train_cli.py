@@ -156,7 +156,7 @@ def test_train_logs_success_reward_terms_and_metrics(run_dir: Path) -> None:
 
 
 def test_checkpoints_load_and_fit_the_env(run_dir: Path) -> None:
-    from agents.common import make_env
+    from cli_toolbox.envs import make_env
     from agents.policies import load_sb3_agent
 
     env = make_env(FAKE_ENV)
@@ -193,7 +193,7 @@ def test_validation_env_is_reseeded_before_every_evaluation() -> None:
     _SeedRecorder.seeds = []
     eval_env = DummyVecEnv([lambda: Monitor(_SeedRecorder(FakeGraspPendulum(5)))])
     train_env = DummyVecEnv([lambda: Monitor(FakeGraspPendulum(5))])
-    cb = SeededEvalCallback(eval_env, validation_seed=777, n_eval_episodes=3, eval_freq=32,
+    cb = SeededEvalCallback(eval_env, validation_seed=777, n_eval_episodes=3, eval_every=32,
                             verbose=0)
     model = PPO("MlpPolicy", train_env, n_steps=32, batch_size=32, n_epochs=1, device="cpu",
                 policy_kwargs={"net_arch": [8]})
@@ -206,29 +206,33 @@ def test_resume_continues_the_same_run(run_dir: Path, tmp_path: Path) -> None:
 
     run = tmp_path / "run"
     shutil.copytree(run_dir, run)
-    proc = run_module("train", "--resume", str(run), "--timesteps", "256", "--vec-env", "dummy",
-                      *TINY[-3:])
+    # 2 envs x n_steps 32: three 64-step rollouts from 128 to 320. Validation every 96 global
+    # timesteps must land on 192 and 288 (not 128 + 96 = 224 and 320, counted from the resume).
+    proc = run_module("train", "--resume", str(run), "--timesteps", "320", "--vec-env", "dummy",
+                      "--eval-freq", "96", *TINY[-3:])
     assert proc.returncode == 0, proc.stderr
     state = json.loads((run / "state.json").read_text())
-    assert state["num_timesteps"] == 256
+    assert state["num_timesteps"] == 320
     assert [(s["start_timesteps"], s["end_timesteps"]) for s in state["sessions"]] == [
-        (0, 128), (128, 256)]
+        (0, 128), (128, 320)]
     steps = [float(r["time/total_timesteps"]) for r in progress_rows(run, 1)]
     assert min(steps) > 128  # the timestep count continued rather than restarting
+    evaluations = np.load(run / "logs" / "session_001" / "evaluations.npz")
+    assert evaluations["timesteps"].tolist() == [192, 288]
     assert len((run / "command.txt").read_text().splitlines()) == 2
     from agents.policies import load_sb3_agent
 
     agent = load_sb3_agent(run / "final_model.zip")
-    assert agent.model.num_timesteps == 256
+    assert agent.model.num_timesteps == 320
     # VecNormalize statistics were restored and kept updating, not restarted from scratch.
     import pickle
 
     old = pickle.loads((run_dir / "vecnormalize.pkl").read_bytes())
     new = pickle.loads((run / "vecnormalize.pkl").read_bytes())
-    assert new.obs_rms.count >= old.obs_rms.count + 128  # 128 more steps on top of the old
+    assert new.obs_rms.count >= old.obs_rms.count + 192  # 192 more steps on top of the old
     # Resuming to a target that is already reached is refused with a clear message.
     again = run_module("train", "--resume", str(run), "--timesteps", "200", *TINY[-3:])
-    assert_clean_error(again, "--timesteps 200", "256")
+    assert_clean_error(again, "--timesteps 200", "320")
 
 
 def test_resume_refuses_conflicting_identity_and_corrupt_checkpoint(
@@ -262,19 +266,25 @@ def test_bad_hyperparameters_in_process(tmp_path: Path, capsys) -> None:
 
     cases = [
         (["--hp", "n_stepz=64"], "n_stepz"),
-        (["--hp", "policy_kwargs=dict(net_arch=[64])"], "policy_kwargs"),
+        (["--hp", "policy_kwargs=__import__('os').system('true')"], "not allowed"),
         (["--hp", "policy_kwargs={activation_fn: sigmoid}"], "sigmoid"),
         (["--hp", "learning_rate=fast"], "learning_rate"),
+        (["--hp", "learning_rate=-1"], "learning_rate must be in (0, inf)"),
+        (["--hp", "n_envs=100000"], "n_envs"),
+        (["--n-envs", "100000"], "--n-envs"),
+        (["--device", "bogus"], "--device"),
+        (["--hp", "batch_size=1"], "PPO rejected"),  # fails after the folder was created
         (["--hyperparams", str(tmp_path / "none.yml")], "none.yml"),
         (["--seed", "-1"], "--seed"),
         (["--env-kwargs", "no_such_kwarg=1"], "no_such_kwarg"),
     ]
     for extra, needle in cases:
         rc = cli(["--env", "Pendulum-v1", "--timesteps", "64", "--run-dir",
-                  str(tmp_path / "r"), *extra])
+                  str(tmp_path / "r"), "--no-progress-bar", "--verbose", "0", *extra])
         err = capsys.readouterr().err
         assert rc == 2 and err.startswith("error: ") and needle in err, (extra, err)
-        assert not (tmp_path / "r").exists()
+        assert "\n" not in err.strip(), err
+        assert not (tmp_path / "r").exists(), extra  # nothing half-made blocks a retry
     (tmp_path / "busy").mkdir()
     (tmp_path / "busy" / "x").write_text("")
     rc = cli(["--env", "Pendulum-v1", "--timesteps", "64", "--run-dir", str(tmp_path / "busy")])
@@ -284,7 +294,7 @@ def test_bad_hyperparameters_in_process(tmp_path: Path, capsys) -> None:
 def test_help_documents_every_field() -> None:
     import dataclasses
 
-    from agents.common import dataclass_parser
+    from cli_toolbox.argparse_bridge import dataclass_parser
     from train.config import TrainConfig
 
     text = dataclass_parser(TrainConfig, "python -m train", "").format_help()
@@ -331,7 +341,7 @@ def test_killed_run_leaves_only_complete_files_and_resumes(tmp_path: Path) -> No
 
 
 def test_export_makes_a_self_contained_baseline(run_dir: Path, tmp_path: Path) -> None:
-    from agents.common import make_env
+    from cli_toolbox.envs import make_env
     from agents.policies import load_sb3_agent
     from train.export import export_run
 

@@ -9,12 +9,8 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from agents.common import (
-    atomic_write_text,
-    info_scalars,
-    save_model_atomic,
-    save_vecnormalize_atomic,
-)
+from cli_toolbox.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
+from cli_toolbox.info_scalars import info_scalars
 
 STATE_FILE = "state.json"
 
@@ -35,7 +31,7 @@ class RunRecorder:
         self._t0 = time.monotonic()
         self._wall_before = float(state.get("wall_clock_s", 0.0))
 
-    def _write_state(self, model: Any) -> None:
+    def write_state(self, model: Any) -> None:
         elapsed = time.monotonic() - self._t0
         self.state["num_timesteps"] = int(model.num_timesteps)
         self.state["sessions"][-1]["wall_clock_s"] = round(elapsed, 3)
@@ -60,7 +56,7 @@ class RunRecorder:
         self.state["vecnormalize"] = (
             None if vecnorm is None else str(vecnorm.relative_to(self.run_dir))
         )
-        self._write_state(model)
+        self.write_state(model)
         return model_path
 
     def save_best(self, model: Any, mean_reward: float) -> None:
@@ -68,14 +64,20 @@ class RunRecorder:
                         self.run_dir / "best_vecnormalize.pkl")
         self.state["best_mean_reward"] = float(mean_reward)
         self.state["best_timesteps"] = int(model.num_timesteps)
-        self._write_state(model)
+        self.write_state(model)
+
+    def save_interrupted(self, model: Any, signal_name: str) -> Path:
+        """Checkpoint after SIGINT/SIGTERM, recording the signal in this session's entry."""
+        self.state["sessions"][-1]["interrupted"] = {"signal": signal_name,
+                                                     "timesteps": int(model.num_timesteps)}
+        return self.save_checkpoint(model)
 
     def save_final(self, model: Any, target_timesteps: int) -> None:
         self._save_pair(model, self.run_dir / "final_model.zip", self.run_dir / "vecnormalize.pkl")
         self.save_checkpoint(model)  # so a later --resume with more timesteps starts here
         self.state["target_timesteps"] = int(target_timesteps)
         self.state["finished"] = bool(model.num_timesteps >= target_timesteps)
-        self._write_state(model)
+        self.write_state(model)
 
 
 class AtomicCheckpointCallback(BaseCallback):
@@ -145,15 +147,43 @@ class SaveBestCallback(BaseCallback):
         return True
 
 
-class SeededEvalCallback(EvalCallback):
-    """EvalCallback on a fixed validation set: the eval env is re-seeded before every
-    evaluation, so successive "best model" comparisons are on the same episodes."""
+class StopOnInterrupt(BaseCallback):
+    """Stop ``learn`` at the next env step once SIGINT/SIGTERM set the flag (the caller then
+    saves a checkpoint); the gradient update under way, if any, finishes first."""
 
-    def __init__(self, *args: Any, validation_seed: int, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.validation_seed = int(validation_seed)
+    def __init__(self, flag: Any) -> None:
+        super().__init__(0)
+        self.flag = flag
 
     def _on_step(self) -> bool:
-        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-            self.eval_env.seed(self.validation_seed)
+        return self.flag.signum is None
+
+
+class SeededEvalCallback(EvalCallback):
+    """EvalCallback on a fixed validation set, on the run's global timestep schedule.
+
+    The eval env is re-seeded before every evaluation, so successive "best model" comparisons
+    are on the same episodes. Evaluations happen when the run's total timestep count reaches
+    a multiple of ``eval_every`` (counted over all envs), so a resumed run evaluates at the
+    same points as an uninterrupted one (SB3's own ``eval_freq`` counts calls of this session).
+    """
+
+    def __init__(self, *args: Any, validation_seed: int, eval_every: int,
+                 **kwargs: Any) -> None:
+        if isinstance(eval_every, bool) or not isinstance(eval_every, int) or eval_every < 1:
+            raise ValueError(f"eval_every must be a positive integer, got {eval_every!r}")
+        super().__init__(*args, eval_freq=1, **kwargs)  # the parent evaluates when called
+        self.validation_seed = int(validation_seed)
+        self.eval_every = eval_every
+        self._next = eval_every
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._next = (self.num_timesteps // self.eval_every + 1) * self.eval_every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next = (self.num_timesteps // self.eval_every + 1) * self.eval_every
+        self.eval_env.seed(self.validation_seed)
         return super()._on_step()

@@ -6,7 +6,8 @@ import dataclasses
 from dataclasses import field
 from typing import Any
 
-from agents.common import UsageError
+from cli_toolbox.errors import UsageError
+from cli_toolbox.seeds import check_n_envs
 from train.hyperparams import DEFAULT_HYPERPARAMS
 
 
@@ -35,12 +36,14 @@ class TrainConfig:
         "Continue the run in this folder from its latest checkpoint (same folder, timestep "
         "count continues, VecNormalize statistics restored).", metavar="RUN_DIR"))
     eval_freq: int = field(default=10_000, metadata=_help(
-        "Evaluate on the fixed validation episodes every this many timesteps (0: never; "
-        "best_model.zip then is not written)."))
+        "Evaluate on the fixed validation episodes whenever the run's total timesteps reach "
+        "a multiple of this (also across --resume; 0: never, best_model.zip then is not "
+        "written)."))
     eval_episodes: int = field(default=20, metadata=_help(
         "Validation episodes per evaluation."))
     checkpoint_freq: int = field(default=50_000, metadata=_help(
-        "Write an atomic checkpoint (model + VecNormalize) every this many timesteps."))
+        "Write an atomic checkpoint (model + VecNormalize) every this many timesteps. "
+        "Ctrl-C / SIGTERM also write one, then exit (code 130 / 143)."))
     hyperparams: str = field(default=DEFAULT_HYPERPARAMS, metadata=_help(
         "YAML file of PPO hyperparameters keyed by env id (relative paths are tried "
         "against the working directory, then the repository).", metavar="FILE"))
@@ -70,10 +73,10 @@ class TrainConfig:
         if self.resume is not None and self.run_dir is not None:
             raise UsageError("--run-dir cannot be combined with --resume (the run folder is "
                              "the resumed one)")
-        for name in ("timesteps", "n_envs"):
-            value = getattr(self, name)
-            if value is not None and value <= 0:
-                raise UsageError(f"--{name.replace('_', '-')} must be positive, got {value}")
+        if self.timesteps is not None and self.timesteps <= 0:
+            raise UsageError(f"--timesteps must be positive, got {self.timesteps}")
+        if self.n_envs is not None:
+            check_n_envs(self.n_envs)
         for name in ("eval_freq", "checkpoint_freq"):
             if getattr(self, name) < 0:
                 raise UsageError(f"--{name.replace('_', '-')} must be >= 0, "

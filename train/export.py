@@ -16,7 +16,9 @@ import shutil
 import sys
 from pathlib import Path
 
-from agents.common import UsageError, atomic_write_text, read_state, resolve_checkpoint, run_cli
+from cli_toolbox.atomic import atomic_write_text
+from cli_toolbox.checkpoints import read_state, resolve_checkpoint
+from cli_toolbox.errors import UsageError, run_cli
 
 RUN_FILES = ("config.yaml", "command.txt", "versions.json", "seed.txt", "state.json")
 

@@ -1,21 +1,27 @@
-"""PPO hyperparameters from YAML keyed by env id (rl-baselines3-zoo style), without ``eval``.
+"""PPO hyperparameters from YAML keyed by env id, in rl-baselines3-zoo's format, without ``eval``.
 
 The YAML is read with ``yaml.safe_load``; every key is checked against a whitelist and every
 string that stands for code (activation functions, schedules) is looked up in a fixed table.
+``policy_kwargs`` may be a YAML mapping or the zoo's Python-expression string
+(``"dict(net_arch=[64], activation_fn=nn.Tanh)"``, which rl_zoo3 evaluates): here that string
+is parsed, never evaluated, and only literals, ``dict(...)`` and ``nn.<activation>`` pass, so
+one file serves both ``python -m train`` and ``python -m rl_zoo3.train``.
 """
 
 from __future__ import annotations
 
+import ast
 import copy
 import dataclasses
+import math
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from agents.common import UsageError
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
+from cli_toolbox.errors import UsageError
+from cli_toolbox.provenance import REPO_ROOT
+from cli_toolbox.seeds import check_n_envs
 #: Repository-relative (so config.yaml files stay portable); resolved by load_hyperparams.
 DEFAULT_HYPERPARAMS = "agents/hyperparams/ppo.yml"
 
@@ -37,7 +43,7 @@ _PPO_KEYS: dict[str, tuple[type, ...]] = {
     "sde_sample_freq": (int,),
     "target_kl": (float, int, type(None)),
     "learning_rate": (float, int, str),
-    "policy_kwargs": (dict,),
+    "policy_kwargs": (dict, str),  # a mapping, or the zoo's dict(...) string (parsed)
 }
 _OTHER_KEYS = {"n_envs", "n_timesteps", "normalize", "env_kwargs"}
 _POLICIES = {"MlpPolicy"}
@@ -117,12 +123,62 @@ def _schedule(value: Any, key: str) -> Any:
     return float(value)
 
 
+_TORCH_NN_PREFIXES = ("nn", "torch.nn", "th.nn")  # how the zoo's own files name torch.nn
+
+
+def parse_zoo_policy_kwargs(text: str) -> dict[str, Any]:
+    """The zoo's ``policy_kwargs`` expression as a mapping, parsed without evaluating it.
+
+    ``nn.Tanh`` becomes the name ``"tanh"`` of the mapping form, so both forms are checked by
+    the same rules afterwards; anything but literals, ``dict(k=v)``, ``{...}``, lists and
+    ``nn.<activation>`` is refused, naming the offending part.
+    """
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise UsageError(f"hyperparameter policy_kwargs {text!r} is not a Python literal "
+                         f"expression ({exc.msg})") from None
+    value = _zoo_literal(tree.body, text)
+    if not isinstance(value, dict):
+        raise UsageError(f"hyperparameter policy_kwargs {text!r} must be a dict(...) or {{...}}")
+    return value
+
+
+def _zoo_literal(node: ast.AST, text: str) -> Any:
+    names = {cls: name for name, cls in _ACTIVATIONS.items()}
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" \
+            and not node.args and all(kw.arg is not None for kw in node.keywords):
+        return {kw.arg: _zoo_literal(kw.value, text) for kw in node.keywords}
+    if isinstance(node, ast.Dict) and all(
+            isinstance(k, ast.Constant) and isinstance(k.value, str) for k in node.keys):
+        return {k.value: _zoo_literal(v, text) for k, v in zip(node.keys, node.values,
+                                                                strict=True)}
+    if isinstance(node, ast.List | ast.Tuple):
+        return [_zoo_literal(e, text) for e in node.elts]
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float | bool | str) \
+            or isinstance(node, ast.Constant) and node.value is None:
+        return node.value
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(
+            node.operand, ast.Constant) and isinstance(node.operand.value, int | float) \
+            and not isinstance(node.operand.value, bool):
+        return -node.operand.value
+    if isinstance(node, ast.Attribute):
+        prefix = ast.unparse(node.value)
+        if prefix in _TORCH_NN_PREFIXES and node.attr in names:
+            return names[node.attr]
+    raise UsageError(f"hyperparameter policy_kwargs {text!r}: {ast.unparse(node)!r} is not "
+                     "allowed (only literals, dict(...), lists and nn.<activation> with "
+                     f"activation one of {', '.join(sorted(names))}; never evaluated)")
+
+
 def _policy_kwargs(raw: Any) -> dict[str, Any]:
     import torch.nn as nn
 
+    if isinstance(raw, str):
+        raw = parse_zoo_policy_kwargs(raw)
     if not isinstance(raw, dict):
-        raise UsageError("hyperparameter policy_kwargs must be a YAML mapping "
-                         "(strings are never evaluated)")
+        raise UsageError("hyperparameter policy_kwargs must be a YAML mapping or rl-zoo3's "
+                         f"dict(...) string, got {raw!r}")
     out: dict[str, Any] = {}
     for key, value in raw.items():
         if key not in _POLICY_KWARGS:
@@ -168,7 +224,37 @@ def _positive_int(raw: dict[str, Any], key: str) -> int | None:
         value = int(value)
     if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
         raise UsageError(f"hyperparameter {key} must be a positive integer, got {value!r}")
+    if key == "n_envs":
+        check_n_envs(value, arg="hyperparameter n_envs")
     return value
+
+
+#: Ranges PPO needs (SB3 or torch would fail later, mid-setup, with a traceback, or train
+#: nonsense): key -> (low, high, low inclusive, high inclusive). Schedules are checked at
+#: their initial value.
+_RANGES: dict[str, tuple[float, float, bool, bool]] = {
+    "learning_rate": (0.0, math.inf, False, False),
+    "clip_range": (0.0, math.inf, False, False),
+    "clip_range_vf": (0.0, math.inf, False, False),
+    "gamma": (0.0, 1.0, False, True),
+    "gae_lambda": (0.0, 1.0, True, True),
+    "ent_coef": (0.0, math.inf, True, False),
+    "vf_coef": (0.0, math.inf, True, False),
+    "max_grad_norm": (0.0, math.inf, False, False),
+    "target_kl": (0.0, math.inf, False, False),
+}
+
+
+def _check_range(key: str, value: Any) -> None:
+    if key not in _RANGES or value is None:
+        return
+    x = value.initial if isinstance(value, LinearSchedule) else float(value)
+    low, high, low_in, high_in = _RANGES[key]
+    ok = math.isfinite(x) and (x >= low if low_in else x > low) and (
+        x <= high if high_in else x < high)
+    if not ok:
+        interval = f"{'[' if low_in else '('}{low:g}, {high:g}{']' if high_in else ')'}"
+        raise UsageError(f"hyperparameter {key} must be in {interval}, got {x:g}")
 
 
 def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
@@ -180,9 +266,6 @@ def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
         if key not in _PPO_KEYS:
             allowed = sorted(set(_PPO_KEYS) | _OTHER_KEYS)
             raise UsageError(f"unknown hyperparameter {key!r} (allowed: {', '.join(allowed)})")
-        if key == "policy_kwargs" and isinstance(value, str):
-            raise UsageError("hyperparameter policy_kwargs must be a YAML mapping, got the "
-                             f"string {value!r} (strings are never evaluated)")
         if not isinstance(value, _PPO_KEYS[key]) or (
             isinstance(value, bool) and bool not in _PPO_KEYS[key]
         ):
@@ -204,6 +287,7 @@ def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
             ppo[key] = float(value)
         else:
             ppo[key] = value
+        _check_range(key, ppo[key])
     ppo.setdefault("policy", "MlpPolicy")
 
     norm = raw.get("normalize", False)

@@ -22,28 +22,29 @@ import datetime as _dt
 import json
 import re
 import shlex
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from agents.common import (
-    CheckpointError,
-    UsageError,
-    atomic_write_text,
-    check_seed,
-    check_spaces,
-    collect_versions,
-    ensure_env_registered,
-    load_ppo,
-    make_env,
-    parse_dataclass,
-    parse_key_values,
-    read_state,
-    run_cli,
-    set_global_seed,
+from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values
+from cli_toolbox.atomic import atomic_write_text
+from cli_toolbox.checkpoints import check_spaces, load_ppo, read_state
+from cli_toolbox.envs import ensure_env_registered, make_env
+from cli_toolbox.errors import CheckpointError, Interrupted, UsageError, run_cli
+from cli_toolbox.provenance import collect_versions
+from cli_toolbox.runtime import (
+    InterruptFlag,
+    check_device,
+    route_mujoco_warnings,
     set_torch_threads,
+)
+from cli_toolbox.seeds import (
+    check_n_envs,
+    check_seed,
+    set_global_seed,
     train_env_seed,
     validation_seed,
 )
@@ -122,8 +123,15 @@ def _prepare_resume(
 
 
 def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> Path:
-    """Run (or resume) training as configured; return the run folder."""
+    """Run (or resume) training as configured; return the run folder.
+
+    Everything that can be checked is checked before the run folder is created or changed;
+    a start that still fails removes the new folder (a resumed one is left as it was), so a
+    retry with the same ``--run-dir`` works. SIGINT/SIGTERM during training stop at the next
+    step, save a checkpoint (model + VecNormalize + state.json) and raise :class:`Interrupted`.
+    """
     cfg.validate()
+    check_device(cfg.device)
     resuming = cfg.resume is not None
     if resuming:
         run_dir, cfg, raw, state = _prepare_resume(cfg, given or set())
@@ -131,7 +139,7 @@ def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> P
     else:
         run_dir, raw, state = _prepare_new_run(cfg)
     hp = resolve_hyperparams(raw)
-    n_envs = cfg.n_envs or hp.n_envs or 1
+    n_envs = check_n_envs(cfg.n_envs or hp.n_envs or 1)
     target = cfg.timesteps or hp.n_timesteps
     if target is None:
         raise UsageError("--timesteps is required (no n_timesteps in the hyperparameters)")
@@ -148,42 +156,138 @@ def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> P
     # The validation env is deliberately a single-process DummyVecEnv while training uses
     # SubprocVecEnv; SB3 warns about the type difference, which is harmless here.
     warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CallbackList
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.common import load_vecnormalize, make_vec_env
-    from train.callbacks import (
-        AtomicCheckpointCallback,
-        InfoMetricsCallback,
-        RunRecorder,
-        SaveBestCallback,
-        SeededEvalCallback,
-    )
 
     # On resume, load (and so validate) the checkpoint before any worker starts or any file
     # of the run folder changes.
-    model = stats = ckpt = None
+    model = stats = None
     if resuming:
-        ckpt = run_dir / state["checkpoint"]
-        custom = {"learning_rate": hp.ppo_kwargs.get("learning_rate", 3e-4),
-                  "clip_range": hp.ppo_kwargs.get("clip_range", 0.2)}
-        model = load_ppo(ckpt, device=cfg.device, custom_objects=custom)
-        if int(model.num_timesteps) != start:
-            raise CheckpointError(f"{ckpt} holds {model.num_timesteps} timesteps, "
-                                  f"state.json says {start}")
-        if hp.normalize is not None:
-            if not state.get("vecnormalize"):
-                raise CheckpointError(f"--resume: {run_dir} uses normalize but its state.json "
-                                      "names no VecNormalize statistics")
-            stats = load_vecnormalize(run_dir / state["vecnormalize"])
-
-    # Construct one env before writing anything: bad env kwargs must not leave a half-made
-    # run folder behind (which a retry with the same --run-dir would then refuse).
+        model, stats = _load_resume_point(run_dir, state, hp, cfg.device, start)
+    # Construct one env before creating anything: bad env kwargs fail here.
     make_env(cfg.env, env_kwargs).close()
 
+    created = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
+    route_mujoco_warnings(run_dir / MUJOCO_LOG)
+    set_torch_threads(cfg.torch_threads)
+    set_global_seed(cfg.seed + session)
+    venv = eval_env = None
+    try:
+        venv, eval_env, model = _build(cfg, hp, run_dir, state, session, n_envs, env_kwargs,
+                                       model, stats)
+    except BaseException:
+        _close_quietly(venv)
+        _close_quietly(eval_env)
+        _undo_failed_start(run_dir, created, resuming, session)
+        raise
+    try:
+        _write_run_files(cfg, argv, run_dir, raw, state, session, start, resuming,
+                         n_envs, target, env_kwargs, hp)
+        interrupted = _learn(cfg, model, venv, eval_env, run_dir, state, session, n_envs,
+                             target, start, resuming)
+    finally:
+        _close_quietly(venv)
+        _close_quietly(eval_env)
+    if interrupted is not None:
+        raise Interrupted(interrupted.signum, (
+            f"{interrupted.name}: checkpoint {state['checkpoint']} saved at "
+            f"{state['num_timesteps']} timesteps in {run_dir}; continue with python -m train "
+            f"--resume {run_dir} --timesteps {target}"))
+    print(f"run folder: {run_dir} ({state['num_timesteps']} timesteps, "
+          f"{state['wall_clock_s']:.1f} s total)")
+    return run_dir
+
+
+#: MuJoCo's warnings of every process of a run (instead of MUJOCO_LOG.TXT in the cwd).
+MUJOCO_LOG = Path("logs") / "mujoco_warnings.log"
+
+
+def _load_resume_point(run_dir: Path, state: dict[str, Any], hp: Any, device: str,
+                       start: int) -> tuple[Any, Any]:
+    """The checkpointed model and VecNormalize statistics that a resume continues from."""
+    from cli_toolbox.checkpoints import load_vecnormalize
+
+    ckpt = run_dir / state["checkpoint"]
+    custom = {"learning_rate": hp.ppo_kwargs.get("learning_rate", 3e-4),
+              "clip_range": hp.ppo_kwargs.get("clip_range", 0.2)}
+    model = load_ppo(ckpt, device=device, custom_objects=custom)
+    if int(model.num_timesteps) != start:
+        raise CheckpointError(f"{ckpt} holds {model.num_timesteps} timesteps, "
+                              f"state.json says {start}")
+    stats = None
+    if hp.normalize is not None:
+        if not state.get("vecnormalize"):
+            raise CheckpointError(f"--resume: {run_dir} uses normalize but its state.json "
+                                  "names no VecNormalize statistics")
+        stats = load_vecnormalize(run_dir / state["vecnormalize"])
+    return model, stats
+
+
+def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], session: int,
+           n_envs: int, env_kwargs: dict[str, Any], model: Any, stats: Any
+           ) -> tuple[Any, Any, Any]:
+    """Training env (normalised as configured), validation env and the PPO model."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from cli_toolbox.envs import make_vec_env
+
+    mujoco_log = run_dir / MUJOCO_LOG
+    venv = make_vec_env(cfg.env, n_envs, env_kwargs, cfg.vec_env,
+                        monitor_dir=run_dir / "monitor", monitor_prefix=f"session_{session:03d}",
+                        mujoco_log=mujoco_log)
+    eval_env = None
+    try:
+        if hp.normalize is not None:
+            if stats is not None:
+                check_spaces(stats.observation_space, stats.action_space, venv,
+                             run_dir / state["vecnormalize"], cfg.env)
+                stats.set_venv(venv)
+                stats.training = True
+                stats.norm_reward = bool(hp.normalize.get("norm_reward", True))
+                venv = stats
+            else:
+                venv = VecNormalize(venv, **hp.normalize)
+        if cfg.eval_freq > 0:
+            eval_env = make_vec_env(cfg.env, 1, env_kwargs, "dummy", mujoco_log=mujoco_log)
+            if hp.normalize is not None:
+                norm_kwargs = {k: v for k, v in hp.normalize.items() if k != "norm_reward"}
+                eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
+                                        **norm_kwargs)
+        if model is not None:
+            check_spaces(model.observation_space, model.action_space, venv,
+                         run_dir / state["checkpoint"], cfg.env)
+            model.set_env(venv)
+            model.verbose = cfg.verbose
+        else:
+            try:
+                model = PPO(env=venv, verbose=cfg.verbose, device=cfg.device, **hp.ppo_kwargs)
+            except (ValueError, TypeError, RuntimeError, AssertionError) as exc:
+                msg = " ".join(str(exc).split())[:300]
+                raise UsageError(f"PPO rejected the hyperparameters of {cfg.env!r} "
+                                 f"({type(exc).__name__}: {msg})") from None
+    except BaseException:
+        _close_quietly(eval_env)
+        raise
+    return venv, eval_env, model
+
+
+def _undo_failed_start(run_dir: Path, created: bool, resuming: bool, session: int) -> None:
+    """After a failed start: remove a new run folder; for a resume, this session's files."""
+    if resuming:
+        for path in (run_dir / "monitor").glob(f"session_{session:03d}_*"):
+            path.unlink(missing_ok=True)
+        return
+    if created:
+        shutil.rmtree(run_dir, ignore_errors=True)
+    else:  # it existed empty (checked by _prepare_new_run): empty it again
+        for path in run_dir.iterdir():
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+
+
+def _write_run_files(cfg: TrainConfig, argv: list[str], run_dir: Path, raw: dict[str, Any],
+                     state: dict[str, Any], session: int, start: int, resuming: bool,
+                     n_envs: int, target: int, env_kwargs: dict[str, Any], hp: Any) -> None:
+    """command.txt, config.yaml, seed.txt and versions.json, and this session's record."""
     cmd = _command_line(argv)
     if resuming:
         with open(run_dir / "command.txt", "a") as fh:
@@ -214,74 +318,62 @@ def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> P
         "versions": versions,
     })
 
-    set_torch_threads(cfg.torch_threads)
-    set_global_seed(cfg.seed + session)
-    venv = make_vec_env(cfg.env, n_envs, env_kwargs, cfg.vec_env,
-                        monitor_dir=run_dir / "monitor", monitor_prefix=f"session_{session:03d}")
-    eval_env = None
-    try:
-        if hp.normalize is not None:
-            if stats is not None:
-                check_spaces(stats.observation_space, stats.action_space, venv,
-                             run_dir / state["vecnormalize"], cfg.env)
-                stats.set_venv(venv)
-                stats.training = True
-                stats.norm_reward = bool(hp.normalize.get("norm_reward", True))
-                venv = stats
-            else:
-                venv = VecNormalize(venv, **hp.normalize)
-        if cfg.eval_freq > 0:
-            eval_env = make_vec_env(cfg.env, 1, env_kwargs, "dummy")
-            if hp.normalize is not None:
-                norm_kwargs = {k: v for k, v in hp.normalize.items() if k != "norm_reward"}
-                eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
-                                        **norm_kwargs)
 
-        if model is not None:
-            check_spaces(model.observation_space, model.action_space, venv, ckpt, cfg.env)
-            model.set_env(venv)
-            model.verbose = cfg.verbose
-        else:
-            model = PPO(env=venv, verbose=cfg.verbose, device=cfg.device, **hp.ppo_kwargs)
-        venv.seed(train_env_seed(cfg.seed, session))
+def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path,
+           state: dict[str, Any], session: int, n_envs: int, target: int, start: int,
+           resuming: bool) -> InterruptFlag | None:
+    """Train up to ``target`` timesteps; return the interrupt (after saving) if one came."""
+    from stable_baselines3.common.callbacks import CallbackList
+    from stable_baselines3.common.logger import configure
 
-        formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])
-        model.set_logger(configure(str(run_dir / "logs" / f"session_{session:03d}"), formats))
+    from train.callbacks import (
+        AtomicCheckpointCallback,
+        InfoMetricsCallback,
+        RunRecorder,
+        SaveBestCallback,
+        SeededEvalCallback,
+        StopOnInterrupt,
+    )
 
-        recorder = RunRecorder(run_dir, state)
-        callbacks: list[Any] = [
-            AtomicCheckpointCallback(recorder, cfg.checkpoint_freq, verbose=cfg.verbose),
-            InfoMetricsCallback(),
-        ]
-        if eval_env is not None:
-            eval_cb = SeededEvalCallback(
-                eval_env,
-                validation_seed=validation_seed(cfg.seed),
-                callback_on_new_best=SaveBestCallback(recorder),
-                n_eval_episodes=cfg.eval_episodes,
-                eval_freq=max(cfg.eval_freq // n_envs, 1),
-                log_path=str(run_dir / "logs" / f"session_{session:03d}"),
-                best_model_save_path=None,
-                deterministic=True,
-                verbose=cfg.verbose,
-            )
-            if state.get("best_mean_reward") is not None:
-                eval_cb.best_mean_reward = float(state["best_mean_reward"])
-            callbacks.append(eval_cb)
-        recorder._write_state(model)  # the session is on record before the first step
+    venv.seed(train_env_seed(cfg.seed, session))
+    formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])
+    log_dir = run_dir / "logs" / f"session_{session:03d}"
+    model.set_logger(configure(str(log_dir), formats))
+    recorder = RunRecorder(run_dir, state)
+    interrupt = InterruptFlag()
+    callbacks: list[Any] = [
+        StopOnInterrupt(interrupt),
+        AtomicCheckpointCallback(recorder, cfg.checkpoint_freq, verbose=cfg.verbose),
+        InfoMetricsCallback(),
+    ]
+    if eval_env is not None:
+        eval_cb = SeededEvalCallback(
+            eval_env,
+            validation_seed=validation_seed(cfg.seed),
+            eval_every=cfg.eval_freq,
+            callback_on_new_best=SaveBestCallback(recorder),
+            n_eval_episodes=cfg.eval_episodes,
+            log_path=str(log_dir),
+            best_model_save_path=None,
+            deterministic=True,
+            verbose=cfg.verbose,
+        )
+        if state.get("best_mean_reward") is not None:
+            eval_cb.best_mean_reward = float(state["best_mean_reward"])
+        callbacks.append(eval_cb)
+    recorder.write_state(model)  # the session is on record before the first step
+    with interrupt:
         model.learn(
             total_timesteps=target - start,
             callback=CallbackList(callbacks),
             reset_num_timesteps=not resuming,
             progress_bar=cfg.progress_bar,
         )
+        if interrupt.signum is not None:
+            recorder.save_interrupted(model, interrupt.name)
+            return interrupt
         recorder.save_final(model, target)
-    finally:
-        _close_quietly(venv)
-        _close_quietly(eval_env)
-    print(f"run folder: {run_dir} ({state['num_timesteps']} timesteps, "
-          f"{state['wall_clock_s']:.1f} s total)")
-    return run_dir
+    return None
 
 
 def _close_quietly(env: Any) -> None:

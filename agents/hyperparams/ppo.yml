@@ -1,10 +1,14 @@
-# PPO hyperparameters, keyed by Gymnasium env id (rl-baselines3-zoo style).
-#
-# Parsed by train/hyperparams.py with yaml.safe_load; nothing here is evaluated as code.
+# PPO hyperparameters, keyed by Gymnasium env id, in rl-baselines3-zoo's format: this file
+# runs unchanged in the zoo (which evaluates the policy_kwargs strings as Python),
+#   python -m rl_zoo3.train --algo ppo --env grasp_env/GraspPyramid-v0 \
+#       --gym-packages grasp_env --conf-file agents/hyperparams/ppo.yml
+# and in python -m train, which parses it with yaml.safe_load and evaluates nothing.
 #  - learning_rate / clip_range: a number, or "lin_<number>" for a linear decay to 0.
-#  - policy_kwargs: a mapping with net_arch (list of ints, or {pi: [...], vf: [...]}),
-#    activation_fn (one of tanh, relu, elu, leaky_relu, gelu, silu), log_std_init,
-#    ortho_init, full_std, squash_output.
+#  - policy_kwargs: the zoo's string "dict(...)" (python -m train accepts only literals,
+#    dict(...) and nn.<activation> in it) or a YAML mapping (python -m train only), with
+#    net_arch (list of ints, or pi/vf lists), activation_fn (nn.Tanh, nn.ReLU, nn.ELU,
+#    nn.LeakyReLU, nn.GELU, nn.SiLU; in a mapping: tanh, relu, elu, leaky_relu, gelu, silu),
+#    log_std_init, ortho_init, full_std, squash_output.
 #  - normalize: true/false, or a mapping of VecNormalize arguments
 #    (norm_obs, norm_reward, clip_obs, clip_reward, gamma).
 #  - n_envs, n_timesteps: defaults for --n-envs and --timesteps.
@@ -27,9 +31,7 @@ Pendulum-v1:
   use_sde: true
   sde_sample_freq: 4
   normalize: false
-  policy_kwargs:
-    net_arch: [64, 64]
-    activation_fn: tanh
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"
 
 # Tendon-hand grasping. Rationale for the defaults (2-core machine, <= 2 M steps budget):
 #  - 4 SubprocVecEnv workers x 512 steps = 2048-step rollouts, minibatches of 256, 10 epochs:
@@ -58,13 +60,8 @@ grasp_env/GraspCylinder-v0: &grasp_ppo
     norm_reward: true
     clip_obs: 10.0
     gamma: 0.99
-  policy_kwargs:
-    net_arch:
-      pi: [256, 256]
-      vf: [256, 256]
-    activation_fn: tanh
-    log_std_init: -1.0
-    ortho_init: true
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
+    log_std_init=-1.0, ortho_init=True)"
 
 # Pyramids (apex down, held as a wedge) are intolerant of tension noise: measured over 20
 # episodes, a constant command of -0.5 on every tendon holds 100 %, but the same command plus
@@ -74,10 +71,5 @@ grasp_env/GraspCylinder-v0: &grasp_ppo
 # (the shipped baseline's run). gSDE (use_sde, per-rollout noise) was tried and did worse.
 grasp_env/GraspPyramid-v0:
   <<: *grasp_ppo
-  policy_kwargs:
-    net_arch:
-      pi: [256, 256]
-      vf: [256, 256]
-    activation_fn: tanh
-    log_std_init: -2.5
-    ortho_init: true
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
+    log_std_init=-2.5, ortho_init=True)"

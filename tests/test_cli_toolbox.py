@@ -1,4 +1,5 @@
-"""Tests of the shared train/eval helpers, hyperparameter parsing and the agent registry."""
+"""Tests of the train/eval CLI toolbox (``cli_toolbox``), hyperparameter parsing and the agent
+registry."""
 
 from __future__ import annotations
 
@@ -15,21 +16,19 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents import common
-from agents.common import (
-    CheckpointError,
+from cli_toolbox import argparse_bridge, checkpoints, envs, errors, provenance, seeds
+from cli_toolbox.argparse_bridge import parse_key_values
+from cli_toolbox.atomic import (
     atomic_write,
     atomic_write_text,
-    check_spaces,
-    ensure_env_registered,
-    eval_episode_seeds,
-    info_scalars,
-    parse_key_values,
     save_model_atomic,
     save_vecnormalize_atomic,
-    train_env_seed,
-    validation_seed,
 )
+from cli_toolbox.checkpoints import check_spaces
+from cli_toolbox.envs import ensure_env_registered
+from cli_toolbox.errors import CheckpointError
+from cli_toolbox.info_scalars import info_scalars
+from cli_toolbox.seeds import eval_episode_seeds, train_env_seed, validation_seed
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -51,13 +50,24 @@ def test_atomic_write_failure_mid_write_keeps_old_file(tmp_path: Path) -> None:
     assert target.read_text() == "new"
 
 
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_atomic_write_respects_the_umask(tmp_path: Path, umask: int, mode: int) -> None:
+    """Atomic writes get the mode ``open`` would give (mkstemp alone makes them 0600)."""
+    old = os.umask(umask)
+    try:
+        path = atomic_write_text(tmp_path / "state.json", "{}")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == mode
+
+
 def test_atomic_write_survives_a_kill_mid_write(tmp_path: Path) -> None:
     target = tmp_path / "ckpt.zip"
     target.write_bytes(b"previous checkpoint")
     script = textwrap.dedent(f"""
         import os, signal, sys
         sys.path.insert(0, {str(REPO)!r})
-        from agents.common import atomic_write
+        from cli_toolbox.atomic import atomic_write
         def write(fh):
             fh.write(b"partial")
             fh.flush()
@@ -122,7 +132,7 @@ def test_corrupt_and_mismatched_checkpoints_raise_named_errors(tmp_path: Path) -
             load_sb3_agent(bad)
     (tmp_path / "bad.pkl").write_bytes(b"\x80\x04garbage")
     with pytest.raises(CheckpointError, match="bad.pkl"):
-        common.load_vecnormalize(tmp_path / "bad.pkl")
+        checkpoints.load_vecnormalize(tmp_path / "bad.pkl")
     with pytest.raises(CheckpointError, match=r"m\.zip expects observation space Box\(3,\)"):
         load_sb3_agent(good, gym.make("MountainCarContinuous-v0"), env_id="MountainCar")
     with pytest.raises(CheckpointError, match="action space"):
@@ -133,18 +143,18 @@ def test_corrupt_and_mismatched_checkpoints_raise_named_errors(tmp_path: Path) -
 
 # --------------------------------------------------------------------------- seeds and envs
 def test_seed_blocks_are_disjoint() -> None:
-    top = common.MAX_SEED - 1
-    max_train = train_env_seed(top, common.MAX_SESSIONS - 1) + common.MAX_ENVS - 1
+    top = seeds.MAX_SEED - 1
+    max_train = train_env_seed(top, seeds.MAX_SESSIONS - 1) + seeds.MAX_ENVS - 1
     assert max_train < validation_seed(0)
-    assert validation_seed(top) + common.MAX_ENVS < eval_episode_seeds(0, 1)[0]
+    assert validation_seed(top) + seeds.MAX_ENVS < eval_episode_seeds(0, 1)[0]
     # Distinct run seeds never share training or evaluation seeds.
-    a, b = eval_episode_seeds(0, common.MAX_EVAL_EPISODES), eval_episode_seeds(1, 3)
+    a, b = eval_episode_seeds(0, seeds.MAX_EVAL_EPISODES), eval_episode_seeds(1, 3)
     assert a[-1] < b[0]
-    assert train_env_seed(0, 1) - train_env_seed(0, 0) >= common.MAX_ENVS
-    assert train_env_seed(1, 0) > train_env_seed(0, common.MAX_SESSIONS - 1) + common.MAX_ENVS - 1
-    for bad in (-1, common.MAX_SEED, 1.5, True):
+    assert train_env_seed(0, 1) - train_env_seed(0, 0) >= seeds.MAX_ENVS
+    assert train_env_seed(1, 0) > train_env_seed(0, seeds.MAX_SESSIONS - 1) + seeds.MAX_ENVS - 1
+    for bad in (-1, seeds.MAX_SEED, 1.5, True):
         with pytest.raises(ValueError, match="--seed"):
-            common.check_seed(bad)
+            seeds.check_seed(bad)
 
 
 def test_ensure_env_registered_messages() -> None:
@@ -173,9 +183,9 @@ def test_parse_key_values_and_info_scalars() -> None:
 
 def test_make_vec_env_reports_constructor_errors() -> None:
     with pytest.raises(ValueError, match="--n-envs"):
-        common.make_vec_env("Pendulum-v1", 0)
+        envs.make_vec_env("Pendulum-v1", 0)
     with pytest.raises(ValueError, match=r"gym.make failed.*no_such_kwarg"):
-        common.make_vec_env("Pendulum-v1", 1, {"no_such_kwarg": 1})
+        envs.make_vec_env("Pendulum-v1", 1, {"no_such_kwarg": 1})
 
 
 # --------------------------------------------------------------------------- hyperparameters
@@ -200,7 +210,18 @@ def test_shipped_hyperparameters_resolve() -> None:
 
 @pytest.mark.parametrize("override, needle", [
     ({"gama": 0.9}, "gama"),
-    ({"policy_kwargs": "dict(net_arch=[64])"}, "never evaluated"),
+    ({"policy_kwargs": "__import__('os').system('true')"}, "never evaluated"),
+    ({"policy_kwargs": "dict(activation_fn=nn.Sigmoid)"}, "nn.Sigmoid"),
+    ({"policy_kwargs": "dict(net_arch=[64], optimizer_class=th.optim.SGD)"}, "th.optim.SGD"),
+    ({"policy_kwargs": "dict(**x)"}, "not allowed"),
+    ({"policy_kwargs": "dict(net_arch=[64]"}, "not a Python literal"),
+    ({"policy_kwargs": "[64]"}, "must be a dict"),
+    ({"learning_rate": -1}, r"learning_rate must be in \(0, inf\)"),
+    ({"learning_rate": "lin_0"}, "learning_rate"),
+    ({"gamma": 1.5}, r"gamma must be in \(0, 1\]"),
+    ({"gae_lambda": float("nan")}, "gae_lambda"),
+    ({"clip_range": 0}, "clip_range"),
+    ({"n_envs": 100_000}, "n_envs"),
     ({"policy_kwargs": {"net_arch": [64, "x"]}}, "net_arch"),
     ({"policy_kwargs": {"net_arch": {"pi": [8]}}}, "pi and vf"),
     ({"policy_kwargs": {"optimizer_class": "SGD"}}, "optimizer_class"),
@@ -217,6 +238,27 @@ def test_bad_hyperparameters_are_rejected(override: dict, needle: str) -> None:
     raw = load_hyperparams(DEFAULT_HYPERPARAMS, "Pendulum-v1", override)
     with pytest.raises(ValueError, match=needle):
         resolve_hyperparams(raw)
+
+
+def test_zoo_policy_kwargs_string_is_parsed_like_the_mapping() -> None:
+    """rl-zoo3's ``policy_kwargs`` string (which the zoo evals) gives the same SB3 arguments
+    as the YAML mapping form, without being evaluated."""
+    import torch.nn as nn
+
+    from train.hyperparams import parse_zoo_policy_kwargs, resolve_hyperparams
+
+    text = ("dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.ReLU, "
+            "log_std_init=-2.5, ortho_init=True)")
+    assert parse_zoo_policy_kwargs(text) == {
+        "net_arch": {"pi": [256, 256], "vf": [256, 256]}, "activation_fn": "relu",
+        "log_std_init": -2.5, "ortho_init": True}
+    mapping = {"net_arch": {"pi": [256, 256], "vf": [256, 256]}, "activation_fn": "relu",
+               "log_std_init": -2.5, "ortho_init": True}
+    a = resolve_hyperparams({"policy_kwargs": text}).ppo_kwargs["policy_kwargs"]
+    b = resolve_hyperparams({"policy_kwargs": mapping}).ppo_kwargs["policy_kwargs"]
+    assert a == b and a["activation_fn"] is nn.ReLU
+    assert parse_zoo_policy_kwargs("{'net_arch': [8], 'activation_fn': torch.nn.Tanh}") == {
+        "net_arch": [8], "activation_fn": "tanh"}
 
 
 def test_hyperparameter_file_errors(tmp_path: Path) -> None:
@@ -278,7 +320,7 @@ def test_agent_registry_and_plugin_discovery(tmp_path: Path, monkeypatch) -> Non
 
 
 def test_importing_agents_is_light() -> None:
-    code = ("import sys, agents, agents.common; "
+    code = ("import sys, agents, agents.policies; "
             "print(any(m.startswith(('stable_baselines3', 'torch', 'mujoco', 'numba')) "
             "for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
@@ -297,34 +339,116 @@ class _Cfg:
 
 
 def test_dataclass_parser_types_and_given_fields() -> None:
-    cfg, given = common.parse_dataclass(
+    cfg, given = argparse_bridge.parse_dataclass(
         _Cfg, ["--name", "x", "--no-flag", "--items", "a", "--items=b"], "p", "d")
     assert cfg == _Cfg(name="x", n=None, flag=False, items=["a", "b"])
     assert given == {"name", "flag", "items"}
-    cfg, given = common.parse_dataclass(_Cfg, ["--name", "y", "--n", "3"], "p", "d")
+    cfg, given = argparse_bridge.parse_dataclass(_Cfg, ["--name", "y", "--n", "3"], "p", "d")
     assert cfg.n == 3 and cfg.items == [] and cfg.flag is True and given == {"name", "n"}
     with pytest.raises(SystemExit):
-        common.parse_dataclass(_Cfg, ["--n", "3"], "p", "d")  # --name is required
+        argparse_bridge.parse_dataclass(_Cfg, ["--n", "3"], "p", "d")  # --name is required
     with pytest.raises(SystemExit):
-        common.parse_dataclass(_Cfg, ["--name", "x", "--na", "z"], "p", "d")  # no abbreviations
+        argparse_bridge.parse_dataclass(_Cfg, ["--name", "x", "--na", "z"], "p", "d")  # no abbreviations
 
 
 def test_run_cli_turns_usage_errors_into_one_line(capsys) -> None:
     def main(argv):
-        raise common.UsageError("bad --thing\nsecond line")
+        raise errors.UsageError("bad --thing\nsecond line")
 
-    assert common.run_cli(main, []) == 2
+    assert errors.run_cli(main, []) == 2
     assert capsys.readouterr().err == "error: bad --thing second line\n"
 
     def buggy(argv):
         raise ValueError("an internal bug")
 
     with pytest.raises(ValueError, match="internal bug"):  # bugs keep their traceback
-        common.run_cli(buggy, [])
+        errors.run_cli(buggy, [])
 
 
 def test_collect_versions_has_the_packages() -> None:
-    v = common.collect_versions()
+    v = provenance.collect_versions()
     json.dumps(v)
     for key in ("python", "numpy", "torch", "stable_baselines3", "gymnasium", "mujoco"):
         assert v[key], key
+
+
+# --------------------------------------------------------------------------- process setup
+_MUJOCO_WARNING_SCRIPT = """
+import logging, sys
+import mujoco
+sys.path.insert(0, {repo!r})
+from cli_toolbox.runtime import route_mujoco_warnings
+records = []
+handler = logging.Handler()
+handler.emit = records.append
+logging.getLogger("mujoco").addHandler(handler)
+route_mujoco_warnings({log!r})
+model = mujoco.MjModel.from_xml_string(
+    '<mujoco><worldbody><body><joint type="slide"/><geom size=".1"/></body></worldbody>'
+    '</mujoco>')
+data = mujoco.MjData(model)
+data.qvel[:] = 1e300  # MuJoCo warns: huge value in QVEL, the simulation is unstable
+mujoco.mj_step(model, data)
+print(records[0].getMessage())
+"""
+
+
+def test_mujoco_warnings_go_to_logging_not_the_working_directory(tmp_path: Path) -> None:
+    log = tmp_path / "run" / "mujoco_warnings.log"
+    script = _MUJOCO_WARNING_SCRIPT.format(repo=str(REPO), log=str(log))
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "QVEL" in proc.stdout and "unstable" in proc.stdout
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert "WARNING" not in proc.stdout.replace(proc.stdout.splitlines()[-1], "")
+    assert "QVEL" in log.read_text()
+
+
+def test_env_factory_in_a_worker_ignores_interrupts_and_routes_mujoco_warnings(
+    tmp_path: Path,
+) -> None:
+    """SB3 workers run EnvFactory; there Ctrl-C is left to the main process (no worker
+    tracebacks) and MuJoCo's warnings go to the logger."""
+    code = textwrap.dedent("""
+        import multiprocessing as mp, signal, sys
+        sys.path.insert(0, %r)
+
+        def worker(q):
+            from cli_toolbox.envs import EnvFactory
+            import mujoco
+            EnvFactory("Pendulum-v1")().close()
+            q.put((signal.getsignal(signal.SIGINT) is signal.SIG_IGN,
+                   signal.getsignal(signal.SIGTERM) is signal.SIG_IGN,
+                   mujoco.get_mju_user_warning() is not None))
+
+        if __name__ == "__main__":
+            from cli_toolbox.envs import EnvFactory
+            EnvFactory("Pendulum-v1")().close()  # in the main process: handlers untouched
+            main_ok = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+            ctx = mp.get_context("fork")  # any child counts as a worker; fork is quick
+            q = ctx.Queue()
+            p = ctx.Process(target=worker, args=(q,))
+            p.start()
+            print(main_ok, *q.get(timeout=60))
+            p.join()
+    """) % str(REPO)
+    script = tmp_path / "factory_probe.py"  # a file: forkserver workers import __main__
+    script.write_text(code)
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "True", "True", "True"], proc.stdout
+
+
+def test_check_device_names_the_flag() -> None:
+    from cli_toolbox.runtime import check_device
+
+    assert check_device("cpu") == "cpu" and check_device("auto") == "auto"
+    with pytest.raises(errors.UsageError, match="--device: 'bogus' is not a torch device"):
+        check_device("bogus")
+    import torch
+
+    if not torch.cuda.is_available():
+        with pytest.raises(errors.UsageError, match="CUDA is not available"):
+            check_device("cuda:0")

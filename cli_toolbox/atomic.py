@@ -1,0 +1,72 @@
+"""Atomic file writes: a reader (or a resumed run) sees the old file or the whole new one."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import tempfile
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """The process umask (read by setting and restoring it; serialised by a lock)."""
+    with _UMASK_LOCK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def atomic_write(path: Path | str, write: Callable[[IO[bytes]], None]) -> Path:
+    """Write a file via ``write(fileobj)`` so readers see the old file or the whole new one.
+
+    The bytes go to a temporary file in the same directory (same filesystem), are flushed and
+    fsynced, and only then ``os.replace``-d over the target. If ``write`` raises (or the
+    process dies), the target is untouched and the temporary file is removed (or, after a
+    kill, left as an ignorable ``.<name>.*.tmp``). The file gets the mode a plain ``open``
+    would give it (``0o666`` less the umask), not ``mkstemp``'s private ``0o600``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        os.fchmod(fd, 0o666 & ~current_umask())
+        with os.fdopen(fd, "wb") as fh:  # a BufferedWriter, which SB3's save() accepts
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:  # make the rename itself durable
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    except OSError:  # pragma: no cover - some filesystems refuse directory fsync
+        pass
+    return path
+
+
+def atomic_write_text(path: Path | str, text: str) -> Path:
+    """Atomic UTF-8 text write (see :func:`atomic_write`)."""
+    return atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
+
+
+def save_model_atomic(model: Any, path: Path | str) -> Path:
+    """``model.save`` through :func:`atomic_write` (a killed run never truncates a model)."""
+    return atomic_write(path, lambda fh: model.save(fh))
+
+
+def save_vecnormalize_atomic(vec_normalize: Any, path: Path | str) -> Path:
+    """Pickle VecNormalize statistics atomically (same content as ``VecNormalize.save``)."""
+    return atomic_write(path, lambda fh: pickle.dump(vec_normalize, fh))

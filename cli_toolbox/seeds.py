@@ -1,0 +1,77 @@
+"""The seeding scheme of ``train`` and ``eval``: disjoint blocks, so no episode is reused.
+
+All seeds are non-negative integers; the blocks never overlap:
+
+* training worker ``rank`` of training session ``session`` (0 for the first run, 1 for the
+  first resume, ...) is seeded once with ``seed * 100_000 + session * 100 + rank``; every later
+  episode of that worker continues its RNG stream. Seeds are < 1e10.
+* the validation env used by the EvalCallback during training is re-seeded before every
+  evaluation with ``1e10 + seed * 100_000`` (a fixed validation set, so "best model" compares
+  like with like);
+* ``python -m eval`` resets episode ``i`` with ``2e10 + seed * 1_000_000 + i``: held out from
+  both of the above by construction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cli_toolbox.errors import UsageError
+
+MAX_SEED = 100_000  # exclusive; keeps the seed blocks below disjoint
+MAX_ENVS = 100  # workers per session (ranks 0..99 fit in a session's block of 100)
+MAX_SESSIONS = 1_000
+MAX_EVAL_EPISODES = 1_000_000
+VALIDATION_SEED_BASE = 10**10
+EVAL_SEED_BASE = 2 * 10**10
+
+
+def check_seed(seed: int, arg: str = "--seed") -> int:
+    """Validate a user seed; the range keeps train/validation/eval seed blocks disjoint."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise UsageError(f"{arg} must be an integer, got {seed!r}")
+    if not 0 <= int(seed) < MAX_SEED:
+        raise UsageError(f"{arg} must be in [0, {MAX_SEED}), got {seed}")
+    return int(seed)
+
+
+def check_n_envs(n_envs: object, arg: str = "--n-envs") -> int:
+    """Validate a worker count: each session's seed block has room for MAX_ENVS workers."""
+    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or not 1 <= n_envs <= MAX_ENVS:
+        raise UsageError(f"{arg} must be an integer in [1, {MAX_ENVS}], got {n_envs!r}")
+    return n_envs
+
+
+def train_env_seed(seed: int, session: int = 0) -> int:
+    """Seed of training worker 0 in a session; worker ``rank`` gets this plus ``rank``."""
+    check_seed(seed)
+    if not 0 <= session < MAX_SESSIONS:
+        raise UsageError(f"session must be in [0, {MAX_SESSIONS}), got {session}")
+    return seed * 100_000 + session * 100
+
+
+def validation_seed(seed: int) -> int:
+    """Seed of the training-time validation env (EvalCallback)."""
+    return VALIDATION_SEED_BASE + check_seed(seed) * 100_000
+
+
+def eval_episode_seeds(seed: int, n_episodes: int) -> list[int]:
+    """Reset seeds of the held-out evaluation episodes of ``python -m eval``."""
+    check_seed(seed)
+    if not 1 <= n_episodes <= MAX_EVAL_EPISODES:
+        raise UsageError(f"--episodes must be in [1, {MAX_EVAL_EPISODES}], got {n_episodes}")
+    base = EVAL_SEED_BASE + seed * 1_000_000
+    return [base + i for i in range(n_episodes)]
+
+
+def set_global_seed(seed: int) -> None:
+    """Seed Python, NumPy and torch (torch only if it is importable)."""
+    import random
+
+    random.seed(seed)
+    np.random.seed(seed % 2**32)  # noqa: NPY002 - seeds legacy-RNG users (e.g. SB3 utils)
+    try:
+        import torch
+    except ImportError:  # pragma: no cover - torch is a train dependency
+        return
+    torch.manual_seed(seed)
