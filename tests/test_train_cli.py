@@ -357,3 +357,67 @@ def test_export_makes_a_self_contained_baseline(run_dir: Path, tmp_path: Path) -
     assert meta["model_timesteps"] == agent.model.num_timesteps
     with pytest.raises(ValueError, match="not empty"):
         export_run(run_dir, out, "best")
+
+
+@pytest.mark.parametrize("signum, to_group", [
+    pytest.param(2, True, id="ctrl-c-to-the-process-group"),  # SIGINT, as a terminal sends it
+    pytest.param(15, False, id="sigterm-to-the-main-process"),
+])
+def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
+    tmp_path: Path, signum: int, to_group: bool
+) -> None:
+    """Ctrl-C / SIGTERM mid-training: a checkpoint (model + VecNormalize + state.json) of the
+    moment is saved, no process prints a traceback, multiprocessing leaves no temp folder,
+    and the run resumes from the saved step."""
+    import signal
+    import time
+
+    run = tmp_path / "run"
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(REPO / "tests"), TMPDIR=str(tmp))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "train", "--env", FAKE_ENV, "--timesteps", "1000000",
+         "--hyperparams", str(fake_hyperparams(tmp_path)), "--n-envs", "2",
+         "--vec-env", "subproc", "--checkpoint-freq", "0", "--eval-freq", "0",
+         "--run-dir", str(run), *TINY],
+        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)  # its own process group, like a terminal's foreground job
+    try:
+        deadline = time.monotonic() + 90
+        monitors = run / "monitor"
+        while time.monotonic() < deadline:  # wait until both workers finished episodes
+            rows = [len(p.read_text().splitlines()) for p in monitors.glob("*.monitor.csv")]
+            if len(rows) == 2 and min(rows) >= 5:
+                break
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.1)
+        else:
+            pytest.fail("training did not start within 90 s")
+        if to_group:
+            os.killpg(proc.pid, signum)
+        else:
+            proc.send_signal(signum)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 128 + signum, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    name = signal.Signals(signum).name
+    assert err.strip().splitlines()[-1].startswith(f"interrupted: {name}: checkpoint"), err
+    assert not list(tmp.glob("pymp-*")), "multiprocessing temp folders left behind"
+    state = json.loads((run / "state.json").read_text())
+    steps = state["num_timesteps"]
+    assert steps > 0 and state["checkpoint"] == f"checkpoints/model_{steps}_steps.zip"
+    assert (run / state["vecnormalize"]).is_file()
+    assert state["sessions"][-1]["interrupted"] == {"signal": name, "timesteps": steps}
+    from agents.policies import load_sb3_agent
+
+    assert load_sb3_agent(run / state["checkpoint"]).model.num_timesteps == steps
+    if to_group:  # resuming continues from the interrupt (checked once: it costs a start)
+        resumed = run_module("train", "--resume", str(run), "--timesteps", str(steps + 64),
+                             "--vec-env", "dummy", *TINY[-3:])
+        assert resumed.returncode == 0, resumed.stderr
+        assert json.loads((run / "state.json").read_text())["num_timesteps"] >= steps + 64
