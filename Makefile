@@ -23,7 +23,7 @@ DEMO_EPISODES ?= 50
 demo: setup
 	$(BIN)/python -m grasp_env.hand --summary --render outputs/hand.png
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/demo --episodes $(DEMO_EPISODES)
-	@echo; echo "== outputs/demo/results_table.md"; cat outputs/demo/results_table.md
+	@echo "(table above: outputs/demo/results_table.md; per-run results, plots, videos: outputs/demo/*/)"
 
 results: setup
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/results

@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -22,9 +23,13 @@ from cli_toolbox.checkpoints import read_state  # noqa: E402
 from cli_toolbox.envs import make_env  # noqa: E402
 from cli_toolbox.errors import UsageError, run_cli  # noqa: E402
 from cli_toolbox.provenance import collect_versions  # noqa: E402
-from cli_toolbox.runtime import set_torch_threads  # noqa: E402
+from cli_toolbox.runtime import route_mujoco_warnings, set_torch_threads  # noqa: E402
 from cli_toolbox.seeds import check_seed, eval_episode_seeds  # noqa: E402
 from eval.config import EvalConfig  # noqa: E402
+from eval.training_env import check_training_env, trained_env  # noqa: E402
+
+#: MuJoCo's warnings during the evaluation (instead of MUJOCO_LOG.TXT in the cwd).
+MUJOCO_LOG = "mujoco_warnings.log"
 
 DESCRIPTION = (
     "Evaluate a PPO checkpoint, the random agent or a registered scripted agent over N "
@@ -57,6 +62,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
     cfg.validate()
     check_seed(cfg.seed)
     seeds = eval_episode_seeds(cfg.seed, cfg.episodes)
+    route_mujoco_warnings()  # to the "mujoco" logger, never MUJOCO_LOG.TXT in the cwd
     env_kwargs = parse_key_values(cfg.env_kwargs, "--env-kwargs")
     if cfg.video:
         env_kwargs.setdefault("render_mode", "rgb_array")
@@ -72,8 +78,14 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
         set_torch_threads(cfg.torch_threads)
     extra = {"which": cfg.model} if cfg.agent == "ppo" else {}
     agent = make_agent(cfg.agent, env, checkpoint=cfg.checkpoint, seed=cfg.seed, **extra)
+    files = getattr(agent, "files", None)
+    trained = trained_env(files.run_dir) if files is not None else None
+    mismatch = check_training_env(trained, cfg.env, env_kwargs, cfg.allow_env_mismatch)
+    if mismatch:
+        print(f"warning: {mismatch}", file=sys.stderr)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+    route_mujoco_warnings(out / MUJOCO_LOG)
     t0 = time.monotonic()
     try:
         records, videos = run_episodes(env, agent, seeds, cfg.deterministic, cfg.video)
@@ -90,6 +102,8 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
         "eval_seeds": [seeds[0], seeds[-1]],
         "env_kwargs": {k: v for k, v in env_kwargs.items() if k != "render_mode"},
         "training": _training_info(agent),
+        "training_env": trained,
+        "warnings": [mismatch] if mismatch else [],
         "eval_wall_clock_s": round(time.monotonic() - t0, 3),
         "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "versions": collect_versions(),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import field
+from pathlib import Path
 from typing import Any
 
 from cli_toolbox.errors import UsageError
@@ -49,9 +50,16 @@ class EvalConfig:
     torch_threads: int = field(default=1, metadata=_help(
         "Torch intra-op threads for PPO inference (1 is fastest for small MLPs)."))
     label: str | None = field(default=None, metadata=_help(
-        "Agent label for tables (default: the agent name).", metavar="TEXT"))
+        "Agent label for tables and plot titles (default: the agent name).", metavar="TEXT"))
+    allow_env_mismatch: bool = field(default=False, metadata=_help(
+        "Evaluate a checkpoint on an env (or env kwargs) other than the one it was trained "
+        "on; without this flag that is refused. The mismatch is recorded in results.json."))
 
     def validate(self) -> None:
+        """Cheap checks before any env or agent is built; errors name the flag."""
+        out = Path(self.out)
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {out} exists and is not a folder")
         if self.episodes <= 0:
             raise UsageError(f"--episodes must be positive, got {self.episodes}")
         if self.video < 0:

@@ -14,8 +14,6 @@ from cli_toolbox.info_scalars import info_scalars, scalar_metric
 from grasp_env.envs.info import REWARD_PREFIX
 from agents.policies import Agent
 
-#: Standard gravity (m/s^2) to turn an object mass into a weight when the env gives none.
-G = 9.81
 
 
 @dataclasses.dataclass
@@ -38,10 +36,22 @@ class EpisodeRecord:
         return dataclasses.asdict(self)
 
 
-def object_params(info: dict[str, Any]) -> dict[str, Any]:
+def gravity_of(env: gym.Env) -> float | None:
+    """|g| (m/s^2) of a MuJoCo env's model (``env.unwrapped.model.opt.gravity``), the value
+    its physics uses; None for an env without one (then no weight is derived)."""
+    model = getattr(env.unwrapped, "model", None)
+    gravity = getattr(getattr(model, "opt", None), "gravity", None)
+    if gravity is None:
+        return None
+    g = float(np.linalg.norm(np.asarray(gravity, dtype=float)))
+    return g if np.isfinite(g) else None
+
+
+def object_params(info: dict[str, Any], gravity: float | None = None) -> dict[str, Any]:
     """Object parameters from a reset info: ``info["object"]`` (a dict) and ``object_<x>`` keys.
 
-    Adds ``weight`` (N) = mass * 9.81 when the env gives a mass but no weight.
+    Adds ``weight`` (N) = mass * ``gravity`` when the env gives a mass but no weight and the
+    gravity is known (see :func:`gravity_of`).
     """
     out: dict[str, Any] = {}
     obj = info.get("object")
@@ -59,8 +69,8 @@ def object_params(info: dict[str, Any]) -> dict[str, Any]:
             x = scalar_metric(value) if np.ndim(value) == 0 else None
             if x is not None:
                 out[key] = x
-    if "weight" not in out and isinstance(out.get("mass"), float | int):
-        out["weight"] = float(out["mass"]) * G
+    if "weight" not in out and gravity is not None and isinstance(out.get("mass"), float | int):
+        out["weight"] = float(out["mass"]) * gravity
     return out
 
 
@@ -86,7 +96,7 @@ def run_episode(
     reset_hook = getattr(agent, "reset", None)
     if callable(reset_hook):
         reset_hook(obs, info)
-    obj = object_params(info)
+    obj = object_params(info, gravity_of(env))
     if frames is not None:
         frames.append(env.render())
     sums: dict[str, float] = defaultdict(float)

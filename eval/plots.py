@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from eval.report import agent_name  # noqa: E402
+
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
     """Concatenate the SB3 ``progress.csv`` of every session of a run, sorted by timesteps.
@@ -60,8 +62,9 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
     labels = list(labels) if labels else [d.name for d, _ in runs]
     has_success = any(k in c for _, c in runs for k in ("eval/success_rate",
                                                          "rollout/success_rate"))
-    terms = sorted({k for _, c in runs for k in c if k.startswith("reward/")})
-    n_panels = 1 + has_success + bool(terms)
+    term_runs = [(cols, label) for (_, cols), label in zip(runs, labels, strict=False)
+                 if any(k.startswith("reward/") for k in cols)]
+    n_panels = 1 + has_success + len(term_runs)  # one reward-term panel per run that has terms
     fig, axes = plt.subplots(1, n_panels, figsize=(5.5 * n_panels, 4), squeeze=False)
     ax = axes[0][0]
     for (_, cols), label in zip(runs, labels, strict=False):
@@ -82,14 +85,14 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
                     ax.plot(x, 100 * y, style, ms=3, label=f"{label}: {key.split('/')[0]}")
         ax.set(xlabel="timesteps", ylabel="success (%)", title="Success rate", ylim=(-2, 102))
         ax.legend(fontsize=7)
-    if terms:
+    for cols, label in term_runs:
         ax = axes[0][i]
-        cols = runs[0][1]
-        for key in terms:
+        i += 1
+        for key in sorted(k for k in cols if k.startswith("reward/")):
             x, y = _series(cols, key)
             if x.size:
                 ax.plot(x, y, label=key)
-        ax.set(xlabel="timesteps", ylabel="mean per step", title=f"Reward terms ({labels[0]})")
+        ax.set(xlabel="timesteps", ylabel="mean per step", title=f"Reward terms ({label})")
         ax.legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -117,7 +120,7 @@ def plot_success_bins(results: dict[str, Any], name: str, out: Path) -> Path | N
     for i, b in enumerate(bins):
         ax.text(i, 2, f"n={b['n']}", ha="center", fontsize=8, color="white")
     ax.set(ylim=(0, 105), ylabel="success (%)", xlabel=f"object {block['key']}{unit}",
-           title=f"{results.get('agent')} on {results.get('env')}: success by {name}")
+           title=f"{agent_name(results)} on {results.get('env')}: success by {name}")
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
@@ -178,7 +181,7 @@ def plot_tension_vs_weight(results: dict[str, Any], out: Path) -> Path | None:
         ax.text(0.99, 0.01, f"{int(np.sum(values > top))} point(s) above {top:.0f} N not shown",
                 transform=ax.transAxes, ha="right", va="bottom", fontsize=7)
     ax.set(xlabel="object weight W (N)", ylabel="episode mean force (N)",
-           title=f"{results.get('agent')} on {results.get('env')}: tension vs weight")
+           title=f"{agent_name(results)} on {results.get('env')}: tension vs weight")
     ax.legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -152,7 +152,7 @@ def table_row(results: dict[str, Any]) -> list[str]:
     metric = s["metrics"]
     timesteps = train.get("model_timesteps")
     return [
-        str(results.get("agent_label") or results.get("agent", "?")),
+        agent_name(results),
         str(results.get("env", "?")),
         fmt_success(s.get("success")),
         str(s["episodes"]),
@@ -169,17 +169,23 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def agent_name(results: dict[str, Any]) -> str:
+    """The agent as tables and plot titles show it: ``--label`` if given, else its name."""
+    return str(results.get("agent_label") or results.get("agent", "?"))
+
+
 def results_markdown(results: dict[str, Any]) -> str:
     """A human-readable report of one evaluation."""
     s = results["summary"]
     parts = [
-        f"# Evaluation: {results.get('agent')} on {results.get('env')}\n",
+        f"# Evaluation: {agent_name(results)} on {results.get('env')}\n",
         f"- checkpoint: `{results.get('checkpoint') or '–'}`",
         f"- episodes: {s['episodes']} (held-out reset seeds {results['eval_seeds'][0]}"
         f"..{results['eval_seeds'][1]}), deterministic actions: {results.get('deterministic')}",
         f"- mean return {s['mean_return']:.4g} ± {s['std_return']:.3g}, mean length "
         f"{s['mean_length']:.1f}, terminated {s['terminated']}, truncated {s['truncated']}, "
         f"unstable {s['sim_unstable']}",
+        *[f"- **warning**: {w}" for w in results.get("warnings") or ()],
         "- success interval: 95 % Wilson score interval\n",
         markdown_table(TABLE_COLUMNS, [table_row(results)]),
     ]

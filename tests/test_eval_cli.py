@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
@@ -98,6 +99,8 @@ class _ScriptedInfoEnv(gym.Env):
 
     observation_space = gym.spaces.Box(-1.0, 1.0, (1,))
     action_space = gym.spaces.Box(-1.0, 1.0, (1,))
+    # Where a MuJoCo env keeps g: the weight must come from here, not from a constant.
+    model = SimpleNamespace(opt=SimpleNamespace(gravity=np.array([0.0, 0.0, -3.71])))
     STEPS = [
         {"tendon_tension": 2.0, "tension_needed": 1.0, "min_grip_force": 4.0, "epsilon": 0.2,
          "reward_a": 1.0, "reward_b": -0.5, "is_success": False},
@@ -130,12 +133,25 @@ def test_episode_record_arithmetic() -> None:
     assert rec.length == 3 and rec.truncated and not rec.terminated
     assert rec.success is True and rec.episode_return == pytest.approx(1.5)
     assert rec.object == {"kind": "cylinder", "radius": 0.03, "mass": 0.2,
-                          "material": "rubber", "weight": pytest.approx(0.2 * 9.81)}
+                          "material": "rubber", "weight": pytest.approx(0.2 * 3.71)}
     assert rec.metrics["tendon_tension"] == pytest.approx((2 + 3 + 3) / 3)  # arrays summed
     assert rec.metrics["min_grip_force"] == pytest.approx(3.0)  # the inf step is skipped
     assert rec.metrics["epsilon"] == pytest.approx(0.2)
     assert rec.metrics["tension_over_min"] == pytest.approx((2 / 1 + 3 / 0.5) / 2)
     assert rec.reward_terms == {"a": pytest.approx(2.0), "b": pytest.approx(-0.5)}
+
+
+def test_weight_uses_the_gravity_of_the_env_model() -> None:
+    from eval.episodes import gravity_of, object_params
+
+    env = gym.make("InvertedPendulum-v5")
+    assert gravity_of(env) == pytest.approx(9.81)
+    env.unwrapped.model.opt.gravity[:] = [0.0, 0.0, -1.62]
+    assert gravity_of(env) == pytest.approx(1.62)
+    assert object_params({"object": {"mass": 2.0}}, gravity_of(env))["weight"] == \
+        pytest.approx(3.24)
+    assert gravity_of(gym.make("Pendulum-v1")) is None  # no MuJoCo model: no weight invented
+    assert "weight" not in object_params({"object": {"mass": 2.0}}, None)
 
 
 def test_eval_is_reproducible_and_skips_missing_keys(tmp_path: Path) -> None:
@@ -204,6 +220,89 @@ def test_eval_bad_input(run_dir: Path, tmp_path: Path) -> None:
         err = buf.getvalue().strip()
         assert rc == 2 and err.startswith("error: ") and needle in err, (args, err)
         assert "\n" not in err
+
+
+def test_eval_out_that_is_a_file_is_a_one_line_error(tmp_path: Path) -> None:
+    existing = tmp_path / "results.txt"
+    existing.write_text("keep me")
+    proc = run_module("eval", "--env", "Pendulum-v1", "--agent", "random", "--episodes", "1",
+                      "--out", str(existing))
+    assert_clean_error(proc, "--out", "results.txt", "not a folder")
+    assert existing.read_text() == "keep me"
+
+
+def test_checkpoint_on_another_env_is_refused_unless_allowed(run_dir: Path,
+                                                             tmp_path: Path) -> None:
+    """FakeGrasp wraps Pendulum-v1: same spaces, so only the run's config can tell."""
+    from eval.cli import evaluate
+    from eval.config import EvalConfig
+
+    with pytest.raises(ValueError, match=r"trained on 'test_train_cli:FakeGrasp-v0', "
+                                         r"evaluated on 'Pendulum-v1'.*--allow-env-mismatch"):
+        evaluate(EvalConfig(env="Pendulum-v1", out=str(tmp_path / "a"), checkpoint=str(run_dir),
+                            episodes=1))
+    assert not (tmp_path / "a").exists()
+    with pytest.raises(ValueError, match=r"env kwargs \{\}.*max_episode_steps"):
+        evaluate(EvalConfig(env=FAKE_ENV, out=str(tmp_path / "a"), checkpoint=str(run_dir),
+                            episodes=1, env_kwargs=["max_episode_steps=5"]))
+    res = evaluate(EvalConfig(env="Pendulum-v1", out=str(tmp_path / "b"),
+                              checkpoint=str(run_dir), episodes=1, allow_env_mismatch=True))
+    assert len(res["warnings"]) == 1 and "Pendulum-v1" in res["warnings"][0]
+    assert res["training_env"] == {"env": FAKE_ENV, "env_kwargs": {}}
+    assert "**warning**" in (tmp_path / "b" / "results.md").read_text()
+    same = evaluate(EvalConfig(env=FAKE_ENV, out=str(tmp_path / "c"), checkpoint=str(run_dir),
+                               episodes=1))
+    assert same["warnings"] == []
+
+
+def _capture_figures(monkeypatch) -> list:
+    """Collect every matplotlib figure the plot functions save (their titles are checked)."""
+    import matplotlib.figure
+
+    saved: list = []
+    original = matplotlib.figure.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        saved.append(fig)
+        return original(fig, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
+    return saved
+
+
+def test_plot_titles_use_the_label_and_every_run_gets_reward_terms(
+    run_dir: Path, tmp_path: Path, monkeypatch
+) -> None:
+    import shutil
+
+    from eval.cli import evaluate
+    from eval.config import EvalConfig
+    from eval.plots import plot_learning_curves
+
+    figures = _capture_figures(monkeypatch)
+    evaluate(EvalConfig(env=FAKE_ENV, out=str(tmp_path / "e"), checkpoint=str(run_dir),
+                        episodes=6, label="PPO tiny", plots=True))
+    titles = [ax.get_title() for fig in figures for ax in fig.axes]
+    by_env = [t for t in titles if " on " in t]
+    assert by_env and all(t.startswith("PPO tiny on ") for t in by_env), titles
+    figures.clear()
+    other = tmp_path / "other_run"
+    shutil.copytree(run_dir, other)
+    plot_learning_curves([run_dir, other], tmp_path / "curves.png", ["first", "second"])
+    titles = [ax.get_title() for ax in figures[0].axes]
+    assert "Reward terms (first)" in titles and "Reward terms (second)" in titles, titles
+
+
+def test_demo_prints_the_results_table_once() -> None:
+    """eval.suite prints its table; the Makefile's demo recipe must not print it again."""
+    import subprocess
+
+    proc = subprocess.run(["make", "-n", "demo"],
+                          cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    recipe = proc.stdout.splitlines()
+    assert sum("-m eval.suite" in line for line in recipe) == 1, recipe
+    assert not any("cat " in line and "results_table.md" in line for line in recipe), recipe
 
 
 def test_video_is_rendered_headless(tmp_path: Path) -> None:

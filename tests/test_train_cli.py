@@ -38,6 +38,7 @@ class FakeGraspPendulum(gym.Wrapper):
         self._obj = {"kind": "cylinder", "radius": float(rng.uniform(0.02, 0.05)),
                      "height": 0.1, "mass": float(rng.uniform(0.1, 0.5)), "mu": 0.3,
                      "material": MATERIALS[int(rng.integers(3))]}
+        self._obj["weight"] = self._obj["mass"] * 9.81  # no MuJoCo model to take g from
         info["object"] = dict(self._obj)
         return obs, info
 
