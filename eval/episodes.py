@@ -10,10 +10,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from agents.policies import Agent
 from cli_toolbox.info_scalars import info_scalars, scalar_metric
 from grasp_env.envs.info import REWARD_PREFIX
-from agents.policies import Agent
-
 
 
 @dataclasses.dataclass

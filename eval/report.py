@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from grasp_env.envs.info import METRIC_KEYS
 from eval.episodes import EpisodeRecord
 from eval.stats import assign_bin, quantile_bins, success_summary
+from grasp_env.envs.info import METRIC_KEYS
 
 #: Object parameters the breakdowns use, in order of preference for "size".
 SIZE_KEYS = ("radius", "base", "size")

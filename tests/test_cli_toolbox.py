@@ -348,7 +348,8 @@ def test_dataclass_parser_types_and_given_fields() -> None:
     with pytest.raises(SystemExit):
         argparse_bridge.parse_dataclass(_Cfg, ["--n", "3"], "p", "d")  # --name is required
     with pytest.raises(SystemExit):
-        argparse_bridge.parse_dataclass(_Cfg, ["--name", "x", "--na", "z"], "p", "d")  # no abbreviations
+        # no abbreviations
+        argparse_bridge.parse_dataclass(_Cfg, ["--name", "x", "--na", "z"], "p", "d")
 
 
 def test_run_cli_turns_usage_errors_into_one_line(capsys) -> None:

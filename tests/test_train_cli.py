@@ -157,8 +157,8 @@ def test_train_logs_success_reward_terms_and_metrics(run_dir: Path) -> None:
 
 
 def test_checkpoints_load_and_fit_the_env(run_dir: Path) -> None:
-    from cli_toolbox.envs import make_env
     from agents.policies import load_sb3_agent
+    from cli_toolbox.envs import make_env
 
     env = make_env(FAKE_ENV)
     for path in (run_dir, run_dir / "final_model.zip",
@@ -342,8 +342,8 @@ def test_killed_run_leaves_only_complete_files_and_resumes(tmp_path: Path) -> No
 
 
 def test_export_makes_a_self_contained_baseline(run_dir: Path, tmp_path: Path) -> None:
-    from cli_toolbox.envs import make_env
     from agents.policies import load_sb3_agent
+    from cli_toolbox.envs import make_env
     from train.export import export_run
 
     out = export_run(run_dir, tmp_path / "baseline", "best")

@@ -22,6 +22,7 @@ import yaml
 from cli_toolbox.errors import UsageError
 from cli_toolbox.provenance import REPO_ROOT
 from cli_toolbox.seeds import check_n_envs
+
 #: Repository-relative (so config.yaml files stay portable); resolved by load_hyperparams.
 DEFAULT_HYPERPARAMS = "agents/hyperparams/ppo.yml"
 
