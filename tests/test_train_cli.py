@@ -139,6 +139,11 @@ def test_train_writes_complete_run_folder(run_dir: Path) -> None:
     assert not list(run_dir.rglob("*.tmp")), "atomic writes left temporary files"
     state = json.loads((run_dir / "state.json").read_text())
     assert state["num_timesteps"] == 128 and state["finished"] is True
+    from cli_toolbox.atomic import current_umask
+
+    mode = 0o666 & ~current_umask()  # what open() gives; the subprocess inherits the umask
+    for name in ("state.json", "config.yaml", "final_model.zip", "vecnormalize.pkl"):
+        assert (run_dir / name).stat().st_mode & 0o777 == mode, name
     assert state["checkpoint"] == "checkpoints/model_128_steps.zip"
 
 

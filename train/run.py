@@ -104,7 +104,9 @@ def _prepare_resume(
             )
     state = read_state(run_dir)
     if state is None or not state.get("checkpoint"):
-        raise CheckpointError(f"--resume: {run_dir / 'state.json'} names no checkpoint yet")
+        raise CheckpointError(f"--resume: {run_dir / 'state.json'} names no checkpoint yet "
+                              "(the run stopped before its first checkpoint; remove the "
+                              "folder to start it again)")
     if arg.is_file():  # an explicit checkpoint inside the run folder
         state["checkpoint"] = str(arg.relative_to(run_dir))
         vn = arg.with_name(arg.name.replace("model_", "vecnormalize_").replace(".zip", ".pkl"))
@@ -170,20 +172,17 @@ def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> P
     route_mujoco_warnings(run_dir / MUJOCO_LOG)
     set_torch_threads(cfg.torch_threads)
     set_global_seed(cfg.seed + session)
-    venv = eval_env = None
     try:
         venv, eval_env, model = _build(cfg, hp, run_dir, state, session, n_envs, env_kwargs,
                                        model, stats)
-    except BaseException:
-        _close_quietly(venv)
-        _close_quietly(eval_env)
+    except BaseException:  # _build has closed what it opened
         _undo_failed_start(run_dir, created, resuming, session)
         raise
     try:
         _write_run_files(cfg, argv, run_dir, raw, state, session, start, resuming,
                          n_envs, target, env_kwargs, hp)
-        interrupted = _learn(cfg, model, venv, eval_env, run_dir, state, session, n_envs,
-                             target, start, resuming)
+        interrupted = _learn(cfg, model, venv, eval_env, run_dir, state, session, target,
+                             start, resuming)
     finally:
         _close_quietly(venv)
         _close_quietly(eval_env)
@@ -225,7 +224,8 @@ def _load_resume_point(run_dir: Path, state: dict[str, Any], hp: Any, device: st
 def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], session: int,
            n_envs: int, env_kwargs: dict[str, Any], model: Any, stats: Any
            ) -> tuple[Any, Any, Any]:
-    """Training env (normalised as configured), validation env and the PPO model."""
+    """Training env (normalised as configured), validation env and the PPO model; on
+    failure both envs are closed again."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -267,6 +267,7 @@ def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], sess
                                  f"({type(exc).__name__}: {msg})") from None
     except BaseException:
         _close_quietly(eval_env)
+        _close_quietly(venv)
         raise
     return venv, eval_env, model
 
@@ -320,7 +321,7 @@ def _write_run_files(cfg: TrainConfig, argv: list[str], run_dir: Path, raw: dict
 
 
 def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path,
-           state: dict[str, Any], session: int, n_envs: int, target: int, start: int,
+           state: dict[str, Any], session: int, target: int, start: int,
            resuming: bool) -> InterruptFlag | None:
     """Train up to ``target`` timesteps; return the interrupt (after saving) if one came."""
     from stable_baselines3.common.callbacks import CallbackList
