@@ -1,8 +1,9 @@
 """``python -m eval``: evaluate an agent over seeded held-out episodes and write a report.
 
 Outputs in ``--out``: ``results.json`` (everything, including every episode), ``results.md``
-(Markdown tables), ``plots/*.png`` with ``--plots`` and ``videos/episode_<i>.mp4`` with
-``--video K``.
+(Markdown tables), ``plots/*.png`` with ``--plots``, ``videos/episode_<i>.mp4`` with
+``--video K`` and ``mujoco_warnings.log`` if MuJoCo warned. A checkpoint is evaluated only on
+the env (and env kwargs) it was trained on unless ``--allow-env-mismatch``.
 """
 
 from __future__ import annotations

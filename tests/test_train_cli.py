@@ -373,8 +373,8 @@ def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
     tmp_path: Path, signum: int, to_group: bool
 ) -> None:
     """Ctrl-C / SIGTERM mid-training: a checkpoint (model + VecNormalize + state.json) of the
-    moment is saved, no process prints a traceback, multiprocessing leaves no temp folder,
-    and the run resumes from the saved step."""
+    moment is saved, no process prints a traceback and multiprocessing leaves no temp
+    folder."""
     import signal
     import time
 
@@ -421,9 +421,6 @@ def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
     assert state["sessions"][-1]["interrupted"] == {"signal": name, "timesteps": steps}
     from agents.policies import load_sb3_agent
 
+    # state.json names a complete pair of the moment, which is what --resume continues from
+    # (resuming from a checkpoint is tested above, after SIGKILL).
     assert load_sb3_agent(run / state["checkpoint"]).model.num_timesteps == steps
-    if to_group:  # resuming continues from the interrupt (checked once: it costs a start)
-        resumed = run_module("train", "--resume", str(run), "--timesteps", str(steps + 64),
-                             "--vec-env", "dummy", *TINY[-3:])
-        assert resumed.returncode == 0, resumed.stderr
-        assert json.loads((run / "state.json").read_text())["num_timesteps"] >= steps + 64

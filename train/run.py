@@ -11,9 +11,11 @@ Run folder layout::
     best_model.zip       + best_vecnormalize.pkl      (best validation mean reward)
     checkpoints/model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
     logs/session_<k>/    progress.csv, TensorBoard events, evaluations.npz
+    logs/mujoco_warnings.log   MuJoCo's warnings of every process (if any)
     monitor/             per-worker Monitor CSVs (episode return/length/time)
 
-Model files are SB3 zips holding pickles: load only files you trust.
+Ctrl-C / SIGTERM save a checkpoint of the moment and exit with 130 / 143 (see
+docs/training.md). Model files are SB3 zips holding pickles: load only files you trust.
 """
 
 from __future__ import annotations
