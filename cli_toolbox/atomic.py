@@ -14,7 +14,15 @@ _UMASK_LOCK = threading.Lock()
 
 
 def current_umask() -> int:
-    """The process umask (read by setting and restoring it; serialised by a lock)."""
+    """The process umask: from ``/proc/self/status`` where Linux reports it (no side effect),
+    else by setting and restoring it (serialised by a lock)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
     with _UMASK_LOCK:
         mask = os.umask(0o022)
         os.umask(mask)
