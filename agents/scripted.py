@@ -6,8 +6,8 @@
   the object's weight times a safety factor, mapped to joint torques (J^T f at MuJoCo's
   contacts) and to tendon tensions by tendon statics (bounded NNLS with the springs,
   ``grasp_env.mechanics.statics.tendon_tensions_for_torques``). It is *privileged*: it
-  reads the MuJoCo state and the true mass (``env.unwrapped``), not the observation - a
-  reference that shows the task is solvable, not a policy a robot could run as is.
+  reads the MuJoCo state and the true mass (``env.unwrapped.agent_view``), not the
+  observation - a reference that shows the task is solvable, not a policy a robot could run as is.
 * ``max_squeeze``: every tendon at T_max on every step (action +1).
 
 Both register with ``agents.policies.register_agent``; ``random`` is built in there.
@@ -23,6 +23,7 @@ import numpy as np
 from agents.policies import register_agent
 from grasp_env import constants as C
 from grasp_env.envs import features as F
+from grasp_env.envs.grasp import GraspEnv
 from grasp_env.mechanics import min_grip_forces
 from grasp_env.mechanics.statics import contacts_joint_torques, tendon_tensions_for_torques
 
@@ -43,7 +44,7 @@ CLOSING: dict[str, float] = {
 
 def _grasp_env(env: gym.Env) -> Any:
     base = env.unwrapped
-    if not hasattr(base, "ids") or not hasattr(base, "model"):
+    if not isinstance(base, GraspEnv):
         raise ValueError(f"the scripted agents need a grasp_env environment, got {base!r}")
     return base
 
@@ -77,15 +78,16 @@ class MechanicsGripAgent:
                  floor: float | None = None, closing_scale: float | None = None,
                  cocontraction: float | None = None) -> None:
         self.env = _grasp_env(env)
-        prof = PROFILES[self.env.ranges.kind]
+        prof = PROFILES[self.env.agent_view.shape.kind]
         safety = prof["safety"] if safety is None else safety
         floor = prof["floor"] if floor is None else floor
         closing_scale = prof["closing_scale"] if closing_scale is None else closing_scale
         cocontraction = prof["cocontraction"] if cocontraction is None else cocontraction
         if not safety >= 1.0:
             raise ValueError(f"safety must be >= 1, got {safety!r}")
-        ids = self.env.ids
-        t_max = self.env._t_max
+        view = self.env.agent_view
+        ids = view.ids
+        t_max = view.t_max
         self.t_max = t_max
         self.closing = np.zeros(len(ids.actuators))
         for i, name in enumerate(C.ALL_TENDONS):
@@ -103,14 +105,14 @@ class MechanicsGripAgent:
 
     def tensions(self) -> np.ndarray:
         """Tendon tensions (N) for the current MuJoCo state."""
-        e = self.env
+        e = self.env.agent_view
         m, d, ids = e.model, e.data, e.ids
-        cs = F.hand_object_contacts(m, d, e._obj_mask, ids.geom_finger)
+        cs = F.hand_object_contacts(m, d, e.object_geom_mask, ids.geom_finger)
         if cs.fingers_in_contact(ids.n_fingers) < self.min_fingers:
             return self.closing.copy()
         com = d.xipos[ids.object_body]
         load = np.zeros(6)
-        load[:3] = self.safety * e.obj.mass * m.opt.gravity
+        load[:3] = self.safety * e.object.mass * m.opt.gravity
         grip = min_grip_forces(cs.positions, cs.normals, cs.mu, com, load)
         if not grip.feasible:
             return self.closing.copy()

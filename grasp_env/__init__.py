@@ -23,6 +23,12 @@ _ENVS = {
     "grasp_env/GraspPyramid-v0": "grasp_env.envs.grasp:GraspPyramidEnv",
 }
 
+#: Applied by ``gymnasium.make`` outside its TimeLimit: tells the env the step limit the caller
+#: chose, for the ``time`` observation (``grasp_env.envs.horizon``).
+_HORIZON = gymnasium.envs.registration.WrapperSpec(
+    name="SyncTimeHorizon", entry_point="grasp_env.envs.horizon:SyncTimeHorizon", kwargs={})
+
 for _id, _entry in _ENVS.items():
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS)
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS,
+                           additional_wrappers=(_HORIZON,))

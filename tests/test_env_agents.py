@@ -30,7 +30,7 @@ def test_agents_are_registered():
 def test_half_tension_agent_commands_half_of_every_tmax():
     env = gym.make("grasp_env/GraspCylinder-v0")
     info = _run(env, make_agent("half_tension", env), 3)
-    assert info["tendon_tension"] == pytest.approx(0.5 * env.unwrapped._t_max.sum())
+    assert info["tendon_tension"] == pytest.approx(0.5 * env.unwrapped.agent_view.t_max.sum())
 
 
 @pytest.mark.parametrize("env_id", ["grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"])
@@ -39,10 +39,10 @@ def test_scripted_agent_holds_and_uses_less_tension_than_max_squeeze(env_id):
     scripted = make_agent("scripted", env)
     held = [_run(env, scripted, seed) for seed in (3, 4, 5)]
     assert sum(i["is_success"] for i in held) >= 2
-    assert all(i["tendon_tension"] < 0.8 * env.unwrapped._t_max.sum() for i in held)
+    assert all(i["tendon_tension"] < 0.8 * env.unwrapped.agent_view.t_max.sum() for i in held)
     squeeze = make_agent("max_squeeze", env)
     info = _run(env, squeeze, 3)
-    assert info["tendon_tension"] == pytest.approx(env.unwrapped._t_max.sum())
+    assert info["tendon_tension"] == pytest.approx(env.unwrapped.agent_view.t_max.sum())
 
 
 def test_scripted_agent_rejects_other_envs():

@@ -140,7 +140,7 @@ def test_non_finite_action_raises_naming_indices_and_out_of_range_is_clipped():
     o1, *_ = e1.step(np.full(16, 5.0))
     o2, *_ = e2.step(np.ones(16))
     np.testing.assert_array_equal(o1, o2)
-    np.testing.assert_allclose(e1.data.ctrl, -e1._t_max)
+    np.testing.assert_allclose(e1.data.ctrl, -e1.agent_view.t_max)
 
 
 @pytest.mark.parametrize(
@@ -286,7 +286,7 @@ def test_reset_never_starts_in_contact_with_the_hand(env_id):
     u = env.unwrapped
     for seed in range(15):
         env.reset(seed=seed)
-        cs = F.hand_object_contacts(u.model, u.data, u._obj_mask, u.ids.geom_finger)
+        cs = F.hand_object_contacts(u.model, u.data, u.agent_view.object_geom_mask, u.ids.geom_finger)
         assert cs.count == 0, f"seed {seed}: object starts touching the hand"
 
 

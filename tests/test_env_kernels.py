@@ -2,13 +2,46 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
 from grasp_env.envs import features as F
-from grasp_env.envs.kernels import contact_metrics
+from grasp_env.envs.observation import OBS_CLIP
+
+
+def _observation_reference(u, released: bool, steps: int) -> np.ndarray:
+    """Readable numpy twin of the env's compiled observation assembly."""
+    v = u.agent_view
+    d, ids = v.data, v.ids
+    palm = ids.palm_body
+    layout = u.obs_layout
+    starts = np.cumsum([0, *layout.values()])
+    sl = {name: slice(int(starts[i]), int(starts[i + 1])) for i, name in enumerate(layout)}
+    buf = np.zeros(int(starts[-1]))
+    buf[sl["joint_pos"]] = d.qpos[ids.hand_qpos]
+    buf[sl["joint_vel"]] = d.qvel[ids.hand_dof]
+    buf[sl["tendon_length"]] = d.ten_length[ids.tendons]
+    buf[sl["tendon_tension"]] = -d.ctrl[ids.actuators] / v.t_max
+    buf[sl["fingertip_pos"]] = F.points_in_frame(d, palm, d.site_xpos[ids.tip_sites]).ravel()
+    opos, oquat = F.body_pose_in_frame(d, ids.object_body, palm)
+    buf[sl["object_pos"]] = opos
+    buf[sl["object_quat"]] = oquat
+    q = d.qvel[ids.object_dof:ids.object_dof + 6]
+    buf[sl["object_linvel"]] = F.vectors_in_frame(d, palm, q[:3])  # free joint: world linear
+    buf[sl["object_angvel"]] = F.vectors_in_frame(
+        d, palm, d.xmat[ids.object_body].reshape(3, 3) @ q[3:])
+    buf[sl["touch"]] = d.sensordata[ids.touch_all]
+    buf[sl["phase"]] = 1.0 if released else 0.0
+    buf[sl["time"]] = steps / u.time_horizon
+    shape = v.object.shape
+    buf[sl["object_dims"]] = (shape.size, shape.height)
+    if not math.isfinite(float(buf @ buf)):
+        np.nan_to_num(buf, copy=False, nan=0.0)
+    return np.clip(buf, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
 
 @pytest.mark.parametrize("env_id", ["grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"])
@@ -20,27 +53,30 @@ def test_kernels_match_numpy_references(env_id):
     checked = 0
     for k in range(30):
         a = rng.uniform(-1, 1, 16).astype(np.float32) if k % 4 == 0 else np.zeros(16, np.float32)
-        obs, _, term, trunc, _ = env.step(a)
-        np.testing.assert_allclose(obs, u._observation_reference(), rtol=1e-6, atol=1e-6)
-        d, ids = u.data, u.ids
-        cs = F.hand_object_contacts(u.model, d, u._obj_mask, ids.geom_finger)
+        obs, _, term, trunc, info = env.step(a)
+        v = u.agent_view
+        np.testing.assert_allclose(obs, _observation_reference(u, info["released"], k + 1),
+                                   rtol=1e-6, atol=1e-6)
+        d, ids, obj = v.data, v.ids, v.object
+        gravity = v.model.opt.gravity
+        length, half_width = obj.shape.half_extent, obj.shape.half_width
+        cs = F.hand_object_contacts(v.model, d, v.object_geom_mask, ids.geom_finger)
         com = d.xipos[ids.object_body]
         rot = d.xmat[ids.object_body].reshape(3, 3)
-        res, fingers, gap, p_loc, n_loc = contact_metrics(
-            cs.positions, cs.forces, cs.normals, cs.fingers, ids.n_fingers, com, rot,
-            u.obj.mass, u._gravity, u._length, d.site_xpos[ids.tip_sites],
-            d.xpos[ids.object_body], u._half_width, 0.5 * u.obj.height)
-        force, torque = F.net_object_wrench(cs, com, u.obj.mass, u._gravity)
-        assert res == pytest.approx(F.equilibrium_residual(force, torque, u._weight,
-                                                           u._length), rel=1e-12)
+        res, fingers, gap, p_loc, n_loc = F.contact_summary(
+            d, ids, cs, obj.mass, gravity, length, half_width, 0.5 * obj.shape.height)
+        force, torque = F.net_object_wrench(cs, com, obj.mass, gravity)
+        weight = obj.mass * float(np.linalg.norm(gravity))
+        assert res == pytest.approx(F.equilibrium_residual(force, torque, weight, length),
+                                    rel=1e-12)
         assert fingers == cs.fingers_in_contact(ids.n_fingers)
         np.testing.assert_allclose(p_loc, (cs.positions - com) @ rot, atol=1e-15)
         np.testing.assert_allclose(n_loc, cs.normals @ rot, atol=1e-15)
         tips = d.site_xpos[ids.tip_sites] - d.xpos[ids.object_body]
         along = tips @ rot[:, 2]
         radial = np.linalg.norm(tips - along[:, None] * rot[:, 2], axis=1)
-        ref_gap = np.hypot(np.maximum(radial - u._half_width, 0.0),
-                           np.maximum(np.abs(along) - 0.5 * u.obj.height, 0.0))
+        ref_gap = np.hypot(np.maximum(radial - half_width, 0.0),
+                           np.maximum(np.abs(along) - 0.5 * obj.shape.height, 0.0))
         np.testing.assert_allclose(gap, ref_gap, atol=1e-12)
         checked += cs.count > 0
         if term or trunc:

@@ -214,7 +214,7 @@ def test_set_cylinder_size_matches_rebuilt_model():
     with pytest.raises(ValueError, match="mass"):
         set_cylinder_size(model, radius=0.03, height=0.1, mass=0.0)
     pyr = build_scene(obj=PyramidSpec()).compile()
-    with pytest.raises(ValueError, match="CylinderSpec"):
+    with pytest.raises(ValueError, match="not a cylinder"):
         set_cylinder_size(pyr, radius=0.03, height=0.1)
 
 

@@ -1,7 +1,7 @@
 """Physics features of a hand-object scene: pure functions of a MuJoCo (model, data).
 
-This module is the only place where the environments read MuJoCo state. It knows
-nothing about rewards or episodes: every function takes ids resolved once at init
+This module is the only place where the environments read MuJoCo state (writes - placing,
+releasing, actuating - are ``envs.scene``). It knows nothing about rewards or episodes: every function takes ids resolved once at init
 (see :class:`SceneIds`) and returns numpy arrays in SI units, so the task logic can be
 tested against hand-built scenes and the conventions live in one place.
 
@@ -23,21 +23,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numba
 import numpy as np
 
+from grasp_env.envs.kernels import contact_metrics, fill_observation
+
 __all__ = [
+    "ContactMetrics",
     "ContactSet",
     "SceneIds",
+    "contact_summary",
+    "deepest_hand_contact",
     "hand_object_contacts",
+    "object_com",
+    "object_pose",
+    "observation_into",
+    "palm_pose",
     "points_in_frame",
     "vectors_in_frame",
     "body_pose_in_frame",
     "body_velocity_in_frame",
     "quat_angle",
-    "actuator_tensions",
     "net_object_wrench",
     "equilibrium_residual",
     "warning_counts",
@@ -88,6 +97,10 @@ class SceneIds:
     object_qpos: int
     object_dof: int
     touch_adr: np.ndarray
+    #: (ngeom,) bool, True for the object's geoms.
+    object_geom_mask: np.ndarray
+    #: sensordata addresses of the touch sensors: one per finger, then the palm's.
+    touch_all: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -312,11 +325,6 @@ def quat_angle(q: np.ndarray) -> float:
     return 2.0 * float(np.arccos(w))
 
 
-def actuator_tensions(data: mujoco.MjData, actuators: np.ndarray) -> np.ndarray:
-    """Cable tension (N, >= 0) of each tendon actuator: minus its (pulling) actuator force."""
-    return np.maximum(-data.actuator_force[actuators], 0.0)
-
-
 def net_object_wrench(
     contacts: ContactSet, center: np.ndarray, mass: float, gravity: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -371,3 +379,70 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     # one dot product per vector: any NaN/inf (or overflow) makes it non-finite
     return not (math.isfinite(float(data.qpos @ data.qpos))
                 and math.isfinite(float(data.qvel @ data.qvel)))
+
+
+def object_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
+    """The object's frame origin (bounding-box centre) and quaternion, world (views)."""
+    return data.xpos[ids.object_body], data.xquat[ids.object_body]
+
+
+def object_com(data: mujoco.MjData, ids: SceneIds) -> np.ndarray:
+    """The object's centre of mass, world (a view)."""
+    return data.xipos[ids.object_body]
+
+
+def palm_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
+    """Palm frame origin (3,) and rotation (3, 3), world (copies)."""
+    return data.xpos[ids.palm_body].copy(), data.xmat[ids.palm_body].reshape(3, 3).copy()
+
+
+class ContactMetrics(NamedTuple):
+    """Per-step contact quantities (see :func:`contact_summary`)."""
+
+    residual: float
+    fingers_in_contact: int
+    tip_gaps: np.ndarray
+    p_local: np.ndarray
+    n_local: np.ndarray
+
+
+def contact_summary(data: mujoco.MjData, ids: SceneIds, contacts: ContactSet, mass: float,
+                    gravity: np.ndarray, length: float, half_width: float,
+                    half_height: float) -> ContactMetrics:
+    """One compiled pass (``kernels.contact_metrics``, tested against numpy) over the step's
+    contacts: the wrench residual (:func:`equilibrium_residual` of the hand forces + gravity
+    about the com, torques / ``length``), distinct fingers in contact, each fingertip's gap
+    (m) to the object's bounding cylinder (``half_width`` x ``half_height``) and the contact
+    points (about the com) and normals in the object frame."""
+    cs, body = contacts, ids.object_body
+    return ContactMetrics(*contact_metrics(
+        cs.positions, cs.forces, cs.normals, cs.fingers, ids.n_fingers, data.xipos[body],
+        data.xmat[body].reshape(3, 3), mass, gravity, length, data.site_xpos[ids.tip_sites],
+        data.xpos[body], half_width, half_height))
+
+
+def observation_into(buf: np.ndarray, data: mujoco.MjData, ids: SceneIds,
+                     tension_fraction: np.ndarray, phase: float, time: float,
+                     dims: np.ndarray) -> None:
+    """Write the observation (layout ``envs.observation.observation_layout``) into ``buf``:
+    MuJoCo state in the palm frame, then the task's ``tension_fraction``, ``phase``, ``time``
+    and object ``dims`` (compiled, ``kernels.fill_observation``)."""
+    d = data
+    fill_observation(buf, d.qpos, d.qvel, ids.hand_qpos, ids.hand_dof, d.ten_length,
+                     ids.tendons, tension_fraction, d.site_xpos, ids.tip_sites, d.xpos, d.xmat,
+                     d.xquat, ids.palm_body, ids.object_body, ids.object_dof, d.sensordata,
+                     ids.touch_all, phase, time, dims)
+
+
+def deepest_hand_contact(data: mujoco.MjData,
+                         ids: SceneIds) -> tuple[float, np.ndarray] | None:
+    """Distance (m, < 0 when penetrating) and unit normal pointing INTO the object of the
+    deepest hand-object contact in ``data.contact`` (exclusions included), or None."""
+    con, mask, finger = data.contact, ids.object_geom_mask, ids.geom_finger
+    g = con.geom
+    hand = [i for i in range(data.ncon) if mask[g[i]].any() and (finger[g[i]] >= 0).any()]
+    if not hand:
+        return None
+    i = min(hand, key=lambda j: con.dist[j])
+    normal = con.frame[i, :3] * (1.0 if mask[g[i, 1]] else -1.0)
+    return float(con.dist[i]), normal

@@ -1,24 +1,36 @@
-"""Reward terms of the grasp tasks: names, default weights, scaling (no physics here).
+"""Reward terms of the grasp tasks: names, default weights, formulas, scaling (no physics).
 
-Every term is computed unscaled by the env (see ``GraspEnv`` docstring for definitions),
-multiplied by its weight (constructor kwarg ``<term>_weight``) and reported in ``info`` as
-``reward_<term>``; the step reward is their sum.
+Each term's formula is :func:`reward_terms`, written next to the constants it uses and the
+one-line definitions the docstring spec is rendered from. The env multiplies every term by
+its weight (constructor kwarg ``<term>_weight``), reports it in ``info`` as
+``reward_<term>`` and returns their sum as the step reward.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
-__all__ = ["REWARD_TERMS", "DEFAULT_WEIGHTS", "parse_weights", "scale_terms"]
+import numpy as np
+
+__all__ = ["APPROACH_SCALE", "DEFAULT_WEIGHTS", "DEFINITIONS", "EPSILON_SCALE",
+           "REWARD_TERMS", "RESIDUAL_CAP", "reward_terms", "scale_terms"]
+
+#: Fingertip distance (m) beyond which ``approach`` is at its floor of -1.
+APPROACH_SCALE = 0.05
+#: Ferrari-Canny epsilon at which ``closure`` saturates at 1.
+EPSILON_SCALE = 0.05
+#: Wrench residual at which ``equilibrium`` saturates at -RESIDUAL_CAP.
+RESIDUAL_CAP = 2.0
 
 #: Term name -> (default weight, one-line definition used in the docs).
 _TERMS: dict[str, tuple[float, str]] = {
-    "approach": (0.5, "-mean_f min(d_f / 0.05 m, 1): fingertip-to-object-surface distance d_f"),
+    "approach": (0.5, f"-mean_f min(d_f / {APPROACH_SCALE:g} m, 1): fingertip-to-object-"
+                      "surface distance d_f (to the object's bounding cylinder)"),
     "contact": (0.5, "fingers touching the object / 4 (palm not counted)"),
-    "closure": (1.0, "min(epsilon / 0.05, 1): Ferrari-Canny epsilon of the contacts"),
+    "closure": (1.0, f"min(epsilon / {EPSILON_SCALE:g}, 1): Ferrari-Canny epsilon of the "
+                     "contacts"),
     "force_closure": (0.5, "1 if the contacts are force closure, else 0"),
-    "equilibrium": (1.0, "after release: -min(wrench residual, 2); 0 before"),
+    "equilibrium": (1.0, f"after release: -min(wrench residual, {RESIDUAL_CAP:g}); 0 before"),
     "hold": (2.0, "after release: 1 while held (within the success tolerance of the hold pose)"),
     "effort": (0.5, "-min(max(sum T - T_needed, 0) / sum T_max, 1): excess tendon tension"),
     "drop": (10.0, "-1 on the step the object leaves the grasp region (terminates)"),
@@ -29,28 +41,28 @@ DEFAULT_WEIGHTS: dict[str, float] = {k: v[0] for k, v in _TERMS.items()}
 DEFINITIONS: dict[str, str] = {k: v[1] for k, v in _TERMS.items()}
 
 
-def parse_weights(kwargs: Mapping[str, object]) -> dict[str, float]:
-    """Weights from ``<term>_weight`` kwargs (defaults elsewhere); unknown names raise.
+def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: int,
+                 epsilon: float, force_closure: bool, residual: float, released: bool,
+                 held_now: bool, dropped: bool, applied_tension: float,
+                 tension_needed: float, max_tension: float) -> dict[str, float]:
+    """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
-    Raises ValueError naming the argument for an unknown keyword (a typo must not be
-    silently ignored) or a non-finite weight.
+    ``tip_gaps``: each fingertip's distance (m) to the object's bounding cylinder;
+    ``held_now``: within the success tolerance of the hold pose on this step;
+    ``max_tension``: sum of the tendons' T_max (N).
     """
-    weights = dict(DEFAULT_WEIGHTS)
-    for key, value in kwargs.items():
-        term = key[: -len("_weight")] if key.endswith("_weight") else None
-        if term not in weights:
-            raise ValueError(
-                f"unknown argument {key!r}; reward weights are "
-                f"{', '.join(t + '_weight' for t in REWARD_TERMS)}"
-            )
-        try:
-            w = float(value)  # type: ignore[arg-type]
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{key} must be a number, got {value!r}") from exc
-        if not math.isfinite(w):
-            raise ValueError(f"{key} must be finite, got {value!r}")
-        weights[term] = w
-    return weights
+    dist = float(np.minimum(tip_gaps, APPROACH_SCALE).sum()) / (APPROACH_SCALE * tip_gaps.size)
+    excess = max(applied_tension - tension_needed, 0.0) / max_tension
+    return {
+        "approach": -dist,
+        "contact": int(fingers_in_contact) / n_fingers,
+        "closure": min(epsilon / EPSILON_SCALE, 1.0),
+        "force_closure": 1.0 if force_closure else 0.0,
+        "equilibrium": -min(residual, RESIDUAL_CAP) if released else 0.0,
+        "hold": 1.0 if (released and held_now and not dropped) else 0.0,
+        "effort": -min(excess, 1.0),
+        "drop": -1.0 if dropped else 0.0,
+    }
 
 
 def scale_terms(terms: Mapping[str, float], weights: Mapping[str, float]) -> dict[str, float]:

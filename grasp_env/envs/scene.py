@@ -1,9 +1,10 @@
-"""The compiled grasp scene and the per-reset edits made to it (no task logic).
+"""The compiled grasp scene and every write the task makes to it (no task logic).
 
 Resetting must take a few milliseconds, so the scene is compiled once and each episode's
-object is written into the compiled model: the cylinder by :func:`resize_cylinder`, the
-pyramid by scaling its convex mesh in place
-(:func:`resize_pyramid`, checked against a fresh compile in ``tests/test_env_scene.py``).
+object is written into the compiled model by the shape's writer (``grasp_env.shapes``,
+checked against a fresh compile in ``tests/test_shapes.py``). Reads of MuJoCo state are
+``envs.features``; this module holds the writes: the object, its start pose, the settle
+phase's support and damper, the release, the tendon commands.
 """
 
 from __future__ import annotations
@@ -13,30 +14,22 @@ import numpy as np
 
 from grasp_env import constants as C
 from grasp_env.envs.features import SceneIds
-from grasp_env.envs.objects import ObjectParams, cylinder_inertia, pyramid_inertia
-from grasp_env.hand.model import PALM_HALF_THICK_HB
 from grasp_env.hand.params import HandParams
-from grasp_env.hand.scene import (
-    GRASP_X_HL,
-    GRASP_Y_HB,
-    PALM_CLEARANCE,
-    CylinderSpec,
-    PyramidSpec,
-    build_scene,
-)
+from grasp_env.hand.scene import build_scene, release_support
+from grasp_env.shapes import ObjectShape, SceneObject, ShapeWriter
 
-__all__ = ["compile_scene", "resolve_ids", "resize_pyramid", "apply_object",
-           "hold_centre_palm", "tendon_max_tensions", "resize_cylinder"]
+__all__ = ["SETTLE_DAMPING", "GraspScene", "compile_scene", "resolve_ids",
+           "tendon_max_tensions"]
 
-#: Reference shapes compiled at init (any size; every reset rescales the object).
-_REF_CYLINDER = CylinderSpec(radius=0.03, height=0.10)
-_REF_PYRAMID = PyramidSpec(base=0.06, height=0.08, apex_up=False)
+#: Settle phase: the object is weightless and held by a viscous "hand-over" damper on its
+#: free joint (N s/m for translation, N m s/rad for rotation), so closing fingers can
+#: centre it but not knock it away. Both are removed at release.
+SETTLE_DAMPING = (200.0, 2.0)
 
 
-def compile_scene(params: HandParams, kind: str) -> mujoco.MjModel:
-    """Compile the hand + ``kind`` object scene (``"cylinder"`` or ``"pyramid"``, apex down)."""
-    obj = _REF_CYLINDER if kind == "cylinder" else _REF_PYRAMID
-    return build_scene(params, obj=obj).compile()
+def compile_scene(params: HandParams, shape: ObjectShape) -> mujoco.MjModel:
+    """Compile the hand + object scene; ``shape`` is the reference every reset rescales."""
+    return build_scene(params, obj=SceneObject(shape)).compile()
 
 
 def resolve_ids(model: mujoco.MjModel) -> SceneIds:
@@ -49,8 +42,13 @@ def resolve_ids(model: mujoco.MjModel) -> SceneIds:
     geom_finger[model.geom(C.PALM_GEOM).id] = n_f
     obj_body = model.body(C.OBJECT_BODY).id
     obj_geoms = np.flatnonzero(model.geom_bodyid == obj_body)
+    mask = np.zeros(model.ngeom, dtype=bool)
+    mask[obj_geoms] = True
+    mask.flags.writeable = False
+    geom_finger.flags.writeable = False
     joints = [model.joint(j).id for j in C.ALL_JOINTS]
     obj_joint = model.joint(C.OBJECT_JOINT).id
+    touch = np.array([model.sensor_adr[model.sensor(C.TOUCH_SENSORS[f]).id] for f in C.FINGERS])
     return SceneIds(
         object_body=obj_body,
         object_geoms=obj_geoms,
@@ -64,8 +62,10 @@ def resolve_ids(model: mujoco.MjModel) -> SceneIds:
         hand_dof=np.array([model.jnt_dofadr[j] for j in joints]),
         object_qpos=int(model.jnt_qposadr[obj_joint]),
         object_dof=int(model.jnt_dofadr[obj_joint]),
-        touch_adr=np.array([model.sensor_adr[model.sensor(C.TOUCH_SENSORS[f]).id]
-                            for f in C.FINGERS]),
+        touch_adr=touch,
+        object_geom_mask=mask,
+        touch_all=np.r_[touch, model.sensor_adr[model.sensor(C.PALM_TOUCH_SENSOR).id]]
+        .astype(int),
     )
 
 
@@ -77,102 +77,71 @@ def tendon_max_tensions(model: mujoco.MjModel, actuators: np.ndarray) -> np.ndar
     return -lo.copy()
 
 
-class PyramidMesh:
-    """The compiled pyramid's mesh at its reference size, for in-place rescaling."""
+class GraspScene:
+    """The compiled model and data of one env, and the writes an episode makes to them."""
 
-    def __init__(self, model: mujoco.MjModel) -> None:
-        self.geom = model.geom(C.OBJECT_GEOM).id
-        self.mesh = int(model.geom_dataid[self.geom])
-        self.body = model.body(C.OBJECT_BODY).id
-        va, vn = model.mesh_vertadr[self.mesh], model.mesh_vertnum[self.mesh]
-        pa, pn = model.mesh_polyadr[self.mesh], model.mesh_polynum[self.mesh]
-        ba, bn = model.mesh_bvhadr[self.mesh], model.mesh_bvhnum[self.mesh]
-        self.vert = slice(va, va + vn)
-        self.poly = slice(pa, pa + pn)
-        self.bvh = slice(ba, ba + bn)
-        na, nn = model.mesh_normaladr[self.mesh], model.mesh_normalnum[self.mesh]
-        self.normal = slice(na, na + nn)
-        self.ref_vert = model.mesh_vert[self.vert].astype(np.float64)
-        self.ref_polynormal = model.mesh_polynormal[self.poly].copy()
-        self.ref_normal = model.mesh_normal[self.normal].astype(np.float64)
-        self.ref_bvh = model.bvh_aabb[self.bvh].copy()
-        self.ref_mesh_pos = model.mesh_pos[self.mesh].copy()
-        self.ref_geom_pos = model.geom_pos[self.geom].copy()
-        self.ref_geom_size = model.geom_size[self.geom].copy()
-        self.ref_aabb = model.geom_aabb[self.geom].copy()
-        self.ref_base = float(_REF_PYRAMID.base)
-        self.ref_height = float(_REF_PYRAMID.height)
+    def __init__(self, params: HandParams, shape: ObjectShape, object_condim: int,
+                 torsion: float) -> None:
+        self.model = compile_scene(params, shape)
+        self.data = mujoco.MjData(self.model)
+        self.ids = resolve_ids(self.model)
+        m = self.model
+        self.object_geom = m.geom(C.OBJECT_GEOM).id
+        m.geom_condim[self.object_geom] = object_condim
+        m.geom_friction[self.object_geom, 1] = torsion
+        self.writer: ShapeWriter = shape.bind(m, self.object_geom)
+        self.t_max = tendon_max_tensions(m, self.ids.actuators)
+        self.t_max.flags.writeable = False
+        self._support_mocap = int(m.body(C.SUPPORT_BODY).mocapid[0])
+        self._support_half_z = float(m.geom_size[m.geom(C.SUPPORT_GEOM).id, 2])
 
+    def load_object(self, obj: SceneObject) -> None:
+        """Write ``obj`` (size, mass, inertia, friction) into the model and start the settle
+        phase (weightless, damped); reset the data to the springs' rest pose."""
+        m, d, ids = self.model, self.data, self.ids
+        self.writer.write(m, obj.shape, obj.mass)
+        m.geom_friction[self.object_geom, 0] = obj.mu
+        m.body_gravcomp[ids.object_body] = 1.0
+        m.dof_damping[ids.object_dof:ids.object_dof + 3] = SETTLE_DAMPING[0]
+        m.dof_damping[ids.object_dof + 3:ids.object_dof + 6] = SETTLE_DAMPING[1]
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_setConst(m, d)
+        d.qpos[ids.hand_qpos] = m.qpos_spring[ids.hand_qpos]  # the springs' rest pose
+        mujoco.mj_kinematics(m, d)
 
-def _unit_rows(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=1, keepdims=True)
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+    def place_object(self, shape: ObjectShape, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Object at ``pos``/``quat`` (world); a shape that rests on the support gets the
+        support column under it, others have it parked. Runs ``mj_forward``."""
+        m, d, ids = self.model, self.data, self.ids
+        d.qpos[ids.object_qpos:ids.object_qpos + 3] = pos
+        d.qpos[ids.object_qpos + 3:ids.object_qpos + 7] = quat
+        if shape.rests_on_support:
+            top = pos[2] - 0.5 * shape.height
+            d.mocap_pos[self._support_mocap] = [pos[0], pos[1], top - self._support_half_z]
+        else:
+            release_support(m, d)
+        mujoco.mj_forward(m, d)
 
+    def shift_object(self, shape: ObjectShape, shift: np.ndarray) -> None:
+        """Translate the object (and the support under it, if it rests on one); mj_forward."""
+        d, ids = self.data, self.ids
+        d.qpos[ids.object_qpos:ids.object_qpos + 3] += shift
+        if shape.rests_on_support:
+            d.mocap_pos[self._support_mocap] += shift
+        mujoco.mj_forward(self.model, d)
 
-def resize_pyramid(model: mujoco.MjModel, mesh: PyramidMesh, base: float, height: float,
-                   mass: float) -> None:
-    """Scale the compiled pyramid to ``base`` x ``height`` (m) with ``mass`` (kg), in place.
+    def release(self) -> None:
+        """End of the settle phase: support, damper and gravity compensation removed."""
+        m, ids = self.model, self.ids
+        release_support(m, self.data)
+        m.body_gravcomp[ids.object_body] = 0.0
+        m.dof_damping[ids.object_dof:ids.object_dof + 6] = 0.0
 
-    An axis-aligned scaling S = diag(sb, sb, sh) maps the convex hull to the convex hull,
-    so the hull graph stays valid: vertices, bounding boxes and the mesh/geom offsets scale
-    by S, face normals by S^-1 (renormalised). Inertia is the solid pyramid's (analytic).
-    Call ``mujoco.mj_setConst`` afterwards (the env does) for the mass-dependent constants.
-    """
-    s = np.array([base / mesh.ref_base, base / mesh.ref_base, height / mesh.ref_height])
-    model.mesh_vert[mesh.vert] = mesh.ref_vert * s
-    model.mesh_polynormal[mesh.poly] = _unit_rows(mesh.ref_polynormal / s)
-    model.mesh_normal[mesh.normal] = _unit_rows(mesh.ref_normal / s)
-    model.bvh_aabb[mesh.bvh] = mesh.ref_bvh * np.r_[s, s]
-    model.mesh_pos[mesh.mesh] = mesh.ref_mesh_pos * s
-    model.geom_pos[mesh.geom] = mesh.ref_geom_pos * s
-    model.geom_size[mesh.geom] = mesh.ref_geom_size * s
-    model.geom_aabb[mesh.geom] = mesh.ref_aabb * np.r_[s, s]
-    model.geom_rbound[mesh.geom] = float(np.linalg.norm(
-        np.max(np.abs(model.mesh_vert[mesh.vert]), axis=0)))
-    inertia, _ = pyramid_inertia(mass, base, height)
-    model.body_mass[mesh.body] = mass
-    model.body_inertia[mesh.body] = inertia
-    model.body_ipos[mesh.body] = model.geom_pos[mesh.geom]
+    def command(self, tension: np.ndarray) -> None:
+        """Tendon tensions (N, >= 0) to the motors (a pulling cable is a negative force)."""
+        self.data.ctrl[self.ids.actuators] = -tension
 
-
-def resize_cylinder(model: mujoco.MjModel, geom: int, radius: float, height: float,
-                    mass: float) -> None:
-    """Resize the compiled cylinder geom in place: size, bounding sphere/box, mass, inertia."""
-    h = 0.5 * height
-    model.geom_size[geom] = [radius, h, 0.0]
-    model.geom_rbound[geom] = float(np.hypot(radius, h))
-    model.geom_aabb[geom] = [0.0, 0.0, 0.0, radius, radius, h]
-    body = int(model.geom_bodyid[geom])
-    model.body_mass[body] = mass
-    model.body_inertia[body] = cylinder_inertia(mass, radius, height)
-
-
-def hold_centre_palm(params: HandParams, obj: ObjectParams) -> np.ndarray:
-    """Object centre (bounding-box middle) at reset, palm frame: the hand's grasp-region
-    centre with the object's palm-facing side ``PALM_CLEARANCE`` off the palm."""
-    half_width = obj.size if obj.kind == "cylinder" else 0.5 * obj.size
-    hl, hb = params.hand_length, params.hand_breadth
-    return np.array([GRASP_X_HL * hl, GRASP_Y_HB * hb,
-                     PALM_HALF_THICK_HB * hb + half_width + PALM_CLEARANCE])
-
-
-def apply_object(model: mujoco.MjModel, obj: ObjectParams,
-                 pyramid: PyramidMesh | None) -> None:
-    """Write size, mass, inertia and friction of ``obj`` into the compiled model."""
-    g = model.geom(C.OBJECT_GEOM).id
-    if obj.kind == "cylinder":
-        resize_cylinder(model, g, obj.size, obj.height, obj.mass)
-    else:
-        assert pyramid is not None
-        resize_pyramid(model, pyramid, obj.size, obj.height, obj.mass)
-    model.geom_friction[g, 0] = obj.mu
-    _refresh_body_bvh(model, g)
-
-
-def _refresh_body_bvh(model: mujoco.MjModel, geom: int) -> None:
-    """Body-level bounding box of the (single-geom) object body, used by the mid-phase."""
-    body = int(model.geom_bodyid[geom])
-    if model.body_bvhnum[body] != 1 or not np.allclose(model.geom_quat[geom], [1, 0, 0, 0]):
-        raise ValueError("the object body must hold exactly one axis-aligned geom")
-    aabb = model.geom_aabb[geom]
-    model.bvh_aabb[model.body_bvhadr[body]] = np.r_[model.geom_pos[geom] + aabb[:3], aabb[3:]]
+    def reset_to_finite_state(self) -> None:
+        """After a blow-up: MuJoCo's default state, so the last observation is finite."""
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)

@@ -29,9 +29,6 @@ from grasp_env.hand.params import (
     HandParams,
 )
 from grasp_env.hand.scene import (
-    CylinderSpec,
-    ObjectSpec,
-    PyramidSpec,
     build_scene,
     grasp_centre_palm,
     object_qpos_slice,
@@ -41,6 +38,14 @@ from grasp_env.hand.scene import (
     restore_support,
     set_cylinder_size,
     support_mocap_id,
+)
+from grasp_env.shapes import (
+    Cylinder,
+    CylinderSpec,
+    ObjectShape,
+    Pyramid,
+    PyramidSpec,
+    SceneObject,
 )
 from grasp_env.hand.tendons import (
     TENDONS,
@@ -63,13 +68,16 @@ __all__ = [
     "JOINTS",
     "REST_KEY",
     "TENDONS",
+    "Cylinder",
     "CylinderSpec",
     "DHTable",
     "FKResult",
     "HandParams",
     "JointSpec",
-    "ObjectSpec",
+    "ObjectShape",
+    "Pyramid",
     "PyramidSpec",
+    "SceneObject",
     "TendonSpec",
     "actuator_name",
     "base_transform",

@@ -20,7 +20,6 @@ Using it from an environment:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -37,6 +36,7 @@ from grasp_env.hand.model import (
     rest_qpos,
 )
 from grasp_env.hand.params import HandParams
+from grasp_env.shapes import Cylinder, ObjectShape, SceneObject, refresh_body_bvh
 
 #: Palm frame -> world: rotation of -90 deg about x (x_palm=+x, y_palm=-z, z_palm=+y).
 HAND_QUAT = (math.cos(-math.pi / 4), math.sin(-math.pi / 4), 0.0, 0.0)
@@ -47,70 +47,9 @@ HAND_HEIGHT = 0.25
 GRASP_X_HL = 0.45
 GRASP_Y_HB = -0.25
 PALM_CLEARANCE = 0.005
-#: Default seed payload: 100 g (seed section 2.5).
-DEFAULT_MASS = 0.1
-DEFAULT_FRICTION = 0.5
 SUPPORT_HALF_XY = 0.03
 #: Where ``release_support`` puts the support (world), far below the floor.
 SUPPORT_PARKED_Z = -1.0
-
-
-def _check_positive(**values: float) -> None:
-    for name, v in values.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-
-
-@dataclass(frozen=True)
-class CylinderSpec:
-    """Upright solid cylinder (axis = world z). Metres, kilograms; ``friction`` is Coulomb mu."""
-
-    radius: float = 0.03
-    height: float = 0.12
-    mass: float = DEFAULT_MASS
-    friction: float = DEFAULT_FRICTION
-
-    def __post_init__(self) -> None:
-        _check_positive(
-            radius=self.radius, height=self.height, mass=self.mass, friction=self.friction
-        )
-
-    @property
-    def half_width(self) -> float:
-        """Horizontal distance from the axis to the surface facing the palm."""
-        return self.radius
-
-
-@dataclass(frozen=True)
-class PyramidSpec:
-    """Square pyramid (convex mesh), base edge ``base``, apex up or down (axis = world z)."""
-
-    base: float = 0.06
-    height: float = 0.08
-    mass: float = DEFAULT_MASS
-    friction: float = DEFAULT_FRICTION
-    apex_up: bool = True
-
-    def __post_init__(self) -> None:
-        _check_positive(base=self.base, height=self.height, mass=self.mass, friction=self.friction)
-        if not isinstance(self.apex_up, bool):
-            raise ValueError(f"apex_up must be a bool, got {self.apex_up!r}")
-
-    @property
-    def half_width(self) -> float:
-        """Half the base edge: the base's distance from the axis toward the palm."""
-        return 0.5 * self.base
-
-    def vertices(self) -> np.ndarray:
-        """(5, 3) vertices in the object frame (origin at mid-height of the bounding box)."""
-        b, h = 0.5 * self.base, 0.5 * self.height
-        s = 1.0 if self.apex_up else -1.0
-        return np.array(
-            [[b, b, -s * h], [-b, b, -s * h], [-b, -b, -s * h], [b, -b, -s * h], [0, 0, s * h]]
-        )
-
-
-ObjectSpec = CylinderSpec | PyramidSpec
 
 
 def _palm_to_world(p_palm: np.ndarray) -> np.ndarray:
@@ -119,29 +58,27 @@ def _palm_to_world(p_palm: np.ndarray) -> np.ndarray:
     return np.array([0.0, 0.0, HAND_HEIGHT]) + r.reshape(3, 3) @ p_palm
 
 
-def grasp_centre_palm(params: HandParams, obj: ObjectSpec) -> np.ndarray:
-    """Grasp-region centre (object centre at reset) in the palm frame."""
+def grasp_centre_palm(params: HandParams, shape: ObjectShape) -> np.ndarray:
+    """Grasp-region centre (object centre at reset) in the palm frame: the object's
+    palm-facing side ``PALM_CLEARANCE`` off the palm."""
     hl, hb = params.hand_length, params.hand_breadth
-    z = PALM_HALF_THICK_HB * hb + obj.half_width + PALM_CLEARANCE
+    z = PALM_HALF_THICK_HB * hb + shape.half_width + PALM_CLEARANCE
     return np.array([GRASP_X_HL * hl, GRASP_Y_HB * hb, z])
-
-
-def _object_height(obj: ObjectSpec) -> float:
-    return obj.height
 
 
 def build_scene(
     params: HandParams | None = None,
-    obj: ObjectSpec | None = None,
+    obj: SceneObject | None = None,
 ) -> mujoco.MjSpec:
     """Hand + free object at the grasp site + mocap support + floor, lights, cameras."""
     params = HandParams() if params is None else params
-    obj = CylinderSpec() if obj is None else obj
-    if not isinstance(obj, (CylinderSpec, PyramidSpec)):
-        raise ValueError(f"obj must be a CylinderSpec or PyramidSpec, got {type(obj).__name__}")
+    obj = SceneObject(Cylinder()) if obj is None else obj
+    if not isinstance(obj, SceneObject):
+        raise ValueError(f"obj must be a SceneObject (e.g. CylinderSpec(...)), "
+                         f"got {type(obj).__name__}")
     spec = build_hand(params, pos=(0.0, 0.0, HAND_HEIGHT), quat=HAND_QUAT, add_rest_key=False)
     spec.modelname = "grasp_env_scene"
-    centre = _palm_to_world(grasp_centre_palm(params, obj))
+    centre = _palm_to_world(grasp_centre_palm(params, obj.shape))
     world = spec.worldbody
 
     # Floor, lights
@@ -179,29 +116,22 @@ def build_scene(
     # Object
     body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
     body.add_freejoint(name=C.OBJECT_JOINT)
-    common = dict(
+    obj.shape.add_geom(
+        spec,
+        body,
+        mesh_name=C.OBJECT_MESH,
         name=C.OBJECT_GEOM,
         mass=obj.mass,
-        friction=[obj.friction, 0.005, 0.0001],
+        friction=[obj.mu, 0.005, 0.0001],
         priority=1,  # hand-object contacts take the object's friction
         contype=OBJECT_CONTYPE,
         conaffinity=OBJECT_CONAFFINITY,
         condim=3,
         rgba=[0.25, 0.55, 0.85, 1.0],
     )
-    if isinstance(obj, CylinderSpec):
-        body.add_geom(
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[obj.radius, 0.5 * obj.height, 0.0],
-            **common,
-        )
-    else:
-        mesh = spec.add_mesh(name=C.OBJECT_MESH)
-        mesh.uservert = obj.vertices().reshape(-1).tolist()
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.OBJECT_MESH, **common)
 
     # Support: mocap column whose top face is the object's bottom at reset.
-    top = centre[2] - 0.5 * _object_height(obj)
+    top = centre[2] - 0.5 * obj.shape.height
     support = world.add_body(name=C.SUPPORT_BODY, mocap=True, pos=[centre[0], centre[1], 0.5 * top])
     support.add_geom(
         name=C.SUPPORT_GEOM,
@@ -292,7 +222,7 @@ def set_cylinder_size(
 ) -> None:
     """Resize the scene's cylinder in the compiled model (no recompile).
 
-    Afterwards the model equals ``build_scene(params, CylinderSpec(radius, height, mass, mu))``
+    Afterwards the model equals ``build_scene(params, CylinderSpec(radius, height, mass, friction))``
     in every field that depends on the cylinder (``tests/test_hand_scene.py`` compares every
     numeric model array): the object's geom_size and its bounding volumes (geom_rbound,
     geom_aabb and the body's BVH box ``bvh_aabb``, which the broad/mid phase use to cull
@@ -304,19 +234,16 @@ def set_cylinder_size(
     ``stat.meaninertia`` (its tolerance scale) and ``stat.meanmass``. Not updated:
     ``stat.extent``/``center``/``meansize`` (default viewer scale only). Reset data afterwards.
     """
-    _check_positive(radius=radius, height=height)
     g = model.geom(C.OBJECT_GEOM).id
-    if int(model.geom_type[g]) != int(mujoco.mjtGeom.mjGEOM_CYLINDER):
-        raise ValueError("set_cylinder_size needs a scene built with a CylinderSpec")
     b = model.body(C.OBJECT_BODY).id
-    m = float(model.body_mass[b]) if mass is None else float(mass)
-    _check_positive(mass=m)
-    h = 0.5 * height
     old_radius = float(model.geom_size[g, 0])
-    model.geom_size[g] = [radius, h, 0.0]
-    model.body_mass[b] = m
-    ixx = m * (3.0 * radius**2 + height**2) / 12.0
-    model.body_inertia[b] = [ixx, ixx, 0.5 * m * radius**2]
+    shape = Cylinder(radius=radius, height=height)
+    writer = shape.bind(model, g)  # any Cylinder binds: the writer keeps no reference size
+    m = float(model.body_mass[b]) if mass is None else float(mass)
+    if not (math.isfinite(m) and m > 0.0):
+        raise ValueError(f"mass must be a finite number > 0, got {mass!r}")
+    writer.write(model, shape, m)
+    h = 0.5 * height
 
     # grasp centre: keep the clearance to the palm (move along the palm normal)
     rot = np.zeros(9)
@@ -354,37 +281,11 @@ def set_cylinder_size(
     # geom_size, but that is outside its documented contract, so they are written after it.
     data = mujoco.MjData(model)
     mujoco.mj_setConst(model, data)
-    _set_bounds(model, g, rbound=math.hypot(radius, h), half=np.array([radius, radius, h]))
-    _set_bounds(model, sg, rbound=float(np.linalg.norm(half)), half=half)
-    _set_body_bvh(model, b)
-    _set_body_bvh(model, sb)
+    writer.write(model, shape, m)
+    model.geom_rbound[sg] = float(np.linalg.norm(half))
+    model.geom_aabb[sg] = [0.0, 0.0, 0.0, *half]
+    refresh_body_bvh(model, sb)
     _set_mass_statistics(model, data)
-
-
-def _set_bounds(model: mujoco.MjModel, geom: int, rbound: float, half: np.ndarray) -> None:
-    """Bounding sphere radius and box (geom frame, centred, half-extents ``half``)."""
-    model.geom_rbound[geom] = rbound
-    model.geom_aabb[geom] = [0.0, 0.0, 0.0, *half]
-
-
-def _set_body_bvh(model: mujoco.MjModel, body: int) -> None:
-    """The body's BVH box (one node: one geom), in the body's inertial frame, as compiled.
-
-    The collision broad phase bounds each body by this box; it must follow geom_aabb.
-    """
-    geoms = np.flatnonzero(model.geom_bodyid == body)
-    identity = np.array([1.0, 0.0, 0.0, 0.0])
-    if (
-        len(geoms) != 1
-        or int(model.body_bvhnum[body]) != 1
-        or not np.allclose(model.geom_quat[geoms[0]], identity)
-        or not np.allclose(model.body_iquat[body], identity)
-    ):
-        raise ValueError(f"body {body} must hold exactly one geom aligned with its inertial frame")
-    g = int(geoms[0])
-    aabb = model.geom_aabb[g]
-    centre = model.geom_pos[g] + aabb[:3] - model.body_ipos[body]
-    model.bvh_aabb[model.body_bvhadr[body]] = [*centre, *aabb[3:]]
 
 
 def _set_mass_statistics(model: mujoco.MjModel, data: mujoco.MjData) -> None:

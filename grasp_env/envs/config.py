@@ -1,0 +1,245 @@
+"""The grasp task's configuration: every constructor argument, its default, its valid range.
+
+:class:`TaskConfig` is the validated, typed form of the ``gymnasium.make`` keyword arguments;
+:data:`ARGUMENTS` (names, defaults, meanings) is what the docstring's Arguments section is
+rendered from (``envs.spec_doc``), so each default is written once, here. Errors name the
+argument and the bad value; an unknown name lists the valid ones and suggests the nearest.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from grasp_env import MAX_EPISODE_STEPS
+from grasp_env import constants as C
+from grasp_env.envs import arguments as A
+from grasp_env.envs import rewards as R
+from grasp_env.envs.objects import MATERIALS, ObjectRanges
+from grasp_env.hand.params import HandParams
+from grasp_env.shapes import ObjectShape
+
+__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
+           "OBJECT_LIMITS_HL", "RENDER_MODES", "TaskConfig", "argument_names"]
+
+#: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
+#: scripted agent's success falls to ~50-70 % on the default hand (20 seeds per probe,
+#: other ranges at their defaults; docs/environments.md lists the probes). Cylinder: radius
+#: 14-15 mm 95 %, 45-47 mm 70 %, 52-55 mm 30 %; height 45-50 mm 35 %, 67-70 mm 75 %,
+#: 180-190 mm 100 %. Pyramid: base 35-40 mm 10 %, 45-50 mm 70 %, 50-55 mm 100 %,
+#: 70-75 mm 50 %; height 40-45 mm 100 %, 120-130 mm 60 %.
+OBJECT_LIMITS_HL: dict[str, dict[str, tuple[float, float]]] = {
+    "cylinder": {"size": (0.07, 0.25), "height": (0.33, 1.00)},
+    "pyramid": {"size": (0.23, 0.40), "height": (0.20, 0.70)},
+}
+
+#: Default object ranges (m, kg) for the default hand (``HandParams()``, HL 190 mm). Sizes and
+#: heights scale with ``hand_length / 0.19`` for another hand; masses do not.
+DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    "cylinder": {"size": (0.022, 0.035), "height": (0.08, 0.13), "mass": (0.05, 0.25)},
+    "pyramid": {"size": (0.05, 0.07), "height": (0.06, 0.10), "mass": (0.05, 0.20)},
+}
+
+#: Plausible adult hands (m): from about the 5th-percentile woman to the 95th-percentile man of
+#: British adults (Pheasant & Haslegrave, *Bodyspace*, 3rd ed., items 28-29: hand length about
+#: 159-205 mm, breadth about 69-95 mm), rounded outward. ``allow_any_hand_size=True`` lifts it.
+HAND_LENGTH_RANGE = (0.15, 0.22)
+HAND_BREADTH_RANGE = (0.065, 0.10)
+
+RENDER_MODES: tuple[str, ...] = ("human", "rgb_array")
+#: Largest frame side (pixels); the offscreen buffer is sized to the frame asked for.
+MAX_FRAME_SIDE = 8192
+#: Longest env step (physics substeps of 2 ms): 1 s per step.
+MAX_FRAME_SKIP = 500
+#: Largest phase length (settle_time, hold_delay), s.
+MAX_PHASE_TIME = 60.0
+#: Largest |reward weight|: the reward stays finite and no term drowns the others in float32.
+MAX_WEIGHT = 1e6
+#: Largest position jitter and torsional friction length, as fractions of hand length:
+#: beyond them the object starts outside the grasp region / the soft contacts blow up.
+MAX_JITTER_HL = 0.1
+MAX_TORSION_HL = 0.1
+
+
+@dataclass(frozen=True)
+class Argument:
+    """One constructor argument: name, default (``None``: derived, see ``doc``), meaning."""
+
+    name: str
+    default: Any
+    doc: str
+
+
+#: Every argument but the shape's size range and the reward weights (added per task).
+ARGUMENTS: tuple[Argument, ...] = (
+    Argument("height_range", None, "(low, high) object height, m (default: scaled, above)"),
+    Argument("mass_range", None, "(low, high) object mass, kg"),
+    Argument("materials", ("plastic", "metal", "rubber"), f"names from {sorted(MATERIALS)}"),
+    Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges"),
+    Argument("object_condim", 3, "3 point contacts, 4 soft-finger (torsional friction)"),
+    Argument("torsion", 0.005, f"torsional friction length, m (condim 4), <= "
+             f"{MAX_TORSION_HL:g} HL"),
+    Argument("hand_length", HandParams().hand_length,
+             f"HL, m, in [{HAND_LENGTH_RANGE[0]:g}, {HAND_LENGTH_RANGE[1]:g}]"),
+    Argument("hand_breadth", HandParams().hand_breadth,
+             f"HB, m, in [{HAND_BREADTH_RANGE[0]:g}, {HAND_BREADTH_RANGE[1]:g}]"),
+    Argument("allow_any_hand_size", False, "True: skip the plausible hand-size range"),
+    Argument("frame_skip", 20, f"2 ms physics steps per env step, 1-{MAX_FRAME_SKIP}"),
+    Argument("settle_time", 0.2, "s before the support is released"),
+    Argument("position_jitter", 0.003, f"+- m per axis at reset, <= {MAX_JITTER_HL:g} HL"),
+    Argument("yaw_jitter", 0.2, "+- rad about the vertical at reset, <= pi"),
+    Argument("success_distance", 0.01, "m from the hold pose"),
+    Argument("success_angle", 0.25, "rad of axis tilt from the hold pose"),
+    Argument("hold_delay", 0.32, "s after release before the hold pose is taken"),
+    Argument("drop_distance", 0.05, "m from the start: the object left the grasp region"),
+    Argument("max_episode_steps_hint", MAX_EPISODE_STEPS,
+             "horizon of the ``time`` observation when no TimeLimit is known (see Episode "
+             "End)"),
+    Argument("render_mode", None, f"one of {RENDER_MODES} or None"),
+    Argument("camera", "closeup", f"one of {C.CAMERAS}"),
+    Argument("width", 480, f"frame width, pixels, <= {MAX_FRAME_SIDE}"),
+    Argument("height", 480, f"frame height, pixels, <= {MAX_FRAME_SIDE}"),
+)
+_DEFAULTS = {a.name: a.default for a in ARGUMENTS}
+
+
+def argument_names(shape: ObjectShape) -> tuple[str, ...]:
+    """Every keyword the task built on ``shape`` accepts."""
+    return (f"{shape.size_name}_range", *(a.name for a in ARGUMENTS),
+            *(t + "_weight" for t in R.REWARD_TERMS))
+
+
+def _synonyms(shape: ObjectShape) -> dict[str, str]:
+    """Other shapes' size arguments -> this shape's (``radius_range`` -> ``base_range``)."""
+    from grasp_env.shapes import SHAPES
+
+    own = f"{shape.size_name}_range"
+    return {f"{cls.size_name}_range": own for cls in SHAPES.values() if cls.size_name
+            != shape.size_name}
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Validated arguments of one grasp task (see :data:`ARGUMENTS` for meanings)."""
+
+    shape: ObjectShape
+    ranges: ObjectRanges
+    hand: HandParams
+    object_condim: int
+    torsion: float
+    frame_skip: int
+    settle_time: float
+    position_jitter: float
+    yaw_jitter: float
+    success_distance: float
+    success_angle: float
+    hold_delay: float
+    drop_distance: float
+    max_episode_steps_hint: int
+    render_mode: str | None
+    camera: str
+    width: int
+    height: int
+    weights: Mapping[str, float] = field(default_factory=lambda: dict(R.DEFAULT_WEIGHTS))
+
+    @classmethod
+    def from_kwargs(cls, shape: ObjectShape, kwargs: Mapping[str, Any]) -> TaskConfig:
+        """Validate ``kwargs`` (as given to ``gymnasium.make``) for a task on ``shape``."""
+        valid = argument_names(shape)
+        for name in kwargs:
+            if name not in valid:
+                raise A.unknown_argument(name, valid, _synonyms(shape))
+        size_name = f"{shape.size_name}_range"
+        args = {**_DEFAULTS, size_name: None, **kwargs}
+        weights = dict(R.DEFAULT_WEIGHTS)
+        for term in R.REWARD_TERMS:
+            key = term + "_weight"
+            if key in args:
+                weights[term] = A.real(args[key], key, -MAX_WEIGHT, MAX_WEIGHT)
+        hand = _hand(args)
+        hl = hand.hand_length
+        render_mode = args["render_mode"]
+        if render_mode is not None:
+            A.choice(render_mode, "render_mode", RENDER_MODES)
+        return cls(
+            shape=shape,
+            ranges=_ranges(shape, args, size_name, hl),
+            hand=hand,
+            object_condim=A.integer(args["object_condim"], "object_condim", 3, 4,
+                                    " (3 point, 4 soft finger)"),
+            torsion=A.real(args["torsion"], "torsion", 0.0, MAX_TORSION_HL * hl,
+                           why=" m for this hand"),
+            frame_skip=A.integer(args["frame_skip"], "frame_skip", 1, MAX_FRAME_SKIP),
+            settle_time=A.real(args["settle_time"], "settle_time", 0.0, MAX_PHASE_TIME),
+            position_jitter=A.real(args["position_jitter"], "position_jitter", 0.0,
+                                   MAX_JITTER_HL * hl, why=" m for this hand"),
+            yaw_jitter=A.real(args["yaw_jitter"], "yaw_jitter", 0.0, math.pi),
+            success_distance=A.real(args["success_distance"], "success_distance", 0.0, 1.0,
+                                    low_open=True),
+            success_angle=A.real(args["success_angle"], "success_angle", 0.0, math.pi,
+                                 low_open=True),
+            hold_delay=A.real(args["hold_delay"], "hold_delay", 0.0, MAX_PHASE_TIME),
+            drop_distance=A.real(args["drop_distance"], "drop_distance", 0.0, 1.0,
+                                 low_open=True),
+            max_episode_steps_hint=A.integer(args["max_episode_steps_hint"],
+                                             "max_episode_steps_hint", 1, 10**9),
+            render_mode=render_mode,
+            camera=A.choice(args["camera"], "camera", C.CAMERAS),  # type: ignore[arg-type]
+            width=A.integer(args["width"], "width", 1, MAX_FRAME_SIDE),
+            height=A.integer(args["height"], "height", 1, MAX_FRAME_SIDE),
+            weights=weights,
+        )
+
+
+def _hand(args: Mapping[str, Any]) -> HandParams:
+    allow = args["allow_any_hand_size"]
+    if not isinstance(allow, bool):
+        raise ValueError(f"allow_any_hand_size must be a bool, got {allow!r}")
+    lo_l, hi_l = (0.0, math.inf) if allow else HAND_LENGTH_RANGE
+    lo_b, hi_b = (0.0, math.inf) if allow else HAND_BREADTH_RANGE
+    why = "" if allow else " (plausible adult hands; allow_any_hand_size=True to go outside)"
+    length = A.real(args["hand_length"], "hand_length", lo_l, hi_l, low_open=allow, why=why)
+    breadth = A.real(args["hand_breadth"], "hand_breadth", lo_b, hi_b, low_open=allow,
+                     why=why)
+    return HandParams(hand_length=length, hand_breadth=breadth)
+
+
+def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str,
+            hl: float) -> ObjectRanges:
+    lim = OBJECT_LIMITS_HL[shape.kind]
+    dflt = DEFAULT_RANGES[shape.kind]
+    scale = hl / HandParams().hand_length
+
+    def pair(name: str, key: str, scaled: bool) -> tuple[float, float]:
+        value = args[name]
+        if value is None:
+            value = tuple(s * scale for s in dflt[key]) if scaled else dflt[key]
+        if key == "mass":
+            return A.real_pair(value, name, 0.0)
+        low, high = lim[key][0] * hl, lim[key][1] * hl
+        got = A.real_pair(value, name, 0.0, high, why=" m for this hand")
+        if got[0] < low:
+            raise ValueError(f"{name} must be >= {low:g} m for this hand (the fingers cannot "
+                             f"close on a smaller object), got {value!r}")
+        return got
+
+    materials = args["materials"]
+    if isinstance(materials, str):
+        materials = (materials,)
+    mats = tuple(materials)
+    if not mats:
+        raise ValueError("materials must name at least one material")
+    for name in mats:
+        if name not in MATERIALS:
+            raise ValueError(f"materials: unknown material {name!r}; known: {sorted(MATERIALS)}")
+    mu = args["mu_range"]
+    return ObjectRanges(
+        shape=shape,
+        size_range=pair(size_name, "size", True),
+        height_range=pair("height_range", "height", True),
+        mass_range=pair("mass_range", "mass", False),
+        materials=mats,
+        mu_range=None if mu is None else A.real_pair(mu, "mu_range", 0.0),
+    )

@@ -1,0 +1,79 @@
+"""The grasp tasks' observation: its layout, the meaning of each block, and its assembly.
+
+The layout (:func:`observation_layout`) and :data:`OBSERVATION_DOC` are what the docstring's
+table is rendered from; :class:`ObservationBuilder` fills the vector from MuJoCo state
+(``features.observation_into``) and the task's own quantities.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from grasp_env import constants as C
+from grasp_env.envs import features as F
+
+__all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "observation_layout"]
+
+#: Observation bound: values are clipped to +-OBS_CLIP (only a blown-up simulation reaches it).
+OBS_CLIP = 1e6
+
+
+def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_TENDONS),
+                       n_fingers: int = len(C.FINGERS)) -> OrderedDict[str, int]:
+    """Ordered ``name -> size`` of the observation vector (the documented layout)."""
+    return OrderedDict(
+        joint_pos=n_joints,
+        joint_vel=n_joints,
+        tendon_length=n_tendons,
+        tendon_tension=n_tendons,
+        fingertip_pos=3 * n_fingers,
+        object_pos=3,
+        object_quat=4,
+        object_linvel=3,
+        object_angvel=3,
+        touch=n_fingers + 1,
+        phase=1,
+        time=1,
+        object_dims=2,
+    )
+
+
+OBSERVATION_DOC: dict[str, str] = {
+    "joint_pos": "hinge angles, rad (order of grasp_env.constants.ALL_JOINTS)",
+    "joint_vel": "hinge angular velocities, rad/s",
+    "tendon_length": "fixed-tendon lengths, m (ALL_TENDONS order)",
+    "tendon_tension": "applied tension / T_max of each tendon, in [0, 1]",
+    "fingertip_pos": "fingertip sites (thumb, index, middle, ring), palm frame, m",
+    "object_pos": "object frame origin (bounding-box centre), palm frame, m",
+    "object_quat": "object orientation in the palm frame (w, x, y, z), w >= 0",
+    "object_linvel": "object origin velocity (free-joint qvel), palm axes, m/s",
+    "object_angvel": "object angular velocity (free-joint qvel), palm axes, rad/s",
+    "touch": "touch-sensor normal force per fingertip pad, then palm, N",
+    "phase": "0 before the support is released, 1 after",
+    "time": "elapsed steps / the episode's step limit (see Episode End), in [0, 1]",
+    "object_dims": "known shape: (radius or base side, height), m",
+}
+
+
+class ObservationBuilder:
+    """The observation space of one scene and a reusable buffer to assemble it in."""
+
+    def __init__(self, ids: F.SceneIds) -> None:
+        self.layout = observation_layout(len(ids.hand_qpos), len(ids.tendons), ids.n_fingers)
+        self.size = sum(self.layout.values())
+        self.space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.size,), np.float32)
+        self._buf = np.zeros(self.size)
+
+    def build(self, data: mujoco.MjData, ids: F.SceneIds, tension_fraction: np.ndarray,
+              phase: float, time: float, dims: np.ndarray) -> np.ndarray:
+        """A new float32 observation (never sharing memory), finite and within the bounds."""
+        buf = self._buf
+        F.observation_into(buf, data, ids, tension_fraction, phase, time, dims)
+        if not math.isfinite(float(buf @ buf)):
+            np.nan_to_num(buf, copy=False, nan=0.0)
+        return np.clip(buf, -OBS_CLIP, OBS_CLIP).astype(np.float32)

@@ -1,0 +1,201 @@
+"""The env classes' docstrings (the specification), rendered from the definitions the code uses.
+
+Numbers come from where they are defined: the observation layout (``envs.observation``), the
+reward terms and constants (``envs.rewards``), the arguments and their defaults
+(``envs.config``), the settle damper (``envs.scene``), the mechanics cache
+(``envs.grasp_mechanics``), the hand's timestep. ``tests/test_env_spec.py`` checks the
+rendered text against the spaces and these definitions.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+from grasp_env import MAX_EPISODE_STEPS
+from grasp_env.envs import config as K
+from grasp_env.envs import rewards as R
+from grasp_env.envs.grasp_mechanics import CACHE_POS_TOL, CONE_EDGES
+from grasp_env.envs.observation import OBS_CLIP, OBSERVATION_DOC, observation_layout
+from grasp_env.envs.scene import SETTLE_DAMPING
+from grasp_env.hand.model import TIMESTEP
+from grasp_env.hand.scene import PALM_CLEARANCE
+from grasp_env.shapes import ObjectShape
+
+__all__ = ["render_doc"]
+
+_DEFAULT = {a.name: a.default for a in K.ARGUMENTS}
+
+
+def _layout_table(layout: OrderedDict[str, int]) -> str:
+    rule = "    ====  ==============  ====  ======================================"
+    lines = [rule, "    idx   name            size  meaning", rule]
+    start = 0
+    for name, size in layout.items():
+        lines.append(f"    {start:<4d}  {name:<14s}  {size:<4d}  {OBSERVATION_DOC[name]}")
+        start += size
+    lines += [rule, f"    total size {start}"]
+    return "\n".join(lines)
+
+
+def _reward_list() -> str:
+    return "\n".join(f"    - ``{t}`` (default weight {R.DEFAULT_WEIGHTS[t]:g}): "
+                     f"{R.DEFINITIONS[t]}" for t in R.REWARD_TERMS)
+
+
+def _argument_list(size_name: str) -> str:
+    lines = [f"    - ``{size_name}_range`` (default: see Starting State): (low, high) object "
+             f"{size_name}, m; outside the hand's limits ({_limits_text(size_name)}) raises"]
+    for a in K.ARGUMENTS:
+        default = "derived" if a.default is None and a.name.endswith("_range") else repr(
+            a.default)
+        lines.append(f"    - ``{a.name}`` (default {default}): {a.doc}")
+    lines.append("    - ``<term>_weight`` for every reward term (see Rewards), |w| <= "
+                 f"{K.MAX_WEIGHT:g}")
+    return "\n".join(lines)
+
+
+def _limits_text(size_name: str) -> str:
+    kind = "cylinder" if size_name == "radius" else "pyramid"
+    lim = K.OBJECT_LIMITS_HL[kind]
+    return (f"{size_name} {lim['size'][0]:g}-{lim['size'][1]:g} HL, height "
+            f"{lim['height'][0]:g}-{lim['height'][1]:g} HL")
+
+
+def _ranges_text(shape: ObjectShape) -> str:
+    r = K.DEFAULT_RANGES[shape.kind]
+    return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
+            "``hand_length / 0.19``: the defaults are for the default 190 mm hand and scale "
+            f"with it; ``env.unwrapped.object_ranges`` holds the resolved ranges), mass "
+            f"U{r['mass']} kg")
+
+
+_SHAPE_TEXT = {
+    "cylinder": ("upright (axis vertical)", ", standing on the support column"),
+    "pyramid": ("apex DOWN (an inverted pyramid: the faces' inward normals point up, so a "
+                "squeeze carries part of the weight like a wedge; apex up, the squeeze pushes "
+                "the object out of the hand unless mu > the face's tan(tilt), about 0.35-0.5, "
+                "above plastic and metal)",
+                " (the support column is parked: a flat top cannot hold an apex)"),
+}
+
+_DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, Gymnasium).
+
+    ## Description
+    The anthropometric hand of ``grasp_env.hand`` (4 fingers, 19 hinges, 16 tendon motors)
+    is fixed with its palm vertical; the {kind} stands upright in front of the palm, so an
+    ungripped object falls out of the hand. The object starts supported inside the grasp
+    region; after ``settle_time`` the support is released and the agent must hold the
+    object by friction until the episode ends. Every step: tendon commands -> MuJoCo ->
+    hand-object contacts (``envs.features``) -> grasp mechanics (``envs.grasp_mechanics``:
+    Ferrari-Canny epsilon, force closure, minimum grip forces, tendon statics) and the net
+    wrench residual -> reward terms (``envs.rewards``) -> ``info`` (``envs.info``).
+
+    ## Action Space
+    ``Box(-1, 1, (16,), float32)``: one entry per tendon motor (``ALL_ACTUATORS`` order),
+    mapped affinely to the cable tension ``T_i = (a_i + 1) / 2 * T_max_i`` in [0, T_max_i]
+    (T_max 10-40 N per tendon; tendons only pull). Out-of-range entries are clipped to
+    [-1, 1]; a NaN/inf entry raises ``ValueError`` naming its indices, a complex one
+    ``TypeError``.
+
+    ## Observation Space
+    ``Box(-{clip:g}, {clip:g}, ({obs_size},), float32)`` (values are clipped to the bounds,
+    which only a blown-up simulation reaches), layout (``env.unwrapped.obs_layout``)::
+
+{obs_table}
+
+    Known object parameters: only the shape's dimensions (what a camera gives a robot);
+    mass and friction are not observed, they must be inferred from touch and slip.
+    Kinematic quantities (sites, object pose, contacts) are those of MuJoCo's last
+    substep, one timestep ({dt_ms:g} ms) behind ``qpos``.
+
+    ## Rewards
+    ``reward = sum_t info["reward_<t>"]`` with ``info["reward_<t>"] = <t>_weight * term``:
+
+{reward_list}
+
+    epsilon and force closure use each contact's own friction (``contact.friction[0]``),
+    the point model for condim 3 and the soft-finger model (torsion
+    ``contact.friction[2]``) for condim 4, {edges} cone edges, torques about the object's
+    com divided by its largest half-dimension. The wrench residual is
+    ``sqrt(|F|^2 + (|M|/L)^2) / (m g)`` of MuJoCo's contact forces plus gravity (F, M about
+    the com, L the largest half-dimension): 0 = balanced, 1 = free fall (before release the
+    object is gravity-compensated, so there it measures how much of the weight the hand
+    *would* carry). ``T_needed`` is the tendon-statics solution (NNLS, springs included)
+    for the contact forces of the minimum-grip LP supporting the weight; with no feasible
+    grip it is the tension that holds the current posture. Cost control: epsilon, the LP
+    and T_needed are recomputed only when the set of touching hand geoms changes or a
+    contact moved more than {cache_mm:g} mm (normal more than ~1 degree) in the object
+    frame since the last evaluation; otherwise the cached values are reused (exact up to
+    that tolerance). The LP is a compiled simplex equal to ``mechanics.min_grip_forces``
+    (tested).
+    Why this shaping: ``approach`` and ``contact`` give a dense gradient from the first
+    step (close the fingers onto the object), ``closure``/``force_closure`` reward a
+    grasp whose contacts could resist any wrench, and after release ``hold`` and
+    ``equilibrium`` are the main signal; ``effort`` discourages squeezing far beyond what
+    the mechanics says is needed; the drop penalty and the lost future ``hold`` make
+    dropping costly.
+
+    ## Starting State
+    Hand at its joint springs' rest pose (open; ``model.qpos_spring``), zero velocity.
+    Object drawn per reset (seeded by ``reset(seed=...)``): {ranges}, {orientation};
+    material uniformly from ``materials`` with mu uniform in its range (plastic 0.3-0.4,
+    metal 0.2-0.3, rubber 0.8-1.0); its palm-facing side {clear_mm:g} mm off the palm at the
+    grasp-region centre, jittered uniformly by +-``position_jitter`` (m) per axis and
+    +-``yaw_jitter`` (rad) about the vertical. During the settle phase the object is
+    weightless (gravity-compensated) and held by a viscous damper on its free joint
+    ({damp_lin:g} N s/m, {damp_ang:g} N m s/rad: a compliant hand-over, so closing fingers
+    can centre it but not knock it away){support}; at ``settle_time`` (default
+    {settle:g} s = {settle_steps} steps) the support is removed and gravity acts.
+    ``info["object"]`` (reset) = dict(kind, {size_name}, height, mass, mu, material).
+
+    ## Episode End
+    Terminated when the object's centre leaves the grasp region: more than
+    ``drop_distance`` (default {drop:g} m) from where it started. Truncated by the TimeLimit
+    (``max_episode_steps``, default {max_steps}, {episode_s:g} s at the default
+    {hz:g} Hz; ``gymnasium.make(..., max_episode_steps=n)`` sets it, and the ``time``
+    observation follows it; an env built without ``gymnasium.make`` uses
+    ``max_episode_steps_hint``) or when the physics becomes unstable (MuJoCo instability
+    warning or non-finite state): then ``truncated=True``, ``info["sim_unstable"] = True``,
+    all reward terms 0 and a finite observation.
+    ``info["is_success"]``: the object never left the grasp region and, on every step from
+    ``hold_delay`` (default {hold:g} s = {hold_steps} steps) after release to the end,
+    stayed within ``success_distance`` ({sd:g} m) and ``success_angle`` ({sa:g} rad) of its
+    *hold pose*, its pose at the end of that load-transfer window (angle = tilt of the
+    object's axis; spin about the axis is ignored: it is harmless and, for the cylinder, not
+    even visible). The window exists because the grip yields when the weight comes on (soft
+    contacts, finger springs): with the scripted agent the object tilts up to ~0.75 rad in
+    the first 0.3 s after release, then stays put.
+
+    ## Arguments
+    ``gymnasium.make("grasp_env/{env_id}", **kwargs)``; every argument is checked at make
+    (a bool, string or complex number where a number is expected raises, naming it; an
+    unknown name lists the valid ones and suggests the nearest):
+
+{argument_list}
+
+    Headless, ``gymnasium.utils.env_checker.check_env`` needs ``skip_render_check=True``: it
+    renders every declared mode, ``human`` included, which needs a display.
+
+    ## Version History
+    - v0: initial version.
+    """
+
+
+def render_doc(shape: ObjectShape, env_id: str) -> str:
+    """The docstring of the task on ``shape`` registered as ``env_id``."""
+    layout = observation_layout()
+    orientation, support = _SHAPE_TEXT[shape.kind]
+    dt = TIMESTEP * _DEFAULT["frame_skip"]
+    return _DOC.format(
+        article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind, clip=OBS_CLIP,
+        obs_size=sum(layout.values()), obs_table=_layout_table(layout),
+        dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3, reward_list=_reward_list(), edges=CONE_EDGES,
+        cache_mm=CACHE_POS_TOL * 1e3, ranges=_ranges_text(shape), orientation=orientation,
+        damp_lin=SETTLE_DAMPING[0], damp_ang=SETTLE_DAMPING[1], support=support,
+        settle=_DEFAULT["settle_time"], settle_steps=round(_DEFAULT["settle_time"] / dt),
+        size_name=shape.size_name, drop=_DEFAULT["drop_distance"], max_steps=MAX_EPISODE_STEPS,
+        episode_s=MAX_EPISODE_STEPS * dt, hz=1.0 / dt, hold=_DEFAULT["hold_delay"],
+        hold_steps=round(_DEFAULT["hold_delay"] / dt), sd=_DEFAULT["success_distance"],
+        sa=_DEFAULT["success_angle"], env_id=env_id,
+        argument_list=_argument_list(shape.size_name),
+    )

@@ -1,0 +1,87 @@
+"""Episode outcome of the grasp tasks: dropped, held, and the success flag (no physics calls).
+
+The object is *dropped* once its centre is more than ``drop_distance`` from where it started.
+After release the grip yields while the weight comes on (soft contacts, finger springs), so
+the *hold pose* is taken at the end of a load-transfer window (``hold_delay``); from then on
+the object is *held* while it stays within ``success_distance`` and ``success_angle`` (tilt
+of its axis; spin about the axis is ignored) of that pose. Success: never dropped and held
+on every step from the hold pose to the end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+__all__ = ["HoldTracker", "Outcome", "axis_tilt"]
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, quat)
+    return rot
+
+
+def axis_tilt(quat_now: np.ndarray, quat_ref: np.ndarray) -> float:
+    """Angle (rad) between the z axes of two orientations (unit quaternions, w first)."""
+    a, b = _rotation(quat_now), _rotation(quat_ref)
+    c = float(a[2] * b[2] + a[5] * b[5] + a[8] * b[8])
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One step's outcome: ``held_now`` (within tolerance now, or inside the window),
+    ``dropped`` and ``success`` (the episode's flag so far)."""
+
+    held_now: bool
+    dropped: bool
+    success: bool
+
+
+class HoldTracker:
+    """Tracks one episode's drop, hold pose and success (reset by :meth:`start`)."""
+
+    def __init__(self, drop_distance: float, success_distance: float, success_angle: float,
+                 hold_step: int) -> None:
+        self.drop_distance = drop_distance
+        self.success_distance = success_distance
+        self.success_angle = success_angle
+        #: the step at which the hold pose is taken (release step + load-transfer window).
+        self.hold_step = hold_step
+        self._start = np.zeros(3)
+        self._hold_pos = np.zeros(3)
+        self._hold_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._held = True
+
+    def start(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """A new episode with the object at ``pos`` (world) and orientation ``quat``."""
+        self._start = pos.copy()
+        self.set_hold_pose(pos, quat)
+        self._held = True
+
+    def set_hold_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Measure the hold from this pose (the env also sets it at release)."""
+        self._hold_pos = pos.copy()
+        self._hold_quat = quat.copy()
+
+    def update(self, step: int, released: bool, pos: np.ndarray, quat: np.ndarray) -> Outcome:
+        """The outcome after env step ``step`` with the object at ``pos`` / ``quat``."""
+        moved = pos - self._start
+        dropped = math.sqrt(float(moved @ moved)) > self.drop_distance
+        within = False
+        if released:
+            if step == self.hold_step:  # end of the load-transfer window
+                self.set_hold_pose(pos, quat)
+            if step >= self.hold_step:
+                off = pos - self._hold_pos
+                within = (math.sqrt(float(off @ off)) <= self.success_distance
+                          and axis_tilt(quat, self._hold_quat) <= self.success_angle)
+            else:
+                within = True
+            self._held = self._held and within and not dropped
+        success = bool(step >= self.hold_step and released and self._held)
+        return Outcome(held_now=within, dropped=dropped, success=success)
