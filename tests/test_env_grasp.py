@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -14,7 +13,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import grasp_env  # noqa: F401  (registers the ids)
-from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv, observation_layout
+from grasp_env.envs.observation import observation_layout
 from grasp_env.envs.rewards import REWARD_TERMS
 
 IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
@@ -228,23 +227,6 @@ def test_vector_envs():
     obs, r, done, infos = sub.step(np.zeros((2, 16), dtype=np.float32))
     assert obs.shape[0] == 2 and np.all(np.isfinite(obs)) and "epsilon" in infos[0]
     sub.close()
-
-
-@pytest.mark.parametrize("cls", [GraspCylinderEnv, GraspPyramidEnv])
-def test_documented_observation_layout_matches_space(cls):
-    env = cls()
-    layout = env.obs_layout
-    assert sum(layout.values()) == env.observation_space.shape[0]
-    rows = re.findall(r"^\s+(\d+)\s+([a-z_]+)\s+(\d+)\s{2}", cls.__doc__, flags=re.M)
-    assert [(n, int(s)) for _, n, s in rows] == list(layout.items())
-    starts = np.cumsum([0] + list(layout.values()))[:-1]
-    assert [int(i) for i, _, _ in rows] == starts.tolist()
-    assert f"({env.observation_space.shape[0]},)" in cls.__doc__
-    for section in ("Description", "Action Space", "Observation Space", "Rewards",
-                    "Starting State", "Episode End", "Arguments", "Version History"):
-        assert f"## {section}" in cls.__doc__
-    for term in REWARD_TERMS:
-        assert f"``{term}``" in cls.__doc__
 
 
 def test_reset_info_object_and_randomisation_within_ranges():

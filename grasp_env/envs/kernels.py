@@ -1,7 +1,7 @@
 """Compiled per-step kernels of the grasp envs (observation assembly, contact metrics).
 
-Each is a numba twin of a readable numpy reference elsewhere (``features`` functions and
-the observation layout), tested equal in ``tests/test_env_kernels.py``; they exist because
+Each is a numba twin of a readable numpy reference (``features`` functions; the
+observation's, written out in the test), tested equal in ``tests/test_env_kernels.py``; they exist because
 ~30 small numpy calls per step cost more than the mechanics they feed.
 """
 
@@ -75,7 +75,7 @@ def contact_metrics(positions, forces, normals, fingers, n_fingers, com, rot, ma
 def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, tension_frac,
                      site_xpos, tip_sites, xpos, xmat, xquat, palm, obj, obj_dof,
                      sensordata, touch_adr, phase, time, dims):
-    """Write the observation (layout of ``grasp.observation_layout``) into ``buf``.
+    """Write the observation (layout of ``observation.observation_layout``) into ``buf``.
 
     Object velocities come from the free joint's qvel (linear: world frame at the body
     origin; angular: body frame), rotated into the palm frame.

@@ -28,8 +28,15 @@ SETTLE_DAMPING = (200.0, 2.0)
 
 
 def compile_scene(params: HandParams, shape: ObjectShape) -> mujoco.MjModel:
-    """Compile the hand + object scene; ``shape`` is the reference every reset rescales."""
-    return build_scene(params, obj=SceneObject(shape)).compile()
+    """Compile the hand + object scene; ``shape`` is the reference every reset rescales.
+
+    A hand size MuJoCo cannot compile (degenerate links) raises ValueError naming it."""
+    try:
+        return build_scene(params, obj=SceneObject(shape)).compile()
+    except ValueError as exc:
+        raise ValueError(f"hand_length={params.hand_length!r}, hand_breadth="
+                         f"{params.hand_breadth!r}: MuJoCo cannot compile this hand "
+                         f"({str(exc).strip()})") from exc
 
 
 def resolve_ids(model: mujoco.MjModel) -> SceneIds:

@@ -42,9 +42,10 @@ def _reward_list() -> str:
                      f"{R.DEFINITIONS[t]}" for t in R.REWARD_TERMS)
 
 
-def _argument_list(size_name: str) -> str:
+def _argument_list(shape: ObjectShape) -> str:
+    size_name = shape.size_name
     lines = [f"    - ``{size_name}_range`` (default: see Starting State): (low, high) object "
-             f"{size_name}, m; outside the hand's limits ({_limits_text(size_name)}) raises"]
+             f"{size_name}, m; outside the hand's limits ({_limits_text(shape)}) raises"]
     for a in K.ARGUMENTS:
         default = "derived" if a.default is None and a.name.endswith("_range") else repr(
             a.default)
@@ -54,10 +55,9 @@ def _argument_list(size_name: str) -> str:
     return "\n".join(lines)
 
 
-def _limits_text(size_name: str) -> str:
-    kind = "cylinder" if size_name == "radius" else "pyramid"
-    lim = K.OBJECT_LIMITS_HL[kind]
-    return (f"{size_name} {lim['size'][0]:g}-{lim['size'][1]:g} HL, height "
+def _limits_text(shape: ObjectShape) -> str:
+    lim = K.OBJECT_LIMITS_HL[shape.kind]
+    return (f"{shape.size_name} {lim['size'][0]:g}-{lim['size'][1]:g} HL, height "
             f"{lim['height'][0]:g}-{lim['height'][1]:g} HL")
 
 
@@ -197,5 +197,5 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         episode_s=MAX_EPISODE_STEPS * dt, hz=1.0 / dt, hold=_DEFAULT["hold_delay"],
         hold_steps=round(_DEFAULT["hold_delay"] / dt), sd=_DEFAULT["success_distance"],
         sa=_DEFAULT["success_angle"], env_id=env_id,
-        argument_list=_argument_list(shape.size_name),
+        argument_list=_argument_list(shape),
     )

@@ -1,0 +1,67 @@
+"""The env docstrings (the specification) match the spaces and the definitions they are
+rendered from, and every step's ``info`` honours the contract of ``grasp_env.envs.info``."""
+
+from __future__ import annotations
+
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import grasp_env  # noqa: F401  (registers the ids)
+from grasp_env.envs import rewards as R
+from grasp_env.envs.config import ARGUMENTS, argument_names
+from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv
+from grasp_env.envs.info import REWARD_PREFIX, STEP_INFO_KEYS
+from grasp_env.envs.scene import SETTLE_DAMPING
+
+CLASSES = [GraspCylinderEnv, GraspPyramidEnv]
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_documented_observation_layout_matches_space(cls):
+    env = cls()
+    layout = env.obs_layout
+    assert sum(layout.values()) == env.observation_space.shape[0]
+    rows = re.findall(r"^\s+(\d+)\s+([a-z_]+)\s+(\d+)\s{2}", cls.__doc__, flags=re.M)
+    assert [(n, int(s)) for _, n, s in rows] == list(layout.items())
+    starts = np.cumsum([0] + list(layout.values()))[:-1]
+    assert [int(i) for i, _, _ in rows] == starts.tolist()
+    assert f"({env.observation_space.shape[0]},)" in cls.__doc__
+    for section in ("Description", "Action Space", "Observation Space", "Rewards",
+                    "Starting State", "Episode End", "Arguments", "Version History"):
+        assert f"## {section}" in cls.__doc__
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_doc_numbers_come_from_the_definitions(cls):
+    doc = " ".join(cls.__doc__.split())  # the text is wrapped: compare on one line
+    for term in R.REWARD_TERMS:
+        assert f"``{term}`` (default weight {R.DEFAULT_WEIGHTS[term]:g}): " \
+               f"{' '.join(R.DEFINITIONS[term].split())}" in doc
+    for scale in (R.APPROACH_SCALE, R.EPSILON_SCALE, R.RESIDUAL_CAP):
+        assert f"{scale:g}" in doc
+    assert f"({SETTLE_DAMPING[0]:g} N s/m, {SETTLE_DAMPING[1]:g} N m s/rad" in doc
+    shape = cls().config.shape
+    for name in argument_names(shape):
+        if not name.endswith("_weight"):
+            assert f"``{name}``" in doc, name
+    for arg in ARGUMENTS:
+        if arg.default is not None:
+            assert f"``{arg.name}`` (default {arg.default!r})" in doc, arg.name
+
+
+@pytest.mark.parametrize("env_id", ["grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"])
+def test_every_step_info_has_the_contract_keys_unstable_step_included(env_id, tmp_path,
+                                                                     monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the blow-up to ./MUJOCO_LOG.TXT
+    want = {*STEP_INFO_KEYS, *(REWARD_PREFIX + t for t in R.REWARD_TERMS)}
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(16, np.float32))
+    assert set(info) == want
+    env.unwrapped.data.qvel[:] = 1e12
+    _, _, _, trunc, info = env.step(np.zeros(16, np.float32))
+    assert trunc and info["sim_unstable"] and set(info) == want
+    assert info["released"] is False  # 2 steps into the 5-step settle phase
