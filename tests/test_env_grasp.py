@@ -268,7 +268,9 @@ def test_reset_never_starts_in_contact_with_the_hand(env_id):
     u = env.unwrapped
     for seed in range(15):
         env.reset(seed=seed)
-        cs = F.hand_object_contacts(u.model, u.data, u.agent_view.object_geom_mask, u.ids.geom_finger)
+        view = u.agent_view
+        cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
+                                    view.ids.geom_finger)
         assert cs.count == 0, f"seed {seed}: object starts touching the hand"
 
 

@@ -12,7 +12,8 @@ import math
 STEP_INFO: dict[str, str] = {
     "epsilon": "Ferrari-Canny epsilon of the hand-object contacts (0 = no force closure)",
     "force_closure": "True if the contacts are force closure (epsilon > 0)",
-    "wrench_residual": "|net wrench of contact forces + gravity| / weight (0 balanced, 1 free fall)",
+    "wrench_residual": ("|net wrench of contact forces + gravity| / weight (0 balanced, "
+                        "1 free fall)"),
     "contact_count": "number of active hand-object contacts",
     "fingers_in_contact": "distinct fingers (palm excluded) touching the object",
     "min_grip_force": "least total contact normal force (N) that carries the weight; inf if none",

@@ -1,8 +1,8 @@
 """Compiled per-step kernels of the grasp envs (observation assembly, contact metrics).
 
 Each is a numba twin of a readable numpy reference (``features`` functions; the
-observation's, written out in the test), tested equal in ``tests/test_env_kernels.py``; they exist because
-~30 small numpy calls per step cost more than the mechanics they feed.
+observation's is written out in the test), tested equal in ``tests/test_env_kernels.py``;
+they exist because ~30 small numpy calls per step cost more than the mechanics they feed.
 """
 
 from __future__ import annotations

@@ -189,7 +189,8 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
     return _DOC.format(
         article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind, clip=OBS_CLIP,
         obs_size=sum(layout.values()), obs_table=_layout_table(layout),
-        dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3, reward_list=_reward_list(), edges=CONE_EDGES,
+        dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3, reward_list=_reward_list(),
+        edges=CONE_EDGES,
         cache_mm=CACHE_POS_TOL * 1e3, ranges=_ranges_text(shape), orientation=orientation,
         damp_lin=SETTLE_DAMPING[0], damp_ang=SETTLE_DAMPING[1], support=support,
         settle=_DEFAULT["settle_time"], settle_steps=round(_DEFAULT["settle_time"] / dt),

@@ -39,14 +39,6 @@ from grasp_env.hand.scene import (
     set_cylinder_size,
     support_mocap_id,
 )
-from grasp_env.shapes import (
-    Cylinder,
-    CylinderSpec,
-    ObjectShape,
-    Pyramid,
-    PyramidSpec,
-    SceneObject,
-)
 from grasp_env.hand.tendons import (
     TENDONS,
     TendonSpec,
@@ -56,6 +48,14 @@ from grasp_env.hand.tendons import (
     moment_arms,
     tendon_coefficients,
     tension_to_ctrl,
+)
+from grasp_env.shapes import (
+    Cylinder,
+    CylinderSpec,
+    ObjectShape,
+    Pyramid,
+    PyramidSpec,
+    SceneObject,
 )
 
 __all__ = [

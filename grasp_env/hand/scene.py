@@ -222,8 +222,9 @@ def set_cylinder_size(
 ) -> None:
     """Resize the scene's cylinder in the compiled model (no recompile).
 
-    Afterwards the model equals ``build_scene(params, CylinderSpec(radius, height, mass, friction))``
-    in every field that depends on the cylinder (``tests/test_hand_scene.py`` compares every
+    Afterwards the model equals
+    ``build_scene(params, CylinderSpec(radius, height, mass, friction))`` in every field
+    that depends on the cylinder (``tests/test_hand_scene.py`` compares every
     numeric model array): the object's geom_size and its bounding volumes (geom_rbound,
     geom_aabb and the body's BVH box ``bvh_aabb``, which the broad/mid phase use to cull
     pairs: stale ones make an enlarged cylinder miss contacts), mass / inertia (solid
