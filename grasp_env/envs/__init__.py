@@ -1,2 +1,2 @@
-"""Gymnasium grasp environments (``GraspCylinderEnv``, ``GraspPyramidEnv``) and the physics
-features they are built from (``grasp_env.envs.features``)."""
+"""Gymnasium grasp environments (``grasp.GraspCylinderEnv``, ``grasp.GraspPyramidEnv``) and the
+one-job modules they are composed of (docs/environments.md, "Code layout")."""
