@@ -69,9 +69,12 @@ class ObjectShape(ABC):
     kind: ClassVar[str]
     #: name of the horizontal dimension (``radius`` / ``base``) in info and arguments.
     size_name: ClassVar[str]
-    #: True if the shape stands on the support column until release (flat bottom).
-    rests_on_support: ClassVar[bool]
     height: float
+
+    @property
+    def rests_on_support(self) -> bool:
+        """True if the shape can stand on the (flat-topped) support column until release."""
+        return True
 
     @property
     @abstractmethod
@@ -120,7 +123,6 @@ class Cylinder(ObjectShape):
 
     kind: ClassVar[str] = "cylinder"
     size_name: ClassVar[str] = "radius"
-    rests_on_support: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius", _positive("radius", self.radius))
@@ -184,9 +186,6 @@ class Pyramid(ObjectShape):
 
     kind: ClassVar[str] = "pyramid"
     size_name: ClassVar[str] = "base"
-    #: a flat-topped column cannot hold an apex; the apex-up base could, but one rule per
-    #: shape keeps the env simple (the hand scene places its support for either).
-    rests_on_support: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "base", _positive("base", self.base))
@@ -197,6 +196,11 @@ class Pyramid(ObjectShape):
     @property
     def size(self) -> float:
         return self.base
+
+    @property
+    def rests_on_support(self) -> bool:
+        """Apex up it stands on its base; a flat-topped column cannot hold an apex."""
+        return self.apex_up
 
     def resized(self, size: float, height: float) -> Pyramid:
         return Pyramid(base=size, height=height, apex_up=self.apex_up)

@@ -238,11 +238,10 @@ def set_cylinder_size(
     g = model.geom(C.OBJECT_GEOM).id
     b = model.body(C.OBJECT_BODY).id
     old_radius = float(model.geom_size[g, 0])
-    shape = Cylinder(radius=radius, height=height)
+    obj = SceneObject(Cylinder(radius=radius, height=height),
+                      mass=float(model.body_mass[b]) if mass is None else mass)
+    shape, m = obj.shape, obj.mass
     writer = shape.bind(model, g)  # any Cylinder binds: the writer keeps no reference size
-    m = float(model.body_mass[b]) if mass is None else float(mass)
-    if not (math.isfinite(m) and m > 0.0):
-        raise ValueError(f"mass must be a finite number > 0, got {mass!r}")
     writer.write(model, shape, m)
     h = 0.5 * height
 
