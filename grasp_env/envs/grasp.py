@@ -23,8 +23,8 @@ from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
 from grasp_env.envs.grasp_mechanics import GraspMechanics, GraspMetrics
-from grasp_env.envs.info import unstable_step_info
-from grasp_env.envs.observation import ObservationBuilder, observation_layout
+from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.placement import start_pose
 from grasp_env.envs.rendering import SceneRenderer
 from grasp_env.envs.scene import GraspScene
@@ -33,7 +33,10 @@ from grasp_env.envs.success import HoldTracker, Outcome
 from grasp_env.envs.view import AgentView
 from grasp_env.shapes import Cylinder, ObjectShape, Pyramid, SceneObject
 
-__all__ = ["GraspEnv", "GraspCylinderEnv", "GraspPyramidEnv", "observation_layout"]
+__all__ = ["GraspEnv", "GraspCylinderEnv", "GraspPyramidEnv"]
+
+
+_NO_OUTCOME = Outcome(held_now=False, dropped=False, success=False)
 
 
 class GraspEnv(gym.Env):
@@ -184,7 +187,8 @@ class GraspEnv(gym.Env):
             tension_needed=grasp.tension_needed, max_tension=self._t_max_sum)
         scaled = R.scale_terms(terms, self.weights)
         reward = float(sum(scaled.values()))
-        info = self._step_info(contacts, summary, grasp, outcome, applied, scaled)
+        info = self._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
+                               grasp, outcome, applied, scaled)
 
         obs = self._observation()
         if self.render_mode == "human":
@@ -206,31 +210,34 @@ class GraspEnv(gym.Env):
         a = np.clip(a, -1.0, 1.0)
         return 0.5 * (a + 1.0) * self._t_max
 
-    def _step_info(self, contacts: F.ContactSet, summary: F.ContactMetrics,
+    def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
                    grasp: GraspMetrics, outcome: Outcome, applied: float,
-                   scaled: dict[str, float]) -> dict[str, Any]:
+                   scaled: dict[str, float], sim_unstable: bool = False) -> dict[str, Any]:
         """The step's ``info`` (keys and meanings: ``envs.info.STEP_INFO``)."""
         info: dict[str, Any] = {
             "epsilon": grasp.epsilon,
             "force_closure": grasp.force_closure,
-            "wrench_residual": summary.residual,
-            "contact_count": contacts.count,
-            "fingers_in_contact": int(summary.fingers_in_contact),
+            "wrench_residual": residual,
+            "contact_count": contact_count,
+            "fingers_in_contact": int(fingers_in_contact),
             "min_grip_force": grasp.min_grip_force,
             "grip_feasible": grasp.grip_feasible,
             "tendon_tension": applied,
             "tension_needed": grasp.tension_needed,
             "is_success": outcome.success,
             "released": self._released,
-            "sim_unstable": False,
+            "sim_unstable": sim_unstable,
         }
         for k, v in scaled.items():
-            info["reward_" + k] = v
+            info[REWARD_PREFIX + k] = v
         return info
 
     def _unstable_step(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The physics blew up: a finite state, no grasp, every reward term 0, truncate."""
         self.scene.reset_to_finite_state()
-        info = unstable_step_info(float(self._tension.sum()), self._released, R.REWARD_TERMS)
+        info = self._step_info(0, 0.0, 0, GraspMetrics(), _NO_OUTCOME,
+                               float(self._tension.sum()), dict.fromkeys(R.REWARD_TERMS, 0.0),
+                               sim_unstable=True)
         return self._observation(), 0.0, False, True, info
 
     def _observation(self) -> np.ndarray:

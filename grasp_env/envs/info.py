@@ -6,8 +6,6 @@ Plain data (no MuJoCo import), defined here once and imported by the env, by ``t
 
 from __future__ import annotations
 
-import math
-
 #: Keys of ``info`` on every ``step`` (the unstable-step path included), with their meaning.
 STEP_INFO: dict[str, str] = {
     "epsilon": "Ferrari-Canny epsilon of the hand-object contacts (0 = no force closure)",
@@ -41,20 +39,5 @@ METRIC_KEYS: tuple[str, ...] = (
 #: Step-info keys starting with this prefix are reward terms (logged as ``reward/<term>``).
 REWARD_PREFIX = "reward_"
 
-__all__ = ["STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX", "unstable_step_info"]
+__all__ = ["STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
 
-
-def unstable_step_info(tendon_tension: float, released: bool,
-                       reward_terms: tuple[str, ...]) -> dict[str, object]:
-    """``info`` of the step where the physics blew up: every :data:`STEP_INFO_KEYS` key, no
-    grasp (epsilon 0, no grip), every reward term 0."""
-    info: dict[str, object] = {
-        "epsilon": 0.0, "force_closure": False, "wrench_residual": 0.0,
-        "contact_count": 0, "fingers_in_contact": 0, "min_grip_force": math.inf,
-        "grip_feasible": False, "tendon_tension": tendon_tension,
-        "tension_needed": 0.0, "is_success": False, "released": released,
-        "sim_unstable": True,
-    }
-    for term in reward_terms:
-        info[REWARD_PREFIX + term] = 0.0
-    return info
