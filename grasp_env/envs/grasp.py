@@ -58,7 +58,6 @@ class GraspEnv(gym.Env):
         m, ids = self.model, self.ids
         self._t_max = self.scene.t_max
         self._t_max_sum = float(self._t_max.sum())
-        self._obj_mask = ids.object_geom_mask
         self._gravity = m.opt.gravity.copy()
         self._mechanics = GraspMechanics(m, ids.tendons, ids.hand_dof, ids.hand_qpos)
         self.dt = float(m.opt.timestep) * self.frame_skip
