@@ -65,19 +65,21 @@ MAX_TORSION_HL = 0.1
 
 @dataclass(frozen=True)
 class Argument:
-    """One constructor argument: name, default (``None``: derived, see ``doc``), meaning."""
+    """One constructor argument: name, default, meaning (and how to print a derived default)."""
 
     name: str
     default: Any
     doc: str
+    default_doc: str | None = None
 
 
 #: Every argument but the shape's size range and the reward weights (added per task).
 ARGUMENTS: tuple[Argument, ...] = (
-    Argument("height_range", None, "(low, high) object height, m (default: scaled, above)"),
-    Argument("mass_range", None, "(low, high) object mass, kg"),
+    Argument("height_range", None, "(low, high) object height, m", "see Starting State"),
+    Argument("mass_range", None, "(low, high) object mass, kg", "see Starting State"),
     Argument("materials", ("plastic", "metal", "rubber"), f"names from {sorted(MATERIALS)}"),
-    Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges"),
+    Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges",
+             "None: the materials' ranges"),
     Argument("object_condim", 3, "3 point contacts, 4 soft-finger (torsional friction)"),
     Argument("torsion", 0.005, f"torsional friction length, m (condim 4), <= "
              f"{MAX_TORSION_HL:g} HL"),

@@ -9,6 +9,8 @@ rendered text against the spaces and these definitions.
 
 from __future__ import annotations
 
+import re
+import textwrap
 from collections import OrderedDict
 
 from grasp_env import MAX_EPISODE_STEPS
@@ -47,12 +49,43 @@ def _argument_list(shape: ObjectShape) -> str:
     lines = [f"    - ``{size_name}_range`` (default: see Starting State): (low, high) object "
              f"{size_name}, m; outside the hand's limits ({_limits_text(shape)}) raises"]
     for a in K.ARGUMENTS:
-        default = "derived" if a.default is None and a.name.endswith("_range") else repr(
-            a.default)
-        lines.append(f"    - ``{a.name}`` (default {default}): {a.doc}")
+        default = f": {a.default_doc}" if a.default_doc else f" {a.default!r}"
+        lines.append(f"    - ``{a.name}`` (default{default}): {a.doc}")
     lines.append("    - ``<term>_weight`` for every reward term (see Rewards), |w| <= "
-                 f"{K.MAX_WEIGHT:g}")
+                 f"{int(K.MAX_WEIGHT):,}")
     return "\n".join(lines)
+
+
+def _refill(text: str, width: int = 92) -> str:
+    """Re-fill the paragraphs and bullets (inserted text makes lines uneven); the title,
+    headings and the observation table stay as they are."""
+    out: list[str] = []
+    para: list[str] = []
+    hang = "    "
+
+    def flush() -> None:
+        if para:
+            out.append(textwrap.fill(" ".join(para), width, initial_indent="    ",
+                                     subsequent_indent=hang, break_on_hyphens=False,
+                                     break_long_words=False))
+            para.clear()
+
+    for i, line in enumerate(text.split("\n")):
+        s = line.strip()
+        verbatim = (i == 0 or not s or s.startswith(("## ", "====", "idx ", "total size"))
+                    or re.match(r"\d+\s+[a-z_]+\s+\d+\s{2}", s) is not None)
+        if verbatim or s.startswith("- "):
+            flush()
+        if verbatim:
+            out.append(line)
+            continue
+        if s.startswith("- "):
+            hang = "      "
+        elif not para:
+            hang = "    "
+        para.append(s)
+    flush()
+    return "\n".join(out)
 
 
 def _limits_text(shape: ObjectShape) -> str:
@@ -98,7 +131,7 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     ``TypeError``.
 
     ## Observation Space
-    ``Box(-{clip:g}, {clip:g}, ({obs_size},), float32)`` (values are clipped to the bounds,
+    ``Box(-{clip}, {clip}, ({obs_size},), float32)`` (values are clipped to the bounds,
     which only a blown-up simulation reaches), layout (``env.unwrapped.obs_layout``)::
 
 {obs_table}
@@ -128,6 +161,7 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     frame since the last evaluation; otherwise the cached values are reused (exact up to
     that tolerance). The LP is a compiled simplex equal to ``mechanics.min_grip_forces``
     (tested).
+
     Why this shaping: ``approach`` and ``contact`` give a dense gradient from the first
     step (close the fingers onto the object), ``closure``/``force_closure`` reward a
     grasp whose contacts could resist any wrench, and after release ``hold`` and
@@ -186,8 +220,9 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
     layout = observation_layout()
     orientation, support = _SHAPE_TEXT[shape.kind]
     dt = TIMESTEP * _DEFAULT["frame_skip"]
-    return _DOC.format(
-        article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind, clip=OBS_CLIP,
+    return _refill(_DOC.format(
+        article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind,
+        clip=f"{OBS_CLIP:.0e}".replace("e+0", "e"),
         obs_size=sum(layout.values()), obs_table=_layout_table(layout),
         dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3, reward_list=_reward_list(),
         edges=CONE_EDGES,
@@ -199,4 +234,4 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         hold_steps=round(_DEFAULT["hold_delay"] / dt), sd=_DEFAULT["success_distance"],
         sa=_DEFAULT["success_angle"], env_id=env_id,
         argument_list=_argument_list(shape),
-    )
+    ))
