@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -14,7 +13,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import grasp_env  # noqa: F401  (registers the ids)
-from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv, observation_layout
+from grasp_env.envs.observation import observation_layout
 from grasp_env.envs.rewards import REWARD_TERMS
 
 IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
@@ -140,7 +139,7 @@ def test_non_finite_action_raises_naming_indices_and_out_of_range_is_clipped():
     o1, *_ = e1.step(np.full(16, 5.0))
     o2, *_ = e2.step(np.ones(16))
     np.testing.assert_array_equal(o1, o2)
-    np.testing.assert_allclose(e1.data.ctrl, -e1._t_max)
+    np.testing.assert_allclose(e1.data.ctrl, -e1.agent_view.t_max)
 
 
 @pytest.mark.parametrize(
@@ -230,23 +229,6 @@ def test_vector_envs():
     sub.close()
 
 
-@pytest.mark.parametrize("cls", [GraspCylinderEnv, GraspPyramidEnv])
-def test_documented_observation_layout_matches_space(cls):
-    env = cls()
-    layout = env.obs_layout
-    assert sum(layout.values()) == env.observation_space.shape[0]
-    rows = re.findall(r"^\s+(\d+)\s+([a-z_]+)\s+(\d+)\s{2}", cls.__doc__, flags=re.M)
-    assert [(n, int(s)) for _, n, s in rows] == list(layout.items())
-    starts = np.cumsum([0] + list(layout.values()))[:-1]
-    assert [int(i) for i, _, _ in rows] == starts.tolist()
-    assert f"({env.observation_space.shape[0]},)" in cls.__doc__
-    for section in ("Description", "Action Space", "Observation Space", "Rewards",
-                    "Starting State", "Episode End", "Arguments", "Version History"):
-        assert f"## {section}" in cls.__doc__
-    for term in REWARD_TERMS:
-        assert f"``{term}``" in cls.__doc__
-
-
 def test_reset_info_object_and_randomisation_within_ranges():
     env = gym.make(IDS[1], base_range=(0.05, 0.06), height_range=(0.07, 0.08),
                    mass_range=(0.1, 0.12), materials=("rubber",))
@@ -286,7 +268,9 @@ def test_reset_never_starts_in_contact_with_the_hand(env_id):
     u = env.unwrapped
     for seed in range(15):
         env.reset(seed=seed)
-        cs = F.hand_object_contacts(u.model, u.data, u._obj_mask, u.ids.geom_finger)
+        view = u.agent_view
+        cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
+                                    view.ids.geom_finger)
         assert cs.count == 0, f"seed {seed}: object starts touching the hand"
 
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 STEP_INFO: dict[str, str] = {
     "epsilon": "Ferrari-Canny epsilon of the hand-object contacts (0 = no force closure)",
     "force_closure": "True if the contacts are force closure (epsilon > 0)",
-    "wrench_residual": "|net wrench of contact forces + gravity| / weight (0 balanced, 1 free fall)",
+    "wrench_residual": ("|net wrench of contact forces + gravity| / weight (0 balanced, "
+                        "1 free fall)"),
     "contact_count": "number of active hand-object contacts",
     "fingers_in_contact": "distinct fingers (palm excluded) touching the object",
     "min_grip_force": "least total contact normal force (N) that carries the weight; inf if none",
@@ -39,3 +40,4 @@ METRIC_KEYS: tuple[str, ...] = (
 REWARD_PREFIX = "reward_"
 
 __all__ = ["STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
+

@@ -29,9 +29,6 @@ from grasp_env.hand.params import (
     HandParams,
 )
 from grasp_env.hand.scene import (
-    CylinderSpec,
-    ObjectSpec,
-    PyramidSpec,
     build_scene,
     grasp_centre_palm,
     object_qpos_slice,
@@ -52,6 +49,14 @@ from grasp_env.hand.tendons import (
     tendon_coefficients,
     tension_to_ctrl,
 )
+from grasp_env.shapes import (
+    Cylinder,
+    CylinderSpec,
+    ObjectShape,
+    Pyramid,
+    PyramidSpec,
+    SceneObject,
+)
 
 __all__ = [
     "BASE_SYMBOLIC",
@@ -63,13 +68,16 @@ __all__ = [
     "JOINTS",
     "REST_KEY",
     "TENDONS",
+    "Cylinder",
     "CylinderSpec",
     "DHTable",
     "FKResult",
     "HandParams",
     "JointSpec",
-    "ObjectSpec",
+    "ObjectShape",
+    "Pyramid",
     "PyramidSpec",
+    "SceneObject",
     "TendonSpec",
     "actuator_name",
     "base_transform",
