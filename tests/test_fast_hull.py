@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
-from grasp_env.mechanics import _fast_grasps as G
+import grasp_samplers as G
 from grasp_env.mechanics.fast_hull import (
     epsilon_fast,
     epsilon_fast_stats,
@@ -134,7 +134,7 @@ def test_rank_deficient_sets_are_not_force_closure():
     rng = np.random.default_rng(5)
     # two point contacts: wrench rank 5
     e = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
-    w2 = G.local_wrenches(0.04 * e, -e, 0.8, np.zeros(3), 8)
+    w2 = G.wrenches(0.04 * e, -e, 0.8, np.zeros(3), 8)
     assert np.linalg.matrix_rank(w2) == 5
     assert epsilon_fast(w2) == (0.0, True)
     assert is_force_closure_fast(w2) == (False, True)

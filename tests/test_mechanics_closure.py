@@ -293,7 +293,7 @@ def test_per_contact_mu():
 def test_without_the_compiled_kernel_auto_falls_back(monkeypatch):
     from grasp_env.mechanics import closure
 
-    monkeypatch.setattr(closure, "_FAST", {"epsilon_fast": None, "is_force_closure_fast": None})
+    monkeypatch.setattr(closure, "_hull_kernel", None)
     p, n = equator(3)
     ref = ferrari_canny(p, n, 0.5, O, method="qhull")
     assert ferrari_canny(p, n, 0.5, O) == ref

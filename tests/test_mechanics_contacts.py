@@ -174,8 +174,8 @@ def _random_grasp(rng: np.random.Generator, k: int):
 
 
 @pytest.mark.parametrize("model", ["point", "soft", "frictionless"])
-def test_compiled_builder_is_bitwise_equal_to_primitive_wrenches(model):
-    from grasp_env.mechanics.contacts import fast_primitive_wrenches
+def test_compiled_builder_is_bitwise_equal_to_the_numpy_reference(model):
+    from grasp_env.mechanics import Grasp
 
     rng = np.random.default_rng(7)
     for trial in range(300):
@@ -185,23 +185,23 @@ def test_compiled_builder_is_bitwise_equal_to_primitive_wrenches(model):
         torsion = float(rng.uniform(0, 0.01)) if trial % 3 else rng.uniform(0, 0.01, size=k)
         m = int(rng.choice([3, 4, 6, 8]))
         scale = None if trial % 4 else float(rng.uniform(0.01, 1.0))
-        ref = primitive_wrenches(p, n, mu, c, num_edges=m, torque_scale=scale, model=model,
-                                 torsion=torsion)
-        got = fast_primitive_wrenches(p, n, mu, c, num_edges=m, torque_scale=scale, model=model,
-                                      torsion=torsion)
+        g = Grasp(p, n, mu, c, model=model, torsion=torsion, torque_scale=scale)
+        ref = primitive_wrenches(g, num_edges=m, backend="reference")
+        got = primitive_wrenches(g, num_edges=m, backend="compiled")
         assert got.shape == ref.shape
         assert np.array_equal(got, ref), (trial, np.max(np.abs(got - ref)))
+        # the keyword form builds the same Grasp, hence the same wrenches
+        old = primitive_wrenches(p, n, mu, c, m, scale, model, torsion)
+        assert np.array_equal(old, ref)
 
 
-def test_compiled_builder_falls_back_with_the_same_errors():
-    from grasp_env.mechanics.contacts import fast_primitive_wrenches
+def test_compiled_builder_overflow_takes_the_numpy_route_and_its_error():
+    from grasp_env.mechanics import Grasp
 
-    p = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]  # lists take the numpy route
-    n = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
-    assert np.array_equal(fast_primitive_wrenches(p, n, 0.5, np.zeros(3)),
-                          primitive_wrenches(p, n, 0.5, np.zeros(3)))
-    bad = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    with pytest.raises(ValueError, match="normals"):
-        fast_primitive_wrenches(np.zeros((2, 3)), bad, 0.5, np.zeros(3))
-    with pytest.raises(ValueError, match="positions"):
-        fast_primitive_wrenches(np.full((2, 3), np.nan), np.asarray(n), 0.5, np.zeros(3))
+    g = Grasp(np.array([[1e308, 1e308, 0.0]]), np.array([[0.0, 0.0, 1.0]]), 0.5,
+              np.array([-1e308, 0.0, 0.0]), torque_scale=1.0)
+    for backend in ("compiled", "reference"):
+        with pytest.raises(ValueError, match="overflow"):
+            primitive_wrenches(g, backend=backend)
+    with pytest.raises(ValueError, match="backend"):
+        primitive_wrenches(g, backend="numba")

@@ -1,12 +1,18 @@
 """Analytic grasp mechanics: contact models, force closure, Ferrari-Canny quality, grip forces.
 
-numpy in, numpy out, SI units; conventions in ``contacts`` and docs/mechanics.md (normals
-point into the object, cone edges with unit normal component, wrench [f, (p - c) x f / rho]).
-Tendon statics and inverse dynamics on a MuJoCo model live in the submodules
-``grasp_env.mechanics.statics`` and ``grasp_env.mechanics.dynamics`` (not imported here, so
-importing the array API does not load MuJoCo).
+A :class:`Grasp` (contacts, model, centre, torque scale; validated once) is what every grasp
+function takes; :func:`assess` gives the figures an env or agent needs in one call
+(:class:`GraspQuality`). ``backend="compiled" | "reference"`` selects the compiled twins or
+the numpy references (``grasp_env.mechanics.backend``). SI units; conventions in ``grasp``,
+``contacts`` and docs/mechanics.md (normals point into the object, cone edges with unit normal
+component, wrench [f, (p - c) x f / rho]). Tendon statics (``TendonStatics``) and inverse
+dynamics on a MuJoCo model live in the submodules ``grasp_env.mechanics.statics`` and
+``grasp_env.mechanics.dynamics`` (not imported here, so importing the array API does not load
+MuJoCo).
 """
 
+from grasp_env.mechanics.assess import GraspQuality, assess
+from grasp_env.mechanics.backend import BACKENDS
 from grasp_env.mechanics.closure import (
     epsilon_from_wrenches,
     ferrari_canny,
@@ -21,10 +27,15 @@ from grasp_env.mechanics.contacts import (
     primitive_wrenches,
     tangent_basis,
 )
+from grasp_env.mechanics.grasp import Grasp
 from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residual
 
 __all__ = [
+    "BACKENDS",
+    "Grasp",
+    "GraspQuality",
     "GripResult",
+    "assess",
     "epsilon_from_wrenches",
     "ferrari_canny",
     "ferrari_canny_linf",

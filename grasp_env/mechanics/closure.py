@@ -17,28 +17,29 @@ order and with option Q12, and only one left after that is read as a flat set (0
 On the fast path the kernel runs first (it reports flat and rank-deficient sets as 0.0
 itself) and the SVD rank test is only computed when the kernel's certified depth is too
 small to imply rank 6 (``_rank_is_full``), so every answer is the one "rank test first" gives.
-The fast paths also build their wrenches with the compiled builder
-(``contacts.fast_primitive_wrenches``, bitwise equal to ``primitive_wrenches``).
+Every function takes a :class:`~grasp_env.mechanics.grasp.Grasp` (or the keyword form that
+builds one) and ``backend`` (see ``grasp_env.mechanics.backend``).
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
 
 import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
-from grasp_env.mechanics import contacts as _contacts
-from grasp_env.mechanics.contacts import (
+from grasp_env.mechanics import fast_hull
+from grasp_env.mechanics.backend import check_backend
+from grasp_env.mechanics.contacts import primitive_wrenches
+from grasp_env.mechanics.grasp import (
+    Grasp,
     as_per_contact,
     as_point,
     as_vectors,
     check_model,
-    fast_primitive_wrenches,
-    primitive_wrenches,
+    grasp_call,
     torque_scale_for,
     unit_normals,
 )
@@ -55,71 +56,24 @@ LP_TOL = 1e-9
 this (weights sum to 1)."""
 METHODS = ("auto", "qhull", "fast")
 
-_FAST: dict[str, Callable | None] = {}  # memo of the compiled kernel's entry points
+_hull_kernel = fast_hull
+"""The certified kernel's module (None: qhull/LP only; the tests set it so)."""
 
 
-def _fast(name: str) -> Callable[[np.ndarray], tuple] | None:
-    """An attribute of fast_hull (``epsilon_fast``, ``_run``, a status code) or None."""
-    if name not in _FAST:
-        try:
-            from grasp_env.mechanics import fast_hull
-        except ImportError:
-            fast_hull = None
-        _FAST[name] = getattr(fast_hull, name, None)
-    return _FAST[name]
-
-
-def _call_fast(name: str, w: np.ndarray) -> tuple | None:
-    """Run a fast-kernel entry point; None when it is missing or fails (qhull/LP then).
+def _call_kernel(name: str, w: np.ndarray) -> tuple | None:
+    """Run ``fast_hull.<name>`` on w; None when the kernel is absent or fails (qhull/LP then).
 
     A failure (not merely an uncertified answer) is reported as a RuntimeWarning, since it
-    means a broken install or kernel rather than a hard input.
+    means a broken install (no numba) or kernel rather than a hard input.
     """
-    kernel = _fast(name)
-    if kernel is None:
+    if _hull_kernel is None:
         return None
     try:
-        return kernel(np.ascontiguousarray(w))
+        return getattr(_hull_kernel, name)(np.ascontiguousarray(w))
     except Exception as exc:  # any kernel failure falls back to the reference
         warnings.warn(f"fast_hull.{name} failed ({exc!r}); using the reference", RuntimeWarning,
                       stacklevel=3)
         return None
-
-
-def _fast_closure(w: np.ndarray) -> tuple[bool, bool, float] | None:
-    """(force closure, certified, depth) from the kernel; None when it is missing or fails.
-
-    ``depth`` is a certified lower bound on epsilon when the answer is a certified True (0.0
-    otherwise). It comes from fast_hull's workspace (its ``_run``), which the public
-    ``is_force_closure_fast`` does not return; without ``_run`` the public function is used
-    with depth 0.0, so the caller then does the SVD rank test itself.
-    """
-    run = _fast("_run")
-    if run is None or _fast("_ST_FC_TRUE") is None or _fast("_ST_ZERO") is None:
-        out = _call_fast("is_force_closure_fast", w)
-        return None if out is None else (bool(out[0]), bool(out[1]), 0.0)
-    try:
-        status, ws = run(np.ascontiguousarray(w), 1)
-    except Exception as exc:  # any kernel failure falls back to the reference
-        warnings.warn(f"fast_hull._run failed ({exc!r}); using the reference", RuntimeWarning,
-                      stacklevel=3)
-        return None
-    if status == _FAST["_ST_FC_TRUE"]:
-        return True, True, float(ws.out_f[1])
-    return False, status == _FAST["_ST_ZERO"], 0.0
-
-
-def _wrenches(fast: bool) -> Callable[..., np.ndarray]:
-    """The primitive-wrench builder of the public functions.
-
-    The fast paths use the compiled builder (``contacts.fast_primitive_wrenches``, bitwise equal
-    to ``primitive_wrenches`` and falling back to it), but only while this module's
-    ``primitive_wrenches`` is the library's own: a replaced one (a test feeding a given set, a
-    user's hook) is always called, never bypassed.
-    """
-    if fast and primitive_wrenches is _contacts.primitive_wrenches:
-        return fast_primitive_wrenches
-    return primitive_wrenches
 
 
 def _check_method(method: object, allowed: tuple[str, ...]) -> str:
@@ -212,7 +166,7 @@ def _epsilon(w: np.ndarray, method: str) -> float:
     if w.shape[0] < d + 1:
         return 0.0
     if method != "qhull" and d == 6:
-        out = _call_fast("epsilon_fast", w)
+        out = _call_kernel("epsilon_fast", w)
         if out is not None and out[1]:
             eps = out[0]
             if not eps > 0.0:
@@ -229,27 +183,22 @@ def _epsilon(w: np.ndarray, method: str) -> float:
     return _qhull_epsilon(w)
 
 
-def ferrari_canny(
-    positions: object,
-    normals: object,
-    mu: object,
-    center: object,
-    num_edges: int = 8,
-    torque_scale: float | None = None,
-    model: str = "point",
-    torsion: object = 0.0,
-    method: str = "auto",
-) -> float:
+@grasp_call("positions", "normals", "mu", "center", "num_edges", "torque_scale", "model",
+            "torsion", "method", num_edges=8, torque_scale=None, model="point", torsion=0.0,
+            method="auto")
+def ferrari_canny(grasp: Grasp, num_edges: int = 8, method: str = "auto",
+                  backend: str = "compiled") -> float:
     """Ferrari-Canny Q1 (L1) epsilon of a grasp; 0.0 when it is not force closure.
 
     The radius of the largest origin-centred ball in the hull of the primitive wrenches
-    (unit total normal force), torques divided by rho (``torque_scale``, default
-    max |p_i - c|). Rank < 6 gives 0.0 before any hull is built.
+    (unit total normal force), torques divided by the grasp's torque scale. Rank < 6 gives
+    0.0 before any hull is built. ``method``: "qhull", "fast" (kernel, qhull fallback) or
+    "auto" (= "fast" with ``backend="compiled"``, "qhull" with "reference").
     """
     method = _check_method(method, METHODS)
-    build = _wrenches(method != "qhull")
-    w = build(positions, normals, mu, center, num_edges, torque_scale, model, torsion)
-    return _epsilon(w, method)
+    if check_backend(backend) == "reference" and method == "auto":
+        method = "qhull"
+    return _epsilon(primitive_wrenches(grasp, num_edges=num_edges, backend=backend), method)
 
 
 def _lp_force_closure(w: np.ndarray) -> bool:
@@ -269,36 +218,29 @@ def _lp_force_closure(w: np.ndarray) -> bool:
     return bool(res.status == 0 and -res.fun > LP_TOL)
 
 
-def is_force_closure(
-    positions: object,
-    normals: object,
-    mu: object,
-    center: object,
-    num_edges: int = 8,
-    model: str = "point",
-    torsion: object = 0.0,
-    method: str = "auto",
-) -> bool:
+@grasp_call("positions", "normals", "mu", "center", "num_edges", "model", "torsion", "method",
+            num_edges=8, model="point", torsion=0.0, method="auto")
+def is_force_closure(grasp: Grasp, num_edges: int = 8, method: str = "auto",
+                     backend: str = "compiled") -> bool:
     """Force closure: the primitive wrenches have rank 6 and the origin strictly inside.
 
     ``method``: "lp" (HiGHS: a strictly positive convex combination equal to 0 exists,
     smallest weight > LP_TOL), "hull" (qhull epsilon > 0 after the ORIGIN_TOL cut), "auto"
-    (the compiled kernel's certified answer, same relative margin, else "lp"). Independent of
-    the torque scale.
+    (the compiled kernel's certified answer, same relative margin, else "lp"; "lp" with
+    ``backend="reference"``). Independent of the torque scale.
     """
     method = _check_method(method, ("auto", "lp", "hull"))
-    build = _wrenches(method == "auto")
-    w = build(positions, normals, mu, center, num_edges, None, model, torsion)
+    if check_backend(backend) == "reference" and method == "auto":
+        method = "lp"
+    w = primitive_wrenches(grasp, num_edges=num_edges, backend=backend)
     if w.shape[0] < 7:
         return False
     if method == "auto":
-        out = _fast_closure(w)
+        out = _call_kernel("force_closure_depth", w)
         if out is not None and out[1]:
             if not out[0]:
                 return False  # rank < 6 or not: False either way
-            if _rank_is_full(out[2], w) or rank(w) == 6:
-                return True
-            return False
+            return _rank_is_full(out[2], w) or rank(w) == 6
     if rank(w) < 6:
         return False
     if method == "hull":
@@ -306,28 +248,20 @@ def is_force_closure(
     return _lp_force_closure(w)
 
 
-def ferrari_canny_linf(
-    positions: object,
-    normals: object,
-    mu: object,
-    center: object,
-    num_edges: int = 8,
-    torque_scale: float | None = None,
-    model: str = "point",
-    torsion: object = 0.0,
-    max_points: int = 200_000,
-) -> float:
+@grasp_call("positions", "normals", "mu", "center", "num_edges", "torque_scale", "model",
+            "torsion", "max_points", num_edges=8, torque_scale=None, model="point", torsion=0.0,
+            max_points=200_000)
+def ferrari_canny_linf(grasp: Grasp, num_edges: int = 8, max_points: int = 200_000) -> float:
     """L-infinity epsilon (each contact's normal force <= 1): exact, slow (analysis only).
 
     The wrench set is the Minkowski sum of the per-contact pyramids conv({0} U edges_i),
     built contact by contact and pruned to hull vertices whenever full-dimensional. Raises
     ValueError if an intermediate set exceeds ``max_points`` (too many contacts/edges).
     """
-    w = primitive_wrenches(positions, normals, mu, center, num_edges, torque_scale, model, torsion)
+    w = primitive_wrenches(grasp, num_edges=num_edges)
     if w.shape[0] < 7 or rank(w) < 6:
         return 0.0
-    k = np.asarray(positions).shape[0]
-    per = w.reshape(k, -1, 6)
+    per = w.reshape(grasp.count, -1, 6)
     pts = np.zeros((1, 6))
     for block in per:
         local = np.vstack([np.zeros((1, 6)), np.unique(block, axis=0)])

@@ -44,7 +44,8 @@ import threading
 
 import numpy as np
 
-__all__ = ["epsilon_fast", "is_force_closure_fast", "EpaStats", "epsilon_fast_stats", "warmup"]
+__all__ = ["epsilon_fast", "is_force_closure_fast", "force_closure_depth", "EpaStats",
+           "epsilon_fast_stats", "warmup"]
 
 _kernel_mod = None
 _local = threading.local()
@@ -194,3 +195,16 @@ def is_force_closure_fast(wrenches: np.ndarray) -> tuple[bool, bool]:
     if status == _ST_ZERO:
         return False, True
     return False, False
+
+
+def force_closure_depth(wrenches: np.ndarray) -> tuple[bool, bool, float]:
+    """:func:`is_force_closure_fast` plus the kernel's certified depth.
+
+    ``(force closure, certified, depth)``: ``depth`` is a certified lower bound on epsilon when
+    the answer is a certified True, 0.0 otherwise. Why: a depth large enough proves rank 6,
+    which lets ``closure.is_force_closure`` skip its SVD rank test.
+    """
+    status, ws = _run(_validate(wrenches), 1)
+    if status == _ST_FC_TRUE:
+        return True, True, float(ws.out_f[1])
+    return False, status == _ST_ZERO, 0.0

@@ -1,4 +1,12 @@
-"""Minimum grip forces (LP over linearised cones) and the seed's equilibrium residual."""
+"""Minimum grip forces (LP over linearised cones) and the seed's equilibrium residual.
+
+``min_grip_forces`` has two backends (``grasp_env.mechanics.backend``): HiGHS through scipy
+(the reference, ~1.5 ms) and the compiled dense simplex of ``kernels.min_grip`` (~10-50 us).
+They solve the same LP with the same cone edges; their optima agree (tested to 1e-6
+relative). Where the optimum is not unique (symmetric grasps, a load one contact can carry
+in several ways) each returns one optimal vertex and the two may differ in the per-contact
+forces while agreeing in the total normal force.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from grasp_env.mechanics.contacts import (
-    _validate_grasp,
-    as_per_contact,
-    as_point,
-    as_vectors,
-    check_num_edges,
-    cone_edges,
-)
+from grasp_env.mechanics.backend import check_backend, require_kernels
+from grasp_env.mechanics.contacts import cone_edges, edge_trig
+from grasp_env.mechanics.grasp import Grasp, as_point, as_vectors, check_num_edges, grasp_call
 
 
 @dataclass(frozen=True)
@@ -43,49 +46,70 @@ def _as_wrench(x: object) -> np.ndarray:
     return as_point(x, "external_wrench", 6)
 
 
-def min_grip_forces(
-    positions: object,
-    normals: object,
-    mu: object,
-    center: object,
-    external_wrench: object,
-    num_edges: int = 8,
-) -> GripResult:
+@grasp_call("positions", "normals", "mu", "center", "external_wrench", "num_edges", num_edges=8)
+def min_grip_forces(grasp: Grasp, external_wrench: object, num_edges: int = 8,
+                    backend: str = "reference") -> GripResult:
     """Smallest total normal force whose contact forces balance ``external_wrench``.
 
-    LP (HiGHS): minimise sum_ij l_ij subject to l >= 0 and
+    LP: minimise sum_ij l_ij subject to l >= 0 and
     sum_i [f_i; (p_i - c) x f_i] + external_wrench = 0, with f_i = sum_j l_ij e_ij and e_ij
-    the linearised cone edges (unit normal component, so the normal force of contact i is
-    sum_j l_ij). The linearised cone is inscribed in the Coulomb cone, so every returned force
-    obeys |f_t| <= mu f_n. Moments are in N m about ``center``. An unbalanceable load gives
-    ``feasible=False`` (no exception).
+    the linearised point-contact cone edges (unit normal component, so the normal force of
+    contact i is sum_j l_ij; torsional friction of a soft grasp is not used: conservative).
+    The linearised cone is inscribed in the Coulomb cone, so every returned force obeys
+    |f_t| <= mu f_n. Moments are in N m about the grasp's centre. An unbalanceable load gives
+    ``feasible=False`` (no exception). ``backend``: "reference" (HiGHS, then the active
+    columns re-solved so the balance holds to rounding) or "compiled" (the dense simplex;
+    status 0 or 2, no polishing).
     """
-    p, n, c = _validate_grasp(positions, normals, center)
+    backend = check_backend(backend)
     ext = _as_wrench(external_wrench)
     m = check_num_edges(num_edges)
-    k = p.shape[0]
-    mu_arr = as_per_contact(mu, k, "mu")
+    k = grasp.count
     if k == 0:
         ok = bool(np.all(ext == 0.0))  # nothing to balance, or nothing to balance it with
         return GripResult(ok, np.zeros((0, 3)), np.zeros(0), 0.0 if ok else math.inf,
                           np.zeros((0, m)), 0 if ok else 2, "no contacts")
-    edges = cone_edges(n, mu_arr, m)  # (k, m, 3)
+    if backend == "compiled":
+        return _compiled_grip(grasp, ext, m)
+    p, n, c = grasp.positions, grasp.normals, grasp.center
+    edges = cone_edges(n, grasp.mu, m)  # (k, m, 3)
     with np.errstate(over="ignore", invalid="ignore"):
         mom = np.cross((p - c)[:, None, :], edges)
     a_eq = np.concatenate([edges, mom], axis=2).reshape(k * m, 6).T
     if not np.all(np.isfinite(a_eq)):
-        raise ValueError("positions/center too large: the wrenches overflow float64")
+        raise ValueError(_OVERFLOW)
     res = linprog(np.ones(k * m), A_eq=a_eq, b_eq=-ext, bounds=(0.0, None), method="highs",
                   options={"primal_feasibility_tolerance": 1e-10,
                            "dual_feasibility_tolerance": 1e-10})
     if res.status != 0:
-        nan3 = np.full((k, 3), np.nan)
-        return GripResult(False, nan3, np.full(k, np.nan), math.inf, np.full((k, m), np.nan),
-                          int(res.status), str(res.message))
+        return _infeasible(k, m, int(res.status), str(res.message))
     lam = _polish(a_eq, -ext, np.clip(res.x, 0.0, None)).reshape(k, m)
     forces = np.einsum("km,kmd->kd", lam, edges)
     normal = lam.sum(axis=1)
     return GripResult(True, forces, normal, float(normal.sum()), lam, 0, str(res.message))
+
+
+_OVERFLOW = "positions/center too large: the wrenches overflow float64"
+
+
+def _infeasible(k: int, m: int, status: int, message: str) -> GripResult:
+    nan3 = np.full((k, 3), np.nan)
+    return GripResult(False, nan3, np.full(k, np.nan), math.inf, np.full((k, m), np.nan),
+                      status, message)
+
+
+def _compiled_grip(grasp: Grasp, ext: np.ndarray, m: int) -> GripResult:
+    """min_grip_forces through ``kernels.min_grip`` (same LP, dense simplex)."""
+    kernels = require_kernels()
+    ca, sa = edge_trig(m)
+    status, lam, normal, forces = kernels.min_grip(grasp.positions, grasp.normals, grasp.center,
+                                                   grasp.mu, ext, ca, sa)
+    if status == kernels.GRIP_OVERFLOW:
+        raise ValueError(_OVERFLOW)
+    if status != kernels.GRIP_FEASIBLE:
+        return _infeasible(grasp.count, m, int(status), "infeasible (compiled simplex)")
+    return GripResult(True, forces, normal, float(normal.sum()), lam, 0,
+                      "optimal (compiled simplex)")
 
 
 def _polish(a: np.ndarray, b: np.ndarray, x: np.ndarray) -> np.ndarray:

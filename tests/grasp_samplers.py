@@ -1,9 +1,9 @@
-"""Grasp samplers and the plain-qhull reference used to test and benchmark ``fast_hull``.
+"""Grasp samplers and a plain-qhull oracle for testing and benchmarking ``fast_hull``.
 
-Why a separate module: tests and ``benchmarks/bench_epsilon.py`` must draw the same grasps and
-compare with the same reference.  ``local_wrenches`` follows the issue's conventions (edges
-``n + mu (cos a_j t1 + sin a_j t2)`` with ``a_j = 2 pi j / m``, wrench ``[f, (p - c) x f / rho]``,
-``rho = max |p - c|``); library code should use ``grasp_env.mechanics.primitive_wrenches``.
+Why here (not in the package): only the tests and ``benchmarks/bench_epsilon.py`` use them; both
+must draw the same grasps and compare with the same oracle. Wrenches come from the library's
+``primitive_wrenches`` (``wrenches``); ``qhull_epsilon`` is deliberately the *plain* route (one
+``ConvexHull``, no rank test, no retries), an oracle independent of ``closure``'s reference.
 """
 
 from __future__ import annotations
@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from grasp_env.mechanics import primitive_wrenches
+
 __all__ = [
-    "local_wrenches",
+    "wrenches",
     "qhull_epsilon",
     "random_grasp",
     "sphere_grasp",
@@ -22,31 +24,10 @@ __all__ = [
 ]
 
 
-def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    axis = np.eye(3)[int(np.argmin(np.abs(n)))]
-    t1 = np.cross(n, axis)
-    t1 /= np.linalg.norm(t1)
-    return t1, np.cross(n, t1)
-
-
-def local_wrenches(
-    positions: np.ndarray, normals: np.ndarray, mu: float, center: np.ndarray, num_edges: int = 8
-) -> np.ndarray:
-    """Primitive wrenches ((k * num_edges, 6)) of point contacts with linearised friction."""
-    p = np.asarray(positions, float).reshape(-1, 3)
-    nrm = np.asarray(normals, float).reshape(-1, 3)
-    c = np.asarray(center, float).reshape(3)
-    r = p - c
-    rho = float(np.max(np.linalg.norm(r, axis=1))) if len(p) else 1.0
-    rho = rho if rho > 0 else 1.0
-    ang = 2.0 * np.pi * np.arange(num_edges) / num_edges
-    rows = []
-    for pi, ni in zip(r, nrm, strict=True):
-        ni = ni / np.linalg.norm(ni)
-        t1, t2 = _tangents(ni)
-        f = ni[None, :] + mu * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
-        rows.append(np.hstack([f, np.cross(pi, f) / rho]))
-    return np.vstack(rows) if rows else np.zeros((0, 6))
+def wrenches(positions: np.ndarray, normals: np.ndarray, mu: float, center: np.ndarray,
+             num_edges: int = 8) -> np.ndarray:
+    """Point-contact primitive wrenches, rho = max |p - c| (``mechanics.primitive_wrenches``)."""
+    return primitive_wrenches(positions, normals, mu, center, num_edges=num_edges)
 
 
 def qhull_epsilon(wrenches: np.ndarray) -> float:
@@ -118,7 +99,7 @@ def random_grasp(rng: np.random.Generator, k: int, m: int) -> np.ndarray:
     else:
         pos, nrm = box_grasp(rng, k)
     mu = float(rng.uniform(0.1, 1.0))
-    return local_wrenches(pos, nrm, mu, np.zeros(3), m)
+    return wrenches(pos, nrm, mu, np.zeros(3), m)
 
 
 def symmetric_cases() -> dict[str, np.ndarray]:
@@ -129,32 +110,32 @@ def symmetric_cases() -> dict[str, np.ndarray]:
         u = np.stack([np.cos(th), np.sin(th), np.zeros(k)], 1)
         for m in (4, 8):
             for mu in (0.2, 0.5, 1.0):
-                cases[f"equator k={k} m={m} mu={mu}"] = local_wrenches(
+                cases[f"equator k={k} m={m} mu={mu}"] = wrenches(
                     0.04 * u, -u, mu, np.zeros(3), m
                 )
     # octahedron / cube vertices on a sphere
     octa = np.vstack([np.eye(3), -np.eye(3)])
     for m in (4, 8):
         for mu in (0.3, 0.7):
-            cases[f"octahedron m={m} mu={mu}"] = local_wrenches(
+            cases[f"octahedron m={m} mu={mu}"] = wrenches(
                 0.05 * octa, -octa, mu, np.zeros(3), m
             )
     cube = _unit(np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float))
     for m in (4, 8):
-        cases[f"cube-corners m={m}"] = local_wrenches(0.05 * cube, -cube, 0.4, np.zeros(3), m)
+        cases[f"cube-corners m={m}"] = wrenches(0.05 * cube, -cube, 0.4, np.zeros(3), m)
     # axis-aligned cube face centres and off-centre face contacts
     h = 0.03
     for m in (4, 8):
         for mu in (0.25, 0.6):
-            cases[f"cube faces m={m} mu={mu}"] = local_wrenches(h * octa, -octa, mu, np.zeros(3), m)
+            cases[f"cube faces m={m} mu={mu}"] = wrenches(h * octa, -octa, mu, np.zeros(3), m)
         off = h * octa + 0.01 * np.array([[0, 1, 0], [0, 0, 1], [1, 0, 0]] * 2, float)
-        cases[f"cube faces off-centre m={m}"] = local_wrenches(off, -octa, 0.5, np.zeros(3), m)
+        cases[f"cube faces off-centre m={m}"] = wrenches(off, -octa, 0.5, np.zeros(3), m)
     # cylinder: rings of contacts
     for k in (3, 4, 6):
         th = 2 * np.pi * np.arange(k) / k
         e = np.stack([np.cos(th), np.sin(th), np.zeros(k)], 1)
         pos = np.vstack([0.03 * e + [0, 0, 0.05], 0.03 * e - [0, 0, 0.05]])
-        cases[f"cylinder two rings k={k}"] = local_wrenches(
+        cases[f"cylinder two rings k={k}"] = wrenches(
             pos, np.vstack([-e, -e]), 0.5, np.zeros(3), 8
         )
     # not force closure: four symmetric contacts under the object all pushing up (every
@@ -162,13 +143,13 @@ def symmetric_cases() -> dict[str, np.ndarray]:
     # of each normal, torque-free)
     u = _unit(np.array([[0.5, 0.5, -1], [-0.5, 0.5, -1], [-0.5, -0.5, -1], [0.5, -0.5, -1]]))
     for m in (4, 8):
-        cases[f"bottom only m={m}"] = local_wrenches(0.04 * u, -u, 0.3, np.zeros(3), m)
+        cases[f"bottom only m={m}"] = wrenches(0.04 * u, -u, 0.3, np.zeros(3), m)
     th = 2 * np.pi * np.arange(6) / 6
     e6 = np.stack([np.cos(th), np.sin(th), np.zeros(6)], 1)
-    cases["equator k=6 mu=0"] = local_wrenches(0.04 * e6, -e6, 0.0, np.zeros(3), 8)
+    cases["equator k=6 mu=0"] = wrenches(0.04 * e6, -e6, 0.0, np.zeros(3), 8)
     e2 = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
-    cases["antipodal pair (rank 5)"] = local_wrenches(0.04 * e2, -e2, 0.5, np.zeros(3), 8)
-    cases["equator k=3 tiny mu"] = local_wrenches(
+    cases["antipodal pair (rank 5)"] = wrenches(0.04 * e2, -e2, 0.5, np.zeros(3), 8)
+    cases["equator k=3 tiny mu"] = wrenches(
         0.04 * np.array([[1, 0, 0], [-0.5, 0.866025403784, 0], [-0.5, -0.866025403784, 0]]),
         -np.array([[1, 0, 0], [-0.5, 0.866025403784, 0], [-0.5, -0.866025403784, 0]]),
         1e-3, np.zeros(3), 8,

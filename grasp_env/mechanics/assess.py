@@ -1,0 +1,115 @@
+"""``assess``: every per-grasp figure the envs and agents use, from one ``Grasp`` and one load.
+
+Why one entry point: the env's reward and the scripted agent need the same chain - epsilon and
+force closure, the minimum grip for the load, the tendon tensions that would hold it - and
+each used to assemble it from different pieces. ``assess`` composes the mechanics functions;
+it knows no task (no env, no object kinds).
+
+Contract (what a caller may rely on):
+
+* ``epsilon`` = ``ferrari_canny(grasp, num_edges, backend=backend)``, except that grasps
+  that cannot be force closure by their contact count alone - fewer than 3 point contacts,
+  fewer than 2 soft ones (their wrenches have rank < 6), fewer than 7 frictionless ones -
+  get 0.0 without building a hull; ``force_closure`` = ``epsilon > 0``. Both None when
+  ``quality=False``.
+* ``grip`` = ``min_grip_forces(grasp, load, num_edges, backend=backend)``: point-contact
+  cones; ``load`` is the external wrench on the object (6,) [F (N), M (N m) about the grasp
+  centre], e.g. ``[m g, 0, 0, 0]`` for the weight (gravity pointing down).
+* ``tensions`` (only with ``statics``): ``statics.tensions(data, bodies, grasp.positions,
+  forces, max_tension, backend)``, with ``forces`` = ``grip.forces`` when the grip is
+  feasible and zeros otherwise (then they are the tensions that hold the posture alone).
+* ``wrench_residual`` (only with ``applied_forces``, the (k, 3) forces on the object):
+  ``wrench_residual(grasp.positions, applied_forces, grasp.center, load)``, (6,) N and N m.
+* ``backend`` ("compiled" | "reference", ``grasp_env.mechanics.backend``) selects every
+  step at once: the compiled wrench builder + certified epsilon kernel + dense simplex +
+  hinge-chain statics, or numpy + qhull + HiGHS + mj_jac/NNLS.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from grasp_env.mechanics.backend import check_backend
+from grasp_env.mechanics.closure import ferrari_canny
+from grasp_env.mechanics.grasp import Grasp, as_point
+from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residual
+
+#: fewest contacts whose primitive wrenches can have rank 6 (below: epsilon 0 exactly).
+MIN_CONTACTS_FOR_CLOSURE = {"frictionless": 7, "point": 3, "soft": 2}
+
+
+@dataclass(frozen=True)
+class GraspQuality:
+    """What :func:`assess` found for one grasp and load (fields: see the module contract)."""
+
+    epsilon: float | None
+    force_closure: bool | None
+    grip: GripResult
+    tensions: np.ndarray | None
+    wrench_residual: np.ndarray | None
+
+    @property
+    def grip_feasible(self) -> bool:
+        return self.grip.feasible
+
+    @property
+    def grip_total(self) -> float:
+        """Minimum total normal force (N); inf when no forces in the cones balance the load."""
+        return self.grip.total_normal_force
+
+    @property
+    def grip_forces(self) -> np.ndarray:
+        """(k, 3) minimum-grip contact forces on the object (N); zeros when infeasible."""
+        if self.grip.feasible:
+            return self.grip.forces
+        return np.zeros((self.grip.forces.shape[0], 3))
+
+
+def assess(
+    grasp: Grasp,
+    load: object,
+    *,
+    num_edges: int = 8,
+    backend: str = "compiled",
+    quality: bool = True,
+    applied_forces: object = None,
+    statics: Any = None,
+    data: Any = None,
+    bodies: object = None,
+    max_tension: object = None,
+) -> GraspQuality:
+    """Epsilon, force closure, minimum grip, tendon tensions and residual of one grasp.
+
+    ``statics`` is a :class:`grasp_env.mechanics.statics.TendonStatics` of the hand; with it,
+    ``data`` (the MuJoCo state) and ``bodies`` (the hand body of each contact) are required.
+    ``quality=False`` skips epsilon and force closure (an agent that needs only the grip).
+    """
+    if not isinstance(grasp, Grasp):
+        raise ValueError(f"grasp must be a Grasp, got {type(grasp).__name__}")
+    check_backend(backend)
+    load = as_point(load, "load", 6)
+    epsilon = closure = None
+    if quality:
+        if grasp.count >= MIN_CONTACTS_FOR_CLOSURE[grasp.model]:
+            epsilon = float(ferrari_canny(grasp, num_edges=num_edges, backend=backend))
+        else:
+            epsilon = 0.0
+        closure = epsilon > 0.0
+    grip = min_grip_forces(grasp, load, num_edges=num_edges, backend=backend)
+    tensions = None
+    if statics is not None:
+        if data is None or bodies is None:
+            raise ValueError("statics needs data (the MuJoCo state) and bodies (one per contact)")
+        forces = grip.forces if grip.feasible else np.zeros((grasp.count, 3))
+        tensions = statics.tensions(data, bodies, grasp.positions, forces,
+                                    max_tension=max_tension, backend=backend)
+    residual = None
+    if applied_forces is not None:
+        residual = wrench_residual(grasp.positions, applied_forces, grasp.center, load)
+    return GraspQuality(epsilon, closure, grip, tensions, residual)
+
+
+__all__ = ["MIN_CONTACTS_FOR_CLOSURE", "GraspQuality", "assess"]

@@ -1,0 +1,325 @@
+"""``Grasp``: the one value every grasp computation takes (contacts, model, centre, torque scale).
+
+Why a value: the grasp functions used to repeat an 8-argument signature and validate it on
+every call. A ``Grasp`` is validated once, at construction, with errors that name the bad
+field; afterwards its arrays are read-only float64 copies that every function trusts.
+
+Conventions (docs/mechanics.md):
+
+* ``positions`` (k, 3) contact points, m; ``normals`` (k, 3) pointing **into the object**,
+  normalised here (rows divided by their largest |component| first, so subnormal or huge
+  normals normalise without under/overflow; a zero row is an error).
+* ``mu`` and ``torsion``: one value per contact (a scalar is broadcast), finite and >= 0
+  (``mu=None`` is accepted for frictionless grasps, as 0);
+  ``torsion`` (m) is the soft-finger coefficient, used only by ``model="soft"``.
+* ``model``: ``"frictionless"``, ``"point"`` or ``"soft"``.
+* ``center`` (3,): the torque origin (object centre), m.
+* ``torque_scale`` rho (m): wrenches are ``[f, (p - c) x f / rho]``; ``None`` at construction
+  resolves to ``max_i |p_i - c|`` (1.0 when that is 0 or k == 0), so the stored value is
+  always a finite positive float.
+
+The legacy keyword forms (``ferrari_canny(positions, normals, mu, center, ...)``) build a
+``Grasp`` through :func:`grasp_call`.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from grasp_env.mechanics.backend import compiled_kernels
+
+MODELS = ("frictionless", "point", "soft")
+_F64 = np.dtype(np.float64)
+
+
+# --------------------------------------------------------------------------- field checks
+def as_vectors(x: object, name: str, dim: int = 3) -> np.ndarray:
+    """(k, dim) finite float64 array, or ValueError naming ``name``."""
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric (k, {dim}) array") from exc
+    if a.ndim != 2 or a.shape[1] != dim:
+        raise ValueError(f"{name} must have shape (k, {dim}), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    return a
+
+
+def as_point(x: object, name: str, dim: int = 3) -> np.ndarray:
+    """(dim,) finite float64 array, or ValueError naming ``name``."""
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric ({dim},) array") from exc
+    if a.shape != (dim,):
+        raise ValueError(f"{name} must have shape ({dim},), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    return a
+
+
+def as_per_contact(x: object, k: int, name: str) -> np.ndarray:
+    """A scalar or (k,) array of finite values >= 0 broadcast to (k,), or ValueError."""
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number or a (k,) array") from exc
+    if a.ndim == 0:
+        a = np.full(k, float(a))
+    elif a.shape != (k,):
+        raise ValueError(f"{name} must be a scalar or have shape ({k},), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    if (a < 0.0).any():
+        raise ValueError(f"{name} must be >= 0, got {a}")
+    return a
+
+
+def check_model(model: object) -> str:
+    """One of :data:`MODELS`, or ValueError naming ``model``."""
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    return str(model)
+
+
+def check_num_edges(num_edges: object) -> int:
+    """An integer >= 3 (a cone needs at least a triangle), or ValueError."""
+    if isinstance(num_edges, bool) or not isinstance(num_edges, (int, np.integer)):
+        raise ValueError(f"num_edges must be an integer >= 3, got {num_edges!r}")
+    if num_edges < 3:
+        raise ValueError(f"num_edges must be >= 3, got {num_edges}")
+    return int(num_edges)
+
+
+def squared_norms(a: np.ndarray) -> np.ndarray:
+    """Row-wise ``(x*x + y*y) + z*z`` of a (k, 3) array, in that order.
+
+    Why spelled out: the compiled twins add the squares in this order too, so their results
+    are bitwise the same (einsum's internal order is not specified).
+    """
+    return (a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1]) + a[:, 2] * a[:, 2]
+
+
+def unit_normals(normals: object, dim: int = 3) -> np.ndarray:
+    """Normalise (k, dim) normals; a zero row is a ValueError naming ``normals``.
+
+    Each row is first scaled by the power of two at or above its largest |component|, so
+    tiny (subnormal) or huge normals normalise without underflow/overflow; a power of two
+    scales exactly, so for ordinary normals the result is bitwise ``n / |n|``.
+    """
+    n = as_vectors(normals, "normals", dim)
+    if n.shape[0] == 0:
+        return n
+    scale = np.abs(n).max(axis=1)
+    if not scale.all():
+        bad = np.flatnonzero(scale == 0.0).tolist()
+        raise ValueError(f"normals has zero rows at indices {bad}")
+    n = np.ldexp(n, -np.frexp(scale)[1][:, None])
+    sq = squared_norms(n) if dim == 3 else np.einsum("ij,ij->i", n, n)
+    return n / np.sqrt(sq)[:, None]
+
+
+def torque_scale_for(positions: np.ndarray, center: np.ndarray, torque_scale: object) -> float:
+    """rho: the given scale (> 0, finite) or max |p_i - c| (1.0 when that is 0 or k == 0)."""
+    if torque_scale is None:
+        if positions.shape[0] == 0:
+            return 1.0
+        with np.errstate(over="ignore", invalid="ignore"):
+            rho = math.sqrt(float(squared_norms(positions - center).max()))
+        if not math.isfinite(rho):
+            raise ValueError("positions/center too large: |p - c| overflows float64")
+        return rho if rho > 0.0 else 1.0
+    if isinstance(torque_scale, bool):
+        raise ValueError(f"torque_scale must be a positive number, got {torque_scale!r}")
+    try:
+        rho = float(torque_scale)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"torque_scale must be a positive number, got {torque_scale!r}") from exc
+    if not math.isfinite(rho) or rho <= 0.0:
+        raise ValueError(f"torque_scale must be a finite positive number, got {torque_scale!r}")
+    return rho
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+# --------------------------------------------------------------------------- the value
+class Grasp:
+    """k contacts on an object: the input of every grasp-quality and grip computation.
+
+    ``Grasp(positions, normals, mu, center, model="point", torsion=0.0, torque_scale=None)``.
+    Frozen: attributes cannot be reassigned and the arrays are read-only copies. Equality is
+    by value (same fields, arrays equal element-wise).
+    """
+
+    __slots__ = ("positions", "normals", "mu", "torsion", "model", "center", "torque_scale")
+
+    positions: np.ndarray
+    normals: np.ndarray
+    mu: np.ndarray
+    torsion: np.ndarray
+    model: str
+    center: np.ndarray
+    torque_scale: float
+
+    def __init__(self, positions: object, normals: object, mu: object, center: object,
+                 model: str = "point", torsion: object = 0.0,
+                 torque_scale: float | None = None) -> None:
+        fields = _compiled_fields(positions, normals, mu, center, model, torsion, torque_scale)
+        if fields is None:
+            fields = _checked_fields(positions, normals, mu, center, model, torsion,
+                                     torque_scale)
+        for name, value in zip(self.__slots__, fields, strict=True):
+            object.__setattr__(self, name, value)
+
+    @property
+    def count(self) -> int:
+        """Number of contacts k."""
+        return int(self.positions.shape[0])
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"Grasp is frozen: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"Grasp is frozen: cannot delete {name!r}")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Grasp):
+            return NotImplemented
+        return (self.model == other.model and self.torque_scale == other.torque_scale
+                and all(np.array_equal(getattr(self, f), getattr(other, f))
+                        for f in ("positions", "normals", "mu", "torsion", "center")))
+
+    __hash__ = None  # type: ignore[assignment]  # arrays: not hashable
+
+    def __repr__(self) -> str:
+        return (f"Grasp(k={self.count}, model={self.model!r}, "
+                f"torque_scale={self.torque_scale!r}, center={self.center.tolist()})")
+
+
+def _checked_fields(positions, normals, mu, center, model, torsion, torque_scale) -> tuple:
+    """The fields in slot order, validated by numpy (every documented ValueError)."""
+    p = as_vectors(positions, "positions")
+    n = unit_normals(normals)
+    if n.shape[0] != p.shape[0]:
+        raise ValueError(
+            f"positions and normals must have the same number of rows, "
+            f"got {p.shape[0]} and {n.shape[0]}"
+        )
+    c = as_point(center, "center")
+    k = p.shape[0]
+    model = check_model(model)
+    if mu is None and model == "frictionless":
+        mu = 0.0  # frictionless contacts need none
+    mu_a = as_per_contact(mu, k, "mu")
+    tor = as_per_contact(torsion, k, "torsion")
+    rho = torque_scale_for(p, c, torque_scale)
+    return (_readonly(np.array(p)), _readonly(np.ascontiguousarray(n)), _readonly(np.array(mu_a)),
+            _readonly(np.array(tor)), model, _readonly(np.array(c)), rho)
+
+
+def _coefficient(x: object, k: int) -> np.ndarray | None:
+    """A (k,) float64 array for a float or a C-contiguous (k,) float64 array, else None."""
+    if type(x) is float or type(x) is np.float64:
+        return np.full(k, x)
+    if type(x) is np.ndarray and x.dtype is _F64 and x.shape == (k,) and x.flags.c_contiguous:
+        return x.copy()
+    return None
+
+
+def _compiled_fields(positions, normals, mu, center, model, torsion, torque_scale):
+    """The fields through the compiled checker (bitwise what numpy gives), or None.
+
+    Takes the common case (C-contiguous float64 (k, 3) arrays, k >= 1, float or (k,) float64
+    coefficients, a float torque scale or None); anything else, or any value it doubts, goes
+    to :func:`_checked_fields`, which raises the documented errors. Why: numpy validation
+    costs ~20 us, more than the compiled mechanics that follow on small grasps.
+    """
+    p, n, c = positions, normals, center
+    if (type(model) is not str or model not in MODELS or type(p) is not np.ndarray
+            or type(n) is not np.ndarray or type(c) is not np.ndarray or p.dtype is not _F64
+            or n.dtype is not _F64 or c.dtype is not _F64 or p.ndim != 2 or p.shape[1] != 3
+            or n.shape != p.shape or c.shape != (3,) or p.shape[0] == 0
+            or not (p.flags.c_contiguous and n.flags.c_contiguous)):
+        return None
+    if torque_scale is None:
+        rho_in = -1.0
+    elif type(torque_scale) is float and math.isfinite(torque_scale) and torque_scale > 0.0:
+        rho_in = torque_scale
+    else:
+        return None
+    k = p.shape[0]
+    mu_a, tor = _coefficient(mu, k), _coefficient(torsion, k)
+    if mu_a is None or tor is None:
+        return None
+    kernels = compiled_kernels()
+    if kernels is None:
+        return None
+    status, un, rho = kernels.checked_unit_normals(p, n, c, mu_a, tor, rho_in)
+    if status != kernels.OK:
+        return None
+    return (_readonly(p.copy()), _readonly(un), _readonly(mu_a), _readonly(tor), model,
+            _readonly(c.copy()), rho)
+
+
+# --------------------------------------------------------------------------- legacy forms
+_GRASP_ARGS = ("positions", "normals", "mu", "center", "model", "torsion", "torque_scale")
+
+
+def grasp_call(*legacy: str, **defaults: Any) -> Callable[[Callable], Callable]:
+    """Let a function ``f(grasp, **options)`` also take the old keyword form.
+
+    ``legacy`` lists the old parameters in their positional order; names in ``_GRASP_ARGS``
+    build the :class:`Grasp`, the others are passed to ``f``; ``defaults`` are the old
+    defaults. A call whose first argument is a ``Grasp`` goes straight to ``f``.
+    """
+    params = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                                default=defaults.get(name, inspect.Parameter.empty))
+              for name in legacy]
+    old = inspect.Signature(params)
+
+    def wrap(f: Callable) -> Callable:
+        options = set(inspect.signature(f).parameters) - {"grasp"}
+
+        @functools.wraps(f)
+        def call(*args: Any, **kwargs: Any) -> Any:
+            if (args and isinstance(args[0], Grasp)) or isinstance(kwargs.get("grasp"), Grasp):
+                return f(*args, **kwargs)
+            extra = {k: kwargs.pop(k) for k in list(kwargs) if k in options and k not in legacy}
+            bound = old.bind(*args, **kwargs)
+            bound.apply_defaults()
+            values = bound.arguments
+            g = Grasp(**{k: values.pop(k) if k in values else defaults[k]
+                         for k in _GRASP_ARGS if k in values or k in defaults})
+            return f(g, **values, **extra)
+
+        call.__doc__ = (f.__doc__ or "") + (
+            f"\n\n    Also callable as ``{f.__name__}({', '.join(legacy)})`` (the keyword form "
+            "builds a Grasp).")
+        return call
+
+    return wrap
+
+
+__all__ = [
+    "MODELS",
+    "Grasp",
+    "as_per_contact",
+    "as_point",
+    "as_vectors",
+    "check_model",
+    "check_num_edges",
+    "grasp_call",
+    "squared_norms",
+    "torque_scale_for",
+    "unit_normals",
+]

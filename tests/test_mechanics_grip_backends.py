@@ -1,0 +1,86 @@
+"""min_grip_forces: the compiled simplex and the HiGHS reference solve the same LP.
+
+Objective (total normal force) equal to 1e-6 relative; the forces of both balance the load and
+lie in the linearised cones. Where the optimum is not unique the two may pick different optimal
+vertices: then only the objective and the constraints are compared (see the symmetric case).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grasp_env.mechanics import Grasp, min_grip_forces
+from grasp_env.mechanics.contacts import cone_edges
+
+
+def _in_cones(g: Grasp, forces: np.ndarray) -> bool:
+    fn = np.einsum("ij,ij->i", forces, g.normals)
+    ft = forces - fn[:, None] * g.normals
+    return bool(np.all(fn >= -1e-9) and np.all(np.linalg.norm(ft, axis=1)
+                                                 <= g.mu * fn + 1e-7))
+
+
+def _balances(g: Grasp, forces: np.ndarray, w: np.ndarray, atol: float) -> None:
+    net = np.r_[forces.sum(0), np.cross(g.positions - g.center, forces).sum(0)]
+    np.testing.assert_allclose(net, -w, atol=atol)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_equals_highs_on_random_grasps(seed):
+    rng = np.random.default_rng(seed)
+    feasible = 0
+    for _ in range(40):
+        k = int(rng.integers(1, 14))
+        ang = rng.uniform(0, 2 * np.pi, k)
+        p = np.c_[0.03 * np.cos(ang), 0.03 * np.sin(ang), rng.uniform(-0.04, 0.04, k)]
+        n = -np.c_[np.cos(ang), np.sin(ang), rng.normal(0, 0.3, k)]
+        g = Grasp(p, n, rng.uniform(0.1, 1.0, k), rng.normal(0, 0.005, 3))
+        w = np.r_[rng.normal(0, 1, 3), rng.normal(0, 0.02, 3)]
+        ref = min_grip_forces(g, w)
+        got = min_grip_forces(g, w, backend="compiled")
+        assert got.feasible == ref.feasible
+        if not got.feasible:
+            assert got.total_normal_force == np.inf and np.isnan(got.forces).all()
+            continue
+        feasible += 1
+        assert got.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-6,
+                                                       abs=1e-9)
+        _balances(g, got.forces, w, 1e-7)
+        assert _in_cones(g, got.forces) and np.all(got.edge_weights >= 0)
+        np.testing.assert_allclose(got.normal_forces, got.edge_weights.sum(1), atol=1e-12)
+        edges = cone_edges(g.normals, g.mu, 8)
+        np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
+                                   got.forces, atol=1e-12)
+    assert feasible >= 20  # the comparison is not vacuous
+
+
+def test_non_unique_optimum_same_total_possibly_other_forces():
+    """A ring of 12 equal contacts under a vertical load: every split with the same total is
+    optimal. Both backends find W / mu; their per-contact forces need not agree."""
+    k = 12
+    ang = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    p = np.c_[0.03 * np.cos(ang), 0.03 * np.sin(ang), np.zeros(k)]
+    g = Grasp(p, -p, np.full(k, 0.3), np.zeros(3))
+    w = np.array([0, 0, -3.0, 0, 0, 0])
+    for backend in ("compiled", "reference"):
+        r = min_grip_forces(g, w, backend=backend)
+        assert r.feasible and r.total_normal_force == pytest.approx(10.0)  # N >= W / mu
+        _balances(g, r.forces, w, 1e-9)
+        assert _in_cones(g, r.forces)
+
+
+def test_empty_overflowing_and_bad_backend():
+    w = np.array([0, 0, -3.0, 0, 0, 0])
+    empty = Grasp(np.zeros((0, 3)), np.zeros((0, 3)), 0.5, np.zeros(3))
+    for backend in ("compiled", "reference"):
+        r = min_grip_forces(empty, w, backend=backend)
+        assert not r.feasible and r.normal_forces.size == 0
+        assert min_grip_forces(empty, np.zeros(6), backend=backend).feasible
+    huge = Grasp(np.array([[1e308, 1e308, 0.0]]), np.array([[0.0, 0.0, 1.0]]), 0.5,
+                 np.array([-1e308, 0.0, 0.0]), torque_scale=1.0)
+    for backend in ("compiled", "reference"):
+        with pytest.raises(ValueError, match="overflow"):
+            min_grip_forces(huge, w, backend=backend)
+    with pytest.raises(ValueError, match="backend"):
+        min_grip_forces(empty, w, backend="simplex")
