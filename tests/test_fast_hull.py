@@ -7,6 +7,7 @@ import subprocess
 import sys
 import textwrap
 
+import grasp_samplers as G
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,7 +15,6 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
-import grasp_samplers as G
 from grasp_env.mechanics.fast_hull import (
     epsilon_fast,
     epsilon_fast_stats,

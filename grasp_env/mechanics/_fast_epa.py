@@ -71,6 +71,165 @@ MIN_PIVOT = 1e-9  # facet plane: smallest QR pivot relative to the largest (sliv
 MIN_MARGIN = 1e-10  # facet plane: distance of the interior point o from it, relative
 
 
+# --------------------------------------------------------------------------- small helpers
+# inline="always": numba inlines them at the IR level, so they cost no call and no reference
+# counting of the arrays they take (which was 20 % of the time as real calls); the arithmetic
+# is the one the kernel had written out, operation for operation.
+@njit(cache=True, nogil=True, inline="always")
+def _stop(out_i, status, it, nf):
+    out_i[0] = status
+    out_i[1] = it
+    out_i[2] = nf
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _uncertain(out_i, code, it, nf):
+    """Status UNCERTAIN with the failure ``code`` (out_i[3]) for the caller's diagnostics."""
+    _stop(out_i, ST_UNCERTAIN, it, nf)
+    out_i[3] = code
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_push(hk, hv, nh, key, val):
+    """Push (key, val) on the binary min-heap of size nh; returns the new size."""
+    i = nh
+    while i > 0:
+        par = (i - 1) >> 1
+        if hk[par] <= key:
+            break
+        hk[i] = hk[par]
+        hv[i] = hv[par]
+        i = par
+    hk[i] = key
+    hv[i] = val
+    return nh + 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_pop(hk, hv, nh):
+    """Remove the heap's minimum; returns (its id, the new size)."""
+    f = hv[0]
+    nh -= 1
+    key = hk[nh]
+    val = hv[nh]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= nh:
+            break
+        if c + 1 < nh and hk[c + 1] < hk[c]:
+            c += 1
+        if key <= hk[c]:
+            break
+        hk[i] = hk[c]
+        hv[i] = hv[c]
+        i = c
+    if nh > 0:
+        hk[i] = key
+        hv[i] = val
+    return f, nh
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _row(x, i):
+    """The six entries of row i of x, as scalars."""
+    return x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _support(W, ff, f, isvert, skip_vertices):
+    """(q, a.w_q): the point farthest along facet f's normal (among non-vertices if asked)."""
+    a0, a1, a2, a3, a4, a5 = _row(ff, f)
+    q = -1
+    sq = -np.inf
+    for i in range(W.shape[0]):
+        s = (
+            a0 * W[i, 0] + a1 * W[i, 1] + a2 * W[i, 2]
+            + a3 * W[i, 3] + a4 * W[i, 4] + a5 * W[i, 5]
+        )
+        if s > sq and not (skip_vertices and isvert[i]):
+            sq = s
+            q = i
+    return q, sq
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _dot(ff, h, x, i, start):
+    """start + a_h . x_i, summed from ``start``, for facet h's normal a_h = ff[h, :6]."""
+    s = start
+    for r in range(6):
+        s += ff[h, r] * x[i, r]
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _height(W, ff, h, v):
+    """Signed height of point v above facet h's plane."""
+    return _dot(ff, h, W, v, -ff[h, 6])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _vertex_offsets(W, fi, ff, h):
+    """(mean, min, max) of facet h's six vertices' offsets along its normal."""
+    bsum = 0.0
+    lo = np.inf
+    hi = -np.inf
+    for j in range(6):
+        s = _dot(ff, h, W, fi[h, j], 0.0)
+        bsum += s
+        lo = min(lo, s)
+        hi = max(hi, s)
+    return bsum / 6.0, lo, hi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _normal_dot_o(ff, h, o):
+    ao = 0.0
+    for r in range(6):
+        ao += ff[h, r] * o[r]
+    return ao
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _fit_offset(W, fi, ff, h, o, n2, scale):
+    """Normalise facet h's normal (squared norm n2 > 0) and set its offset to the mean of its
+    vertices' offsets; True when they agree (TOL_RES) and o is clearly inside (MIN_MARGIN)."""
+    inv = 1.0 / np.sqrt(n2)
+    for r in range(6):
+        ff[h, r] *= inv
+    bh, lo, hi = _vertex_offsets(W, fi, ff, h)
+    ff[h, 6] = bh
+    return hi - lo <= TOL_RES * scale and bh - _normal_dot_o(ff, h, o) >= MIN_MARGIN * scale
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _farthest(resid, cnt, floor):
+    """(row, squared norm) of the longest of resid[:cnt] longer than ``floor`` (-1 if none)."""
+    best = -1
+    bestd = floor
+    for i in range(cnt):
+        d = 0.0
+        for r in range(6):
+            d += resid[i, r] * resid[i, r]
+        if d > bestd:
+            bestd = d
+            best = i
+    return best, bestd
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _project_out(resid, cnt, best, dn, u):
+    """Gram-Schmidt step: remove from resid[:cnt] their component along resid[best] / dn."""
+    for r in range(6):
+        u[r] = resid[best, r] / dn
+    for i in range(cnt):
+        c = 0.0
+        for r in range(6):
+            c += u[r] * resid[i, r]
+        for r in range(6):
+            resid[i, r] -= c * u[r]
+
+
 @njit(cache=True, nogil=True)
 def _facet_plane(W, fi, ff, h, o, qr, scale):
     """Unit outward normal and offset of facet ``h`` through its 6 vertices (Householder QR).
@@ -127,46 +286,28 @@ def _facet_plane(W, fi, ff, h, o, qr, scale):
         f = 2.0 * dot / qr[6, k]
         for r in range(k, 6):
             y[r] -= f * qr[r, k]
-    # normalise (it is unit up to rounding)
+    # normalise (it is unit up to rounding) into facet h's normal
     n2 = 0.0
     for r in range(6):
         n2 += y[r] * y[r]
     inv = 1.0 / np.sqrt(n2)
     for r in range(6):
-        y[r] *= inv
-    b = 0.0
-    lo = np.inf
-    hi = -np.inf
-    for j in range(6):
-        vj = fi[h, j]
-        s = 0.0
-        for r in range(6):
-            s += y[r] * W[vj, r]
-        b += s
-        lo = min(lo, s)
-        hi = max(hi, s)
-    b /= 6.0
+        ff[h, r] = y[r] * inv
+    b, lo, hi = _vertex_offsets(W, fi, ff, h)
     # every vertex must lie on the plane: this, not the pivot test, is what makes the facet's
     # offset a valid bound on the distance from the origin to the facet simplex
     if hi - lo > TOL_RES * scale:
         return False
-    ao = 0.0
-    for r in range(6):
-        ao += y[r] * o[r]
-    margin = b - ao
+    margin = b - _normal_dot_o(ff, h, o)
     if margin < 0.0:
         margin = -margin
         b = -b
         for r in range(6):
-            y[r] = -y[r]
+            ff[h, r] = -ff[h, r]
     if margin < MIN_MARGIN * scale:
         return False
-    for r in range(6):
-        ff[h, r] = y[r]
     ff[h, 6] = b
     return True
-
-
 
 
 @njit(cache=True, nogil=True)
@@ -183,130 +324,60 @@ def _refine_certify(W, fi, ff, fmark, nf, f, o, qr, resid, scale, out_f):
     band = REFINE_BAND * scale
     b = ff[f, 6]
     p0 = fi[f, 0]
+    ids = np.empty(n, np.int64)  # ids[j]: the point of resid[j]
     cnt = 0
     for i in range(n):
-        s = 0.0
-        for r in range(6):
-            s += ff[f, r] * W[i, r]
-        if s >= b - band:
+        if _dot(ff, f, W, i, 0.0) >= b - band:
             for r in range(6):
                 resid[cnt, r] = W[i, r] - W[p0, r]
+            ids[cnt] = i
             cnt += 1
     if cnt < 6:
         return False
-    # greedy max-volume selection among the band points (ids[j] is the point of resid[j])
-    ids = np.empty(cnt, np.int64)
-    c = 0
-    for i in range(n):
-        s = 0.0
-        for r in range(6):
-            s += ff[f, r] * W[i, r]
-        if s >= b - band:
-            ids[c] = i
-            c += 1
+    # greedy max-volume selection among the band points
     fi[nf, 0] = p0
+    u = np.empty(6)
     for k in range(5):
-        best = -1
-        bestd = 0.0
-        for j in range(cnt):
-            d = 0.0
-            for r in range(6):
-                d += resid[j, r] * resid[j, r]
-            if d > bestd:
-                bestd = d
-                best = j
+        best, bestd = _farthest(resid, cnt, 0.0)
         if best < 0 or np.sqrt(bestd) <= 1e-9 * scale:
             return False
-        dn = np.sqrt(bestd)
-        u0 = resid[best, 0] / dn
-        u1 = resid[best, 1] / dn
-        u2 = resid[best, 2] / dn
-        u3 = resid[best, 3] / dn
-        u4 = resid[best, 4] / dn
-        u5 = resid[best, 5] / dn
-        for j in range(cnt):
-            cc = (
-                u0 * resid[j, 0] + u1 * resid[j, 1] + u2 * resid[j, 2]
-                + u3 * resid[j, 3] + u4 * resid[j, 4] + u5 * resid[j, 5]
-            )
-            resid[j, 0] -= cc * u0
-            resid[j, 1] -= cc * u1
-            resid[j, 2] -= cc * u2
-            resid[j, 3] -= cc * u3
-            resid[j, 4] -= cc * u4
-            resid[j, 5] -= cc * u5
+        _project_out(resid, cnt, best, np.sqrt(bestd), u)
         fi[nf, k + 1] = ids[best]
     if not _facet_plane(W, fi, ff, nf, o, qr, scale):
         return False
     upper = -np.inf
     for i in range(n):
-        s = 0.0
-        for r in range(6):
-            s += ff[nf, r] * W[i, r]
-        if s > upper:
-            upper = s
+        upper = max(upper, _dot(ff, nf, W, i, 0.0))
     lower = np.inf
     for g in range(nf):
         if fmark[g] == DEAD:
             continue
         m = np.inf
         for j in range(6):
-            v = fi[g, j]
-            s = 0.0
-            for r in range(6):
-                s += ff[nf, r] * W[v, r]
-            if s < m:
-                m = s
-        lb = max(ff[g, 6], m)
-        if lb < lower:
-            lower = lb
+            m = min(m, _dot(ff, nf, W, fi[g, j], 0.0))
+        lower = min(lower, max(ff[g, 6], m))
     out_f[1] = lower
     out_f[2] = upper
     return upper - lower <= TOL_CERT * scale
 
 
-@njit(cache=True, nogil=True)
-def epa_kernel(
-    W, mode, fi, ff, fmark, hk, hv, lists, tkey, tval, tstamp, resid, isvert, out_f, out_i
-):
-    """Run the search on W ((N, 6), C order); workspace arrays are sized by the caller.
-
-    Facet arrays (capacity = fi.shape[0]): fi[:, 0:6] vertex ids, fi[:, 6:12] neighbour across
-    the ridge opposite each vertex, fi[:, 12:17] scratch (a new facet's sorted ridge vertices
-    while it is being linked);
-    ff[:, 0:6] unit outward normal, ff[:, 6] offset, ff[:, 7] height of the current point above
-    the plane; fmark: visit stamps (dead = DEAD).  hk/hv: heap keys/ids.  lists[0]: visible
-    facets, lists[1:3]: horizon (facet, slot).  tkey/tval/tstamp: open-addressing table that
-    pairs the new facets across their ridges through the new point (a power of two long).
-    resid (N, 6) and isvert (N) are per point.  out_f: [epsilon, lower bound, upper bound];
-    out_i: [status, steps, facets, failure code, stamp clock (kept between calls)].
-
-    The hot loop is written out in one function on purpose: passing arrays to helper functions
-    costs an atomic reference-count pair per array per call in numba, which was 20 % of the time.
-    """
+# --------------------------------------------------------------------------- kernel phases
+@njit(cache=True, nogil=True, inline="always")
+def _scale(W, out_f, out_i):
+    """Largest wrench norm, or -1.0 after writing the answer for trivial or unusable input."""
     n = W.shape[0]
-    cap = fi.shape[0]
-    out_f[0] = np.nan
-    out_f[1] = -np.inf
-    out_f[2] = np.inf
-    out_i[1] = 0
-    out_i[2] = 0
-    out_i[3] = 0
-    it = 0
-    nf = 0
     if n > 32767:  # vertex ids are packed 15 bits each into the sub-ridge hash keys
-        out_i[0] = ST_UNCERTAIN
-        out_i[3] = 11
-        return
+        _uncertain(out_i, 11, 0, 0)
+        return -1.0
     if n < 7:
         for i in range(n):
             for r in range(6):
                 if not abs(W[i, r]) < np.inf:
                     out_i[0] = ST_NONFINITE
-                    return
+                    return -1.0
         out_f[0] = 0.0
         out_i[0] = ST_ZERO
-        return
+        return -1.0
     scale = 0.0
     maxabs = 0.0
     for i in range(n):
@@ -315,7 +386,7 @@ def epa_kernel(
             x = abs(W[i, r])
             if not x < np.inf:  # NaN or inf
                 out_i[0] = ST_NONFINITE
-                return
+                return -1.0
             s += x * x
             maxabs = max(maxabs, x)
         if s > scale:
@@ -323,15 +394,20 @@ def epa_kernel(
     scale = np.sqrt(scale)
     if maxabs > 0.0 and not 1e-150 < scale < 1e150:
         # squares would over- or underflow: leave such magnitudes to qhull
-        out_i[0] = ST_UNCERTAIN
-        out_i[3] = 12
-        return
+        _uncertain(out_i, 12, 0, 0)
+        return -1.0
     if scale == 0.0:
         out_f[0] = 0.0
         out_i[0] = ST_ZERO
-        return
+        return -1.0
+    return scale
 
-    # ---- initial simplex: greedy max-volume (Gram-Schmidt on residuals) ----
+
+@njit(cache=True, nogil=True, inline="always")
+def _initial_simplex(W, resid, scale, chosen, out_f, out_i):
+    """Greedy max-volume simplex (Gram-Schmidt on residuals) into ``chosen``; False (answer
+    written: epsilon 0) when every point lies within TOL_FLAT of a 5-flat."""
+    n = W.shape[0]
     cen = np.zeros(6)
     for i in range(n):
         for r in range(6):
@@ -348,52 +424,36 @@ def epa_kernel(
         if d > bestd:
             bestd = d
             best = i
-    chosen = np.empty(7, np.int64)
     chosen[0] = best
     for i in range(n):
         for r in range(6):
             resid[i, r] = W[i, r] - W[best, r]
     u = np.empty(6)
     for k in range(6):
-        best = -1
-        bestd = -1.0
-        for i in range(n):
-            d = 0.0
-            for r in range(6):
-                d += resid[i, r] * resid[i, r]
-            if d > bestd:
-                bestd = d
-                best = i
+        best, bestd = _farthest(resid, n, -1.0)
         dn = np.sqrt(bestd)
         if dn <= TOL_FLAT * scale:
             # every point lies within dn of a 5-flat: epsilon <= dn
             out_f[0] = 0.0
             out_f[2] = dn
             out_i[0] = ST_ZERO
-            return
-        for r in range(6):
-            u[r] = resid[best, r] / dn
-        for i in range(n):
-            c = 0.0
-            for r in range(6):
-                c += u[r] * resid[i, r]
-            for r in range(6):
-                resid[i, r] -= c * u[r]
+            return False
+        _project_out(resid, n, best, dn, u)
         chosen[k + 1] = best
-    o = np.zeros(6)
-    for j in range(7):
-        for r in range(6):
-            o[r] += W[chosen[j], r]
-    for r in range(6):
-        o[r] /= 7.0
+    return True
 
-    for i in range(n):
+
+@njit(cache=True, nogil=True, inline="always")
+def _simplex_facets(W, chosen, o, fi, ff, fmark, hk, hv, isvert, qr, scale, out_i):
+    """The 7 facets of the initial simplex, on the heap; returns the heap size, -1 on doubt.
+
+    Normals from one inverse (cheaper than 7 QRs): with rows r_j = p_(j+1) - p_0 and M^-1's
+    columns g_j (g_j . r_k = delta_jk), the facet without p_(j+1) has outward normal -g_j and
+    the facet without p_0 has sum_j g_j. Any doubt (residuals, margin) falls back to the QR.
+    """
+    for i in range(W.shape[0]):
         isvert[i] = False
-    qr = np.empty((8, 6))
-    # Normals of the initial simplex from one inverse (cheaper than 7 QRs): with rows
-    # r_j = p_(j+1) - p_0 and M^-1's columns g_j (g_j . r_k = delta_jk), the facet without p_(j+1)
-    # has outward normal -g_j and the facet without p_0 has sum_j g_j.  Gauss-Jordan with
-    # partial pivoting on [M | I]; any doubt (residuals, margin) falls back to the QR.
+    # Gauss-Jordan with partial pivoting on [M | I], M's rows p_(j+1) - p_0
     aug = np.zeros((6, 12))
     for j in range(6):
         for r in range(6):
@@ -425,7 +485,6 @@ def epa_kernel(
                     for k in range(12):
                         aug[r, k] -= fac * aug[c, k]
     # now aug[:, 6:] = M^-1, whose column j is g_j
-    nf = 7
     nh = 0
     for j in range(7):
         isvert[chosen[j]] = True
@@ -448,48 +507,60 @@ def epa_kernel(
                     y = -aug[r, 6 + j - 1]
                 ff[j, r] = y
                 n2 += y * y
-            ok = n2 > 0.0
-        if ok:
-            inv = 1.0 / np.sqrt(n2)
-            for r in range(6):
-                ff[j, r] *= inv
-            bsum = 0.0
-            lo = np.inf
-            hi = -np.inf
-            for k in range(6):
-                vk = fi[j, k]
-                sv = 0.0
-                for r in range(6):
-                    sv += ff[j, r] * W[vk, r]
-                bsum += sv
-                lo = min(lo, sv)
-                hi = max(hi, sv)
-            bj = bsum / 6.0
-            ao = 0.0
-            for r in range(6):
-                ao += ff[j, r] * o[r]
-            ok = hi - lo <= TOL_RES * scale and bj - ao >= MIN_MARGIN * scale
-            ff[j, 6] = bj
+            ok = n2 > 0.0 and _fit_offset(W, fi, ff, j, o, n2, scale)
         if not ok and not _facet_plane(W, fi, ff, j, o, qr, scale):
-            out_i[0] = ST_UNCERTAIN
-            out_i[1] = it
-            out_i[2] = nf
-            out_i[3] = 1
-            return
-        # heap push
-        i = nh
-        nh += 1
-        key = ff[j, 6]
-        while i > 0:
-            par = (i - 1) >> 1
-            if hk[par] <= key:
-                break
-            hk[i] = hk[par]
-            hv[i] = hv[par]
-            i = par
-        hk[i] = key
-        hv[i] = j
+            _uncertain(out_i, 1, 0, 7)
+            return -1
+        nh = _heap_push(hk, hv, nh, ff[j, 6], j)
+    return nh
 
+
+@njit(cache=True, nogil=True)
+def epa_kernel(
+    W, mode, fi, ff, fmark, hk, hv, lists, tkey, tval, tstamp, resid, isvert, out_f, out_i
+):
+    """Run the search on W ((N, 6), C order); workspace arrays are sized by the caller.
+
+    Facet arrays (capacity = fi.shape[0]): fi[:, 0:6] vertex ids, fi[:, 6:12] neighbour across
+    the ridge opposite each vertex, fi[:, 12:17] scratch (a new facet's sorted ridge vertices
+    while it is being linked);
+    ff[:, 0:6] unit outward normal, ff[:, 6] offset, ff[:, 7] height of the current point above
+    the plane; fmark: visit stamps (dead = DEAD).  hk/hv: heap keys/ids.  lists[0]: visible
+    facets, lists[1:3]: horizon (facet, slot).  tkey/tval/tstamp: open-addressing table that
+    pairs the new facets across their ridges through the new point (a power of two long).
+    resid (N, 6) and isvert (N) are per point.  out_f: [epsilon, lower bound, upper bound];
+    out_i: [status, steps, facets, failure code, stamp clock (kept between calls)].
+
+    Setup phases and every block the loop repeats are inlined helpers (above). The loop's
+    three single-use phases (visible set, cone, ridge linking) stay written out here: as
+    inlined helpers they cost 1-2 % each (measured), for no removed repetition.
+    """
+    n = W.shape[0]
+    cap = fi.shape[0]
+    out_f[0] = np.nan
+    out_f[1] = -np.inf
+    out_f[2] = np.inf
+    out_i[1] = 0
+    out_i[2] = 0
+    out_i[3] = 0
+    scale = _scale(W, out_f, out_i)
+    if scale < 0.0:
+        return
+    chosen = np.empty(7, np.int64)
+    if not _initial_simplex(W, resid, scale, chosen, out_f, out_i):
+        return
+    o = np.zeros(6)
+    for j in range(7):
+        for r in range(6):
+            o[r] += W[chosen[j], r]
+    for r in range(6):
+        o[r] /= 7.0
+    qr = np.empty((8, 6))
+    nh = _simplex_facets(W, chosen, o, fi, ff, fmark, hk, hv, isvert, qr, scale, out_i)
+    if nh < 0:
+        return
+    nf = 7
+    it = 0
     upper = np.inf
     # visit stamps continue across calls (out_i[4] is the clock), so the hash table's stamps
     # from earlier calls never look current
@@ -501,34 +572,13 @@ def epa_kernel(
     # than TOL_FC, so both of its answers use the same margin
     zero_tol = (TOL_FC if mode == MODE_FORCE_CLOSURE else TOL_ZERO) * scale
     while nh > 0:
-        # ---- heap pop ----
-        f = hv[0]
-        nh -= 1
-        key = hk[nh]
-        val = hv[nh]
-        i = 0
-        while True:
-            c = 2 * i + 1
-            if c >= nh:
-                break
-            if c + 1 < nh and hk[c + 1] < hk[c]:
-                c += 1
-            if key <= hk[c]:
-                break
-            hk[i] = hk[c]
-            hv[i] = hv[c]
-            i = c
-        if nh > 0:
-            hk[i] = key
-            hv[i] = val
+        f, nh = _heap_pop(hk, hv, nh)
         if fmark[f] == DEAD:
             continue
         b = ff[f, 6]
         if mode == MODE_FORCE_CLOSURE and b > TOL_FC * scale:
             out_f[1] = b
-            out_i[0] = ST_FC_TRUE
-            out_i[1] = it
-            out_i[2] = nf
+            _stop(out_i, ST_FC_TRUE, it, nf)
             return
         if b > 0.0 and upper - b <= TOL_TERM * scale:
             # every live facet is at least b from the origin and an earlier facet's normal has
@@ -536,67 +586,32 @@ def epa_kernel(
             out_f[0] = upper
             out_f[1] = b
             out_f[2] = upper
-            out_i[0] = ST_POSITIVE
-            out_i[1] = it
-            out_i[2] = nf
+            _stop(out_i, ST_POSITIVE, it, nf)
             return
-        # ---- support point in the facet's normal direction ----
-        a0 = ff[f, 0]
-        a1 = ff[f, 1]
-        a2 = ff[f, 2]
-        a3 = ff[f, 3]
-        a4 = ff[f, 4]
-        a5 = ff[f, 5]
-        q = -1
-        sq = -np.inf
-        for i in range(n):
-            s = (
-                a0 * W[i, 0] + a1 * W[i, 1] + a2 * W[i, 2]
-                + a3 * W[i, 3] + a4 * W[i, 4] + a5 * W[i, 5]
-            )
-            if s > sq:
-                sq = s
-                q = i
+        q, sq = _support(W, ff, f, isvert, False)
         if sq < upper:
             upper = sq
         if upper <= zero_tol:
             out_f[0] = 0.0
             out_f[1] = b
             out_f[2] = upper
-            out_i[0] = ST_ZERO
-            out_i[1] = it
-            out_i[2] = nf
+            _stop(out_i, ST_ZERO, it, nf)
             return
         if sq - b <= TOL_TERM * scale:
             out_f[1] = b
             out_f[2] = upper
-            out_i[1] = it
-            out_i[2] = nf
             if b <= 0.0 or upper - b > TOL_CERT * scale:
-                out_i[0] = ST_UNCERTAIN
-                out_i[1] = it
-                out_i[2] = nf
-                out_i[3] = 2
+                _uncertain(out_i, 2, it, nf)
                 return
             out_f[0] = upper
-            out_i[0] = ST_POSITIVE
+            _stop(out_i, ST_POSITIVE, it, nf)
             return
         if isvert[q]:
             # The support point is already a vertex: the inner polytope is locally non-convex
             # here (a point accepted as coplanar with a neighbour).  Insert the best point that
             # is not a vertex if it is clearly beyond; otherwise no point can be added, and the
             # answer is certified (or not) from a plane refitted through the near-coplanar set.
-            q2 = -1
-            s2 = -np.inf
-            for i in range(n):
-                if not isvert[i]:
-                    s = (
-                        a0 * W[i, 0] + a1 * W[i, 1] + a2 * W[i, 2]
-                        + a3 * W[i, 3] + a4 * W[i, 4] + a5 * W[i, 5]
-                    )
-                    if s > s2:
-                        s2 = s
-                        q2 = i
+            q2, s2 = _support(W, ff, f, isvert, True)
             if q2 >= 0 and s2 - b > TOL_TERM * scale:
                 q = q2
                 sq = s2
@@ -614,17 +629,11 @@ def epa_kernel(
                     else:
                         out_i[0] = ST_POSITIVE
                     return
-                out_i[0] = ST_UNCERTAIN
-                out_i[3] = 3
+                _uncertain(out_i, 3, it, nf)
                 return
         it += 1
-        w0 = W[q, 0]
-        w1 = W[q, 1]
-        w2 = W[q, 2]
-        w3 = W[q, 3]
-        w4 = W[q, 4]
-        w5 = W[q, 5]
         # ---- visible set: connected search from f (lists[0] holds it) ----
+        w0, w1, w2, w3, w4, w5 = _row(W, q)
         stamp += 1
         fmark[f] = stamp
         ff[f, 7] = sq - b
@@ -664,7 +673,7 @@ def epa_kernel(
         if nf + nhor > cap:
             out_i[0] = ST_CAPACITY
             return
-        # ---- cone q over the horizon ----
+        # ---- cone q over the horizon: one new facet per horizon ridge ----
         first = nf
         for e in range(nhor):
             fv = lists[1, e]
@@ -688,10 +697,7 @@ def epa_kernel(
                     gs = j
                     break
             if gs < 0:
-                out_i[0] = ST_UNCERTAIN
-                out_i[1] = it
-                out_i[2] = nf
-                out_i[3] = 4
+                _uncertain(out_i, 4, it, nf)
                 return
             fi[g, 6 + gs] = h
             # plane by rotation about the ridge: normal in span(a_fv, a_g), through q
@@ -702,44 +708,13 @@ def epa_kernel(
                 y = dfv * ff[g, r] - dg * ff[fv, r]
                 ff[h, r] = y
                 n2 += y * y
-            ok = n2 > 0.0
-            if ok:
-                inv = 1.0 / np.sqrt(n2)
-                for r in range(6):
-                    ff[h, r] *= inv
-                bsum = 0.0
-                lo = np.inf
-                hi = -np.inf
-                for j in range(6):
-                    vj = fi[h, j]
-                    s = 0.0
-                    for r in range(6):
-                        s += ff[h, r] * W[vj, r]
-                    bsum += s
-                    lo = min(lo, s)
-                    hi = max(hi, s)
-                bh = bsum / 6.0
-                ao = 0.0
-                for r in range(6):
-                    ao += ff[h, r] * o[r]
-                ok = hi - lo <= TOL_RES * scale and bh - ao >= MIN_MARGIN * scale
-                ff[h, 6] = bh
+            ok = n2 > 0.0 and _fit_offset(W, fi, ff, h, o, n2, scale)
             if not ok and not _facet_plane(W, fi, ff, h, o, qr, scale):
-                out_i[0] = ST_UNCERTAIN
-                out_i[1] = it
-                out_i[2] = nf
-                out_i[3] = 5
+                _uncertain(out_i, 5, it, nf)
                 return
             # g's far vertex must stay below the new plane (local convexity)
-            v = fi[g, gs]
-            s = -ff[h, 6]
-            for r in range(6):
-                s += ff[h, r] * W[v, r]
-            if s > tol_cvx:
-                out_i[0] = ST_UNCERTAIN
-                out_i[1] = it
-                out_i[2] = nf
-                out_i[3] = 6
+            if _height(W, ff, h, fi[g, gs]) > tol_cvx:
+                _uncertain(out_i, 6, it, nf)
                 return
         # ---- link new facets across the ridges through q (hash of the 4-vertex sub-ridges) ----
         nent = 5 * (nf - first)
@@ -779,30 +754,18 @@ def epa_kernel(
                     fi[h, 6 + pp] = found
                     fi[found, 6 + p2] = h
                     npair += 1
-                    v = fi[h, pp]
-                    keep = fi[found, p2]
-                    s1 = -ff[h, 6]
-                    s2 = -ff[found, 6]
-                    for r in range(6):
-                        s1 += ff[h, r] * W[keep, r]
-                        s2 += ff[found, r] * W[v, r]
-                    if s1 > tol_cvx or s2 > tol_cvx:
-                        out_i[0] = ST_UNCERTAIN
-                        out_i[1] = it
-                        out_i[2] = nf
-                        out_i[3] = 9
+                    if (_height(W, ff, h, fi[found, p2]) > tol_cvx
+                            or _height(W, ff, found, fi[h, pp]) > tol_cvx):
+                        _uncertain(out_i, 9, it, nf)
                         return
                 else:
                     tstamp[idx] = stamp
                     tkey[idx] = key
                     tval[idx] = hval
         if 2 * npair != nent:
-            out_i[0] = ST_UNCERTAIN
-            out_i[1] = it
-            out_i[2] = nf
-            out_i[3] = 7
+            _uncertain(out_i, 7, it, nf)
             return
-        # ---- retire visible facets, publish new ones ----
+        # retire the visible facets, publish the new ones
         for j in range(nvis):
             fmark[lists[0, j]] = DEAD
         isvert[q] = True
@@ -810,17 +773,7 @@ def epa_kernel(
             key = ff[h, 6]
             if key > upper:
                 continue  # never popped: the search ends once the heap's minimum reaches upper
-            i = nh
-            nh += 1
-            while i > 0:
-                par = (i - 1) >> 1
-                if hk[par] <= key:
-                    break
-                hk[i] = hk[par]
-                hv[i] = hv[par]
-                i = par
-            hk[i] = key
-            hv[i] = h
+            nh = _heap_push(hk, hv, nh, key, h)
     out_i[1] = it
     out_i[2] = nf
     if 0.0 < upper < np.inf:

@@ -33,8 +33,9 @@ from typing import Any
 import numpy as np
 
 from grasp_env.mechanics.backend import check_backend
+from grasp_env.mechanics.checks import as_point
 from grasp_env.mechanics.closure import ferrari_canny
-from grasp_env.mechanics.grasp import Grasp, as_point
+from grasp_env.mechanics.grasp import Grasp
 from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residual
 
 #: fewest contacts whose primitive wrenches can have rank 6 (below: epsilon 0 exactly).

@@ -32,12 +32,10 @@ from scipy.spatial import ConvexHull, QhullError
 
 from grasp_env.mechanics import fast_hull
 from grasp_env.mechanics.backend import check_backend
+from grasp_env.mechanics.checks import as_per_contact, as_point, as_vectors
 from grasp_env.mechanics.contacts import primitive_wrenches
 from grasp_env.mechanics.grasp import (
     Grasp,
-    as_per_contact,
-    as_point,
-    as_vectors,
     check_model,
     grasp_call,
     torque_scale_for,
@@ -315,14 +313,8 @@ def planar_primitive_wrenches(
     return np.concatenate([f, tau[..., None] / rho], axis=2).reshape(-1, 3)
 
 
-def ferrari_canny_planar(
-    positions: object,
-    normals: object,
-    mu: object,
-    center: object,
-    torque_scale: float | None = None,
-    model: str = "point",
-) -> float:
+def ferrari_canny_planar(positions: object, normals: object, mu: object, center: object,
+                         torque_scale: float | None = None, model: str = "point") -> float:
     """Planar Q1 epsilon (3-D hull of [fx, fy, tau_z / rho]); exact cones (2 edges each).
 
     Antipodal disk grasp: mu / sqrt(mu^2 + 2) (derived in docs/mechanics.md).

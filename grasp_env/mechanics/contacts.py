@@ -27,16 +27,8 @@ import functools
 import numpy as np
 
 from grasp_env.mechanics.backend import check_backend, compiled_kernels
-from grasp_env.mechanics.grasp import (
-    Grasp,
-    as_per_contact,
-    as_point,
-    check_num_edges,
-    grasp_call,
-    squared_norms,
-    unit_normals,
-)
-
+from grasp_env.mechanics.checks import as_per_contact, as_point, check_num_edges
+from grasp_env.mechanics.grasp import Grasp, grasp_call, squared_norms, unit_normals
 
 # --------------------------------------------------------------------------- cones
 _P1 = np.array([1, 2, 0])

@@ -44,7 +44,10 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from grasp_env.mechanics.statics import gravity_torques, joint_spring_torques
+from grasp_env.mechanics.checks import as_vector
+from grasp_env.mechanics.statics import HINGE, SLIDE, gravity_torques, joint_spring_torques
+
+Vector = Sequence[float] | np.ndarray
 
 __all__ = [
     "closing_trajectory",
@@ -58,20 +61,6 @@ __all__ = [
     "summarize_torque_comparison",
 ]
 
-_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
-_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
-
-
-def _vector(value: object, name: str, size: int) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric, got {value!r}") from exc
-    if arr.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
 
 
 def _series(value: object, name: str, width: int) -> np.ndarray:
@@ -84,33 +73,23 @@ def _series(value: object, name: str, width: int) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------- exact torques
-def inverse_dynamics(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    qpos: Sequence[float] | np.ndarray,
-    qvel: Sequence[float] | np.ndarray,
-    qacc: Sequence[float] | np.ndarray,
-) -> np.ndarray:
+def inverse_dynamics(model: mujoco.MjModel, data: mujoco.MjData, qpos: Vector, qvel: Vector,
+                     qacc: Vector) -> np.ndarray:
     """Exact generalised force (nv,) that yields ``qacc`` at ``(qpos, qvel)``: ``qfrc_inverse``.
 
     ``tau = M qdd + C qd + g - qfrc_passive - qfrc_constraint`` (``mujoco.mj_inverse``,
     continuous time); actuator forces are *not* subtracted, so ``tau`` is what actuators
     plus ``qfrc_applied`` must provide together.
     """
-    data.qpos[:] = _vector(qpos, "qpos", model.nq)
-    data.qvel[:] = _vector(qvel, "qvel", model.nv)
-    data.qacc[:] = _vector(qacc, "qacc", model.nv)
+    data.qpos[:] = as_vector(qpos, "qpos", model.nq)
+    data.qvel[:] = as_vector(qvel, "qvel", model.nv)
+    data.qacc[:] = as_vector(qacc, "qacc", model.nv)
     mujoco.mj_inverse(model, data)
     return np.array(data.qfrc_inverse)
 
 
-def lagrange_terms(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    qpos: Sequence[float] | np.ndarray,
-    qvel: Sequence[float] | np.ndarray,
-    qacc: Sequence[float] | np.ndarray,
-) -> dict[str, np.ndarray]:
+def lagrange_terms(model: mujoco.MjModel, data: mujoco.MjData, qpos: Vector, qvel: Vector,
+                   qacc: Vector) -> dict[str, np.ndarray]:
     """The Euler-Lagrange terms at one state, each (nv,), from MuJoCo.
 
     Keys: ``inertia_diag = diag(M) qdd``, ``inertia_offdiag = (M - diag(M)) qdd``,
@@ -121,9 +100,9 @@ def lagrange_terms(
     coefficients raise ValueError).  Their sum is ``mj_inverse``'s torque when the model has
     no tendon springs/dampers, fluid forces or active constraints.
     """
-    q = _vector(qpos, "qpos", model.nq)
-    qd = _vector(qvel, "qvel", model.nv)
-    qdd = _vector(qacc, "qacc", model.nv)
+    q = as_vector(qpos, "qpos", model.nq)
+    qd = as_vector(qvel, "qvel", model.nv)
+    qdd = as_vector(qacc, "qacc", model.nv)
     if np.any(np.asarray(model.dof_dampingpoly) != 0):
         raise ValueError("model.dof_dampingpoly is nonzero: only linear damping is modelled")
     data.qpos[:] = q
@@ -150,13 +129,8 @@ def lagrange_terms(
     }
 
 
-def simplified_lagrange_torques(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    qpos: Sequence[float] | np.ndarray,
-    qvel: Sequence[float] | np.ndarray,
-    qacc: Sequence[float] | np.ndarray,
-) -> np.ndarray:
+def simplified_lagrange_torques(model: mujoco.MjModel, data: mujoco.MjData, qpos: Vector,
+                                qvel: Vector, qacc: Vector) -> np.ndarray:
     """The seed's simplified model (nv,): ``diag(M) qdd + g + c_d qd + k (q - q_spring)``.
 
     No off-diagonal inertia, no Coriolis/centrifugal terms, and no tendon springs/dampers,
@@ -234,13 +208,13 @@ def closing_trajectory(
     """
     if not targets:
         raise ValueError("targets must name at least one joint")
-    base = np.array(model.qpos0) if q_start is None else _vector(q_start, "q_start", model.nq)
+    base = np.array(model.qpos0) if q_start is None else as_vector(q_start, "q_start", model.nq)
     qadr, dadr, goal = [], [], []
     for name, value in targets.items():
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if jid < 0:
             raise ValueError(f"targets: no joint named {name!r}")
-        if int(model.jnt_type[jid]) not in (_HINGE, _SLIDE):
+        if int(model.jnt_type[jid]) not in (HINGE, SLIDE):
             raise ValueError(f"targets: joint {name!r} is not a hinge or slide joint")
         if not np.isfinite(value):
             raise ValueError(f"targets: value for {name!r} must be finite, got {value}")
@@ -303,7 +277,7 @@ def _dof_names(model: mujoco.MjModel) -> list[str]:
         jid = int(model.dof_jntid[dof])
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, jid) or f"joint{jid}"
         offset = dof - int(model.jnt_dofadr[jid])
-        names.append(name if offset == 0 and int(model.jnt_type[jid]) in (_HINGE, _SLIDE)
+        names.append(name if offset == 0 and int(model.jnt_type[jid]) in (HINGE, SLIDE)
                      else f"{name}[{offset}]")
     return names
 
@@ -396,7 +370,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     targets = {}
     for j in range(model.njnt):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if name and int(model.jnt_type[j]) == _HINGE and model.jnt_limited[j]:
+        if name and int(model.jnt_type[j]) == HINGE and model.jnt_limited[j]:
             lo, hi = model.jnt_range[j]
             targets[name] = lo + args.fraction * (hi - lo)
     if not targets:

@@ -33,53 +33,10 @@ from typing import Any
 import numpy as np
 
 from grasp_env.mechanics.backend import compiled_kernels
+from grasp_env.mechanics.checks import as_per_contact, as_point, as_vectors
 
 MODELS = ("frictionless", "point", "soft")
 _F64 = np.dtype(np.float64)
-
-
-# --------------------------------------------------------------------------- field checks
-def as_vectors(x: object, name: str, dim: int = 3) -> np.ndarray:
-    """(k, dim) finite float64 array, or ValueError naming ``name``."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a numeric (k, {dim}) array") from exc
-    if a.ndim != 2 or a.shape[1] != dim:
-        raise ValueError(f"{name} must have shape (k, {dim}), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    return a
-
-
-def as_point(x: object, name: str, dim: int = 3) -> np.ndarray:
-    """(dim,) finite float64 array, or ValueError naming ``name``."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a numeric ({dim},) array") from exc
-    if a.shape != (dim,):
-        raise ValueError(f"{name} must have shape ({dim},), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    return a
-
-
-def as_per_contact(x: object, k: int, name: str) -> np.ndarray:
-    """A scalar or (k,) array of finite values >= 0 broadcast to (k,), or ValueError."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number or a (k,) array") from exc
-    if a.ndim == 0:
-        a = np.full(k, float(a))
-    elif a.shape != (k,):
-        raise ValueError(f"{name} must be a scalar or have shape ({k},), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    if (a < 0.0).any():
-        raise ValueError(f"{name} must be >= 0, got {a}")
-    return a
 
 
 def check_model(model: object) -> str:
@@ -87,15 +44,6 @@ def check_model(model: object) -> str:
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
     return str(model)
-
-
-def check_num_edges(num_edges: object) -> int:
-    """An integer >= 3 (a cone needs at least a triangle), or ValueError."""
-    if isinstance(num_edges, bool) or not isinstance(num_edges, (int, np.integer)):
-        raise ValueError(f"num_edges must be an integer >= 3, got {num_edges!r}")
-    if num_edges < 3:
-        raise ValueError(f"num_edges must be >= 3, got {num_edges}")
-    return int(num_edges)
 
 
 def squared_norms(a: np.ndarray) -> np.ndarray:
@@ -148,7 +96,7 @@ def torque_scale_for(positions: np.ndarray, center: np.ndarray, torque_scale: ob
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
@@ -231,7 +179,7 @@ def _coefficient(x: object, k: int) -> np.ndarray | None:
     """A (k,) float64 array for a float or a C-contiguous (k,) float64 array, else None."""
     if type(x) is float or type(x) is np.float64:
         return np.full(k, x)
-    if type(x) is np.ndarray and x.dtype is _F64 and x.shape == (k,) and x.flags.c_contiguous:
+    if type(x) is np.ndarray and x.dtype == _F64 and x.shape == (k,) and x.flags.c_contiguous:
         return x.copy()
     return None
 
@@ -246,8 +194,8 @@ def _compiled_fields(positions, normals, mu, center, model, torsion, torque_scal
     """
     p, n, c = positions, normals, center
     if (type(model) is not str or model not in MODELS or type(p) is not np.ndarray
-            or type(n) is not np.ndarray or type(c) is not np.ndarray or p.dtype is not _F64
-            or n.dtype is not _F64 or c.dtype is not _F64 or p.ndim != 2 or p.shape[1] != 3
+            or type(n) is not np.ndarray or type(c) is not np.ndarray or p.dtype != _F64
+            or n.dtype != _F64 or c.dtype != _F64 or p.ndim != 2 or p.shape[1] != 3
             or n.shape != p.shape or c.shape != (3,) or p.shape[0] == 0
             or not (p.flags.c_contiguous and n.flags.c_contiguous)):
         return None
@@ -313,11 +261,7 @@ def grasp_call(*legacy: str, **defaults: Any) -> Callable[[Callable], Callable]:
 __all__ = [
     "MODELS",
     "Grasp",
-    "as_per_contact",
-    "as_point",
-    "as_vectors",
     "check_model",
-    "check_num_edges",
     "grasp_call",
     "squared_norms",
     "torque_scale_for",

@@ -17,8 +17,9 @@ import numpy as np
 from scipy.optimize import linprog
 
 from grasp_env.mechanics.backend import check_backend, require_kernels
+from grasp_env.mechanics.checks import as_point, as_vectors, check_num_edges
 from grasp_env.mechanics.contacts import cone_edges, edge_trig
-from grasp_env.mechanics.grasp import Grasp, as_point, as_vectors, check_num_edges, grasp_call
+from grasp_env.mechanics.grasp import Grasp, grasp_call
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,14 @@ class GripResult:
     message: str
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _as_wrench(x: object) -> np.ndarray:
+    """as_point(x, "external_wrench", 6), with a quick accept for a finite float64 (6,) array."""
+    if (type(x) is np.ndarray and x.dtype == _F64 and x.shape == (6,)
+            and math.isfinite(sum(x.tolist()))):  # a finite sum: every entry finite
+        return x
     return as_point(x, "external_wrench", 6)
 
 

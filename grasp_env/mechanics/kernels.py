@@ -170,7 +170,7 @@ def _pivot(t, basis, r, c):
     basis[r] = c
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _entering(t, ncols, bland):
     """Column with a negative reduced cost: the most negative (Dantzig) or the first (Bland)."""
     m = t.shape[0] - 1
@@ -185,7 +185,7 @@ def _entering(t, ncols, bland):
     return c
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _leaving(t, basis, c):
     """Row of the ratio test (ties within 1e-12 -> lowest basic column), -1 if unbounded."""
     m = t.shape[0] - 1

@@ -32,8 +32,13 @@ import numpy as np
 from scipy.optimize import lsq_linear, nnls
 
 from grasp_env.mechanics.backend import check_backend, require_kernels
+from grasp_env.mechanics.checks import as_vector
 
 __all__ = [
+    "BALL",
+    "FREE",
+    "HINGE",
+    "SLIDE",
     "ContactTorques",
     "TendonStatics",
     "TendonTensionResult",
@@ -52,28 +57,15 @@ __all__ = [
     "tendon_tensions_for_torques",
 ]
 
-_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
-_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
-_BALL = int(mujoco.mjtJoint.mjJNT_BALL)
-_FREE = int(mujoco.mjtJoint.mjJNT_FREE)
+#: MuJoCo joint types as ints (``model.jnt_type`` entries compare unequal to the enums).
+HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
+SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
+BALL = int(mujoco.mjtJoint.mjJNT_BALL)
+FREE = int(mujoco.mjtJoint.mjJNT_FREE)
 _WRAP_JOINT = int(mujoco.mjtWrap.mjWRAP_JOINT)
 
 
 # --------------------------------------------------------------------------- validation
-def _vector(value: object, name: str, size: int | None = None) -> np.ndarray:
-    """A finite 1-D float array, optionally of a given length, else ValueError naming it."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric, got {value!r}") from exc
-    if arr.ndim != 1 or (size is not None and arr.shape[0] != size):
-        want = f"({size},)" if size is not None else "1-D"
-        raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
-
-
 def _body_id(model: mujoco.MjModel, body: int | str, name: str = "body") -> int:
     """Resolve a body id or name; ValueError for unknown names or out-of-range ids."""
     if isinstance(body, str):
@@ -118,14 +110,14 @@ def contact_joint_torques(
     supply to hold it statically is ``-tau``.  Same result as ``mujoco.mj_applyFT``.
     """
     bid = _body_id(model, body_id_or_name, "body_id_or_name")
-    p = _vector(point, "point", 3)
-    f = _vector(force, "force", 3)
+    p = as_vector(point, "point", 3)
+    f = as_vector(force, "force", 3)
     jacp = np.zeros((3, model.nv))
     jacr = np.zeros((3, model.nv))
     mujoco.mj_jac(model, data, jacp, jacr, p, bid)
     tau = jacp.T @ f
     if torque is not None:
-        tau += jacr.T @ _vector(torque, "torque", 3)
+        tau += jacr.T @ as_vector(torque, "torque", 3)
     return tau
 
 
@@ -343,7 +335,7 @@ def joint_spring_torques(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
     quaternion difference as a rotation vector, as MuJoCo does.
     """
     _check_linear_springs(model)
-    q = _vector(qpos, "qpos", model.nq)
+    q = as_vector(qpos, "qpos", model.nq)
     tau = np.zeros(model.nv)
     if _springs_disabled(model):  # mjDSBL_SPRING: MuJoCo applies none either
         return tau
@@ -354,12 +346,12 @@ def joint_spring_torques(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
             continue
         qa, da, jt = int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]), int(model.jnt_type[j])
         ref = model.qpos_spring
-        if jt in (_HINGE, _SLIDE):
+        if jt in (HINGE, SLIDE):
             tau[da] = -k * (q[qa] - ref[qa])
-        elif jt == _BALL:
+        elif jt == BALL:
             mujoco.mju_subQuat(rot, q[qa:qa + 4], ref[qa:qa + 4])
             tau[da:da + 3] = -k * rot
-        elif jt == _FREE:
+        elif jt == FREE:
             tau[da:da + 3] = -k * (q[qa:qa + 3] - ref[qa:qa + 3])
             mujoco.mju_subQuat(rot, q[qa + 3:qa + 7], ref[qa + 3:qa + 7])
             tau[da + 3:da + 6] = -k * rot
@@ -451,7 +443,7 @@ def tendon_tensions_for_torques(
     tids = (np.arange(model.ntendon) if tendon_ids is None
             else _index_list(tendon_ids, model.ntendon, "tendon_ids"))
     dids = np.arange(nv) if dof_ids is None else _index_list(dof_ids, nv, "dof_ids")
-    tau_req = _vector(tau_required, "tau_required", dids.size)
+    tau_req = as_vector(tau_required, "tau_required", dids.size)
     if not (np.isfinite(rtol) and rtol >= 0 and np.isfinite(atol) and atol >= 0):
         raise ValueError(f"rtol and atol must be finite and >= 0, got {rtol}, {atol}")
 
@@ -540,7 +532,7 @@ class TendonStatics:
         except ValueError as exc:
             return str(exc)
         for j in m.dof_jntid[self.dof_ids]:
-            if int(m.jnt_type[j]) != _HINGE:
+            if int(m.jnt_type[j]) != HINGE:
                 return f"hand joint {j} is not a hinge"
         return None
 
