@@ -108,3 +108,62 @@ def test_soft_finger_contacts_use_the_soft_model_with_contact_torsion():
     ref = ferrari_canny(cs.positions, cs.normals, cs.mu, com, num_edges=8,
                         torque_scale=u._length, model="soft", torsion=cs.torsion)
     assert u._epsilon == pytest.approx(ref, rel=1e-9) and ref > 0
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_tendon_statics_backends_agree(seed):
+    """TendonStatics: the compiled hinge-chain statics equals the mj_jac reference, with and
+    without the T_max bound (BVLS), on the hand's own contacts."""
+    from grasp_env.mechanics import Grasp, min_grip_forces
+    from grasp_env.mechanics.statics import TendonStatics
+
+    u, cs = _closed_hand(seed)
+    m, d, ids = u.model, u.data, u.ids
+    statics = TendonStatics(m, ids.tendons, ids.hand_dof)
+    assert statics.compiled_unsupported is None
+    np.testing.assert_array_equal(statics.qpos_ids, ids.hand_qpos)
+    com = d.xipos[ids.object_body]
+    grip = min_grip_forces(Grasp(cs.positions, cs.normals, cs.mu, com),
+                           np.r_[u.obj.mass * m.opt.gravity, 0, 0, 0])
+    assert grip.feasible
+    bodies = m.geom_bodyid[cs.hand_geoms]
+    both = ("compiled", "reference")
+    got, ref = (statics.contact_torques(d, bodies, cs.positions, grip.forces, backend=b)
+                for b in both)
+    np.testing.assert_allclose(got, ref, atol=1e-12)
+    got, ref = (statics.spring_torques(d, backend=b) for b in both)
+    np.testing.assert_allclose(got, ref, atol=1e-12)
+    for t_max in (None, _t_max(u)):
+        got, ref = (statics.tensions(d, bodies, cs.positions, grip.forces, max_tension=t_max,
+                                     backend=b) for b in both)
+        np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-7)
+        assert np.all(got >= 0) and (t_max is None or np.all(got <= t_max))
+    with pytest.raises(ValueError, match="backend"):
+        statics.tensions(d, bodies, cs.positions, grip.forces, backend="numba")
+
+
+def _t_max(u):
+    """Each tendon's T_max (N), from the actuator control ranges."""
+    from grasp_env.envs import scene as S
+
+    return S.tendon_max_tensions(u.model, u.ids.actuators)
+
+
+def test_tendon_statics_says_why_the_compiled_route_is_unavailable():
+    import mujoco
+
+    from grasp_env.mechanics.statics import TendonStatics
+
+    xml = """<mujoco><worldbody><body><joint name="b" type="ball"/><geom size=".1"/>
+      <site name="s0" pos="0 0 .1"/></body><site name="s1" pos="0 .1 0"/></worldbody>
+      <tendon><spatial name="t"><site site="s0"/><site site="s1"/></spatial></tendon></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    statics = TendonStatics(m, [0], [0, 1, 2])
+    assert "not a fixed tendon" in statics.compiled_unsupported
+    with pytest.raises(ValueError, match="not a fixed tendon"):
+        statics.tensions(d, np.array([1]), np.zeros((1, 3)), np.zeros((1, 3)))
+    t = statics.tensions(d, np.array([1]), np.array([[0, 0, 0.1]]), np.array([[0, 0.0, 0]]),
+                         backend="reference")
+    assert t.shape == (1,) and t[0] >= 0
