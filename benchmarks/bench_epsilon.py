@@ -4,9 +4,8 @@ Usage: python benchmarks/bench_epsilon.py [--n 360] [--seed 0] [--repeats 5]
 
 Draws ``--n`` random grasps spread over the groups k = 3..8 contacts x m = 4, 8 cone edges
 (contacts on spheres, cylinders and boxes, inward normals, mu in [0.1, 1]; see
-``grasp_env.mechanics._fast_grasps``), builds their primitive wrenches with
-``grasp_env.mechanics.primitive_wrenches`` (the local helper if that is missing) and, per group,
-prints the median / p90 time of
+``tests/grasp_samplers.py``), builds their primitive wrenches with
+``grasp_env.mechanics.primitive_wrenches`` and, per group, prints the median / p90 time of
 
 * ``qhull``: ``ConvexHull(W)`` and the smallest facet offset (the plain reference),
 * ``fast``: ``fast_hull.epsilon_fast(W)``,
@@ -23,9 +22,9 @@ or the env pays, validation and wrench construction included): ``ferrari_canny``
 ``is_force_closure`` (method "auto") against the plain route, ``primitive_wrenches`` then
 ``ConvexHull`` of its output, on fresh grasps of the same groups, with the largest
 |ferrari_canny - qhull| and the force-closure disagreements (``--no-e2e`` skips it).  Its
-"numpy pw" columns time the same public functions with the wrenches built by the numpy
-``primitive_wrenches`` instead of the compiled builder (the route before the builder existed;
-its answers are checked to be identical), so both are measured in one run.
+"numpy pw" columns time the same public functions with ``backend="reference"`` (the numpy
+wrench builder; same hull route), answers checked identical, so both builders are measured in
+one run.
 
 Finally it measures the first call in a fresh process with an empty numba cache
 (compile) and with the cache that compile left (load), in subprocesses.
@@ -39,34 +38,15 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from grasp_env.mechanics import _fast_grasps as G
+from grasp_env.mechanics import Grasp, ferrari_canny, is_force_closure, primitive_wrenches
 from grasp_env.mechanics.fast_hull import epsilon_fast, is_force_closure_fast
 
-try:
-    from grasp_env.mechanics import closure as _closure
-    from grasp_env.mechanics import ferrari_canny, is_force_closure, primitive_wrenches
-except ImportError:  # the contacts module is not there yet
-    ferrari_canny = is_force_closure = primitive_wrenches = _closure = None
-
-
-class numpy_builder:
-    """Context: the public functions build their wrenches with numpy primitive_wrenches.
-
-    closure uses its compiled builder only while ``closure.primitive_wrenches`` is the
-    library's own function, so a wrapper around that function selects the numpy route.
-    """
-
-    def __enter__(self):
-        self.saved = _closure.primitive_wrenches
-        _closure.primitive_wrenches = lambda *a, **kw: primitive_wrenches(*a, **kw)
-        return self
-
-    def __exit__(self, *exc):
-        _closure.primitive_wrenches = self.saved
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import grasp_samplers as G  # noqa: E402  (test-only samplers and the plain-qhull oracle)
 
 COLD_SNIPPET = """
 import time
@@ -90,9 +70,7 @@ def grasp_args(rng: np.random.Generator, k: int) -> tuple[np.ndarray, np.ndarray
 
 def grasp_wrenches(rng: np.random.Generator, k: int, m: int) -> np.ndarray:
     pos, nrm, mu = grasp_args(rng, k)
-    if primitive_wrenches is not None:
-        return primitive_wrenches(pos, nrm, mu, np.zeros(3), num_edges=m)
-    return G.local_wrenches(pos, nrm, mu, np.zeros(3), m)
+    return primitive_wrenches(pos, nrm, mu, np.zeros(3), num_edges=m)
 
 
 def timed(fn, w, repeats: int) -> tuple[float, object]:
@@ -132,12 +110,19 @@ def end_to_end(rng: np.random.Generator, groups, per: int, repeats: int) -> None
             def api_fc(_, pos=pos, nrm=nrm, mu=mu, m=m):
                 return is_force_closure(pos, nrm, mu, c, num_edges=m, method="auto")
 
+            def numpy_eps(_, pos=pos, nrm=nrm, mu=mu, m=m):
+                g = Grasp(pos, nrm, mu, c)
+                return ferrari_canny(g, num_edges=m, method="auto", backend="reference")
+
+            def numpy_fc(_, pos=pos, nrm=nrm, mu=mu, m=m):
+                g = Grasp(pos, nrm, mu, c)
+                return is_force_closure(g, num_edges=m, method="auto", backend="reference")
+
             t_q, ref = timed(plain, None, repeats)
             t_e, eps = timed(api_eps, None, repeats)
             t_c, fc = timed(api_fc, None, repeats)
-            with numpy_builder():
-                t_e0, eps0 = timed(api_eps, None, repeats)
-                t_c0, fc0 = timed(api_fc, None, repeats)
+            t_e0, eps0 = timed(numpy_eps, None, repeats)
+            t_c0, fc0 = timed(numpy_fc, None, repeats)
             for lst, t in zip(ts, (t_q, t_e, t_e0, t_c, t_c0), strict=True):
                 lst.append(t)
             diff = max(diff, abs(eps - ref))
@@ -194,8 +179,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     groups = [(k, m) for k in range(3, 9) for m in (4, 8)]
     per = max(1, args.n // len(groups))
-    src = "primitive_wrenches" if primitive_wrenches is not None else "local helper"
-    print(f"{per * len(groups)} grasps ({per} per group), seed {args.seed}, wrenches from {src}")
+    print(f"{per * len(groups)} grasps ({per} per group), seed {args.seed}, "
+          "wrenches from primitive_wrenches")
     # warm up (compile or load the kernel) outside the timings
     w0 = grasp_wrenches(rng, 5, 8)
     epsilon_fast(w0)
@@ -258,7 +243,7 @@ def main() -> None:
         f"all    qhull {q:.3f} ms, fast {f:.4f} ms (x{q / f:.0f}), fc {c:.4f} ms (x{q / c:.0f}); "
         f"max|diff| {worst:.1e}; certified {n_cert}/{n_tot}; fc disagreements {fc_bad}/{fc_cmp}"
     )
-    if not args.no_e2e and ferrari_canny is not None:
+    if not args.no_e2e:
         end_to_end(rng, groups, per, args.repeats)
     if not args.no_cold:
         for label, (imp, first, wall) in zip(("empty", "warm"), cold_start(), strict=True):

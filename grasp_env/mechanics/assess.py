@@ -7,7 +7,8 @@ it knows no task (no env, no object kinds).
 
 Contract (what a caller may rely on):
 
-* ``epsilon`` = ``ferrari_canny(grasp, num_edges, backend=backend)``, except that grasps
+* ``epsilon`` = ``ferrari_canny(grasp, num_edges, method, backend=backend)`` (method "auto",
+  the certified kernel, for the compiled backend; "qhull" for the reference), except that grasps
   that cannot be force closure by their contact count alone - fewer than 3 point contacts,
   fewer than 2 soft ones (their wrenches have rank < 6), fewer than 7 frictionless ones -
   get 0.0 without building a hull; ``force_closure`` = ``epsilon > 0``. Both None when
@@ -95,7 +96,9 @@ def assess(
     epsilon = closure = None
     if quality:
         if grasp.count >= MIN_CONTACTS_FOR_CLOSURE[grasp.model]:
-            epsilon = float(ferrari_canny(grasp, num_edges=num_edges, backend=backend))
+            method = "auto" if backend == "compiled" else "qhull"
+            epsilon = float(ferrari_canny(grasp, num_edges=num_edges, method=method,
+                                          backend=backend))
         else:
             epsilon = 0.0
         closure = epsilon > 0.0

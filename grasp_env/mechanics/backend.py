@@ -5,12 +5,17 @@ Every mechanics computation that has a compiled (numba) twin takes ``backend``:
 * ``"reference"``: numpy/scipy, readable, validated; the definition the tests hold the
   compiled side to (``contacts.primitive_wrenches``, HiGHS in ``grip.min_grip_forces``,
   qhull in ``closure``, ``mj_jac`` + NNLS/BVLS in ``statics``).
-* ``"compiled"``: the twins in ``grasp_env.mechanics.kernels`` and the certified epsilon
-  kernel (``fast_hull``), for per-step use. Wrenches are bitwise equal to the reference;
-  the epsilon kernel agrees with qhull to ~1e-14 and defers to it when it cannot certify; the
-  simplex LP has the reference's objective (to ~1e-9 relative) but where the optimum is not
-  unique it may return another optimal vertex, i.e. other contact forces; the hinge-chain
-  statics agree to ~1e-12.
+* ``"compiled"``: the twins in ``grasp_env.mechanics.kernels``, for per-step use. Wrenches
+  and Grasp validation are bitwise equal to the reference; the simplex LP has the reference's
+  objective (tested to 1e-6 relative) but where the optimum is not unique it may return
+  another optimal vertex, i.e. other contact forces; the hinge-chain statics agree to ~1e-12
+  (torques) and 1e-7 (tensions, NNLS/BVLS).
+
+The hull route of ``ferrari_canny``/``is_force_closure``/``epsilon_from_wrenches`` is their
+``method`` ("qhull"/"lp" reference, "auto" the certified kernel of ``fast_hull``, which agrees
+with qhull to ~1e-14 and defers to it when it cannot certify); ``assess`` sets it from
+``backend`` ("auto" for compiled, "qhull" for reference), so one argument switches a whole
+assessment.
 
 Defaults: ``"compiled"`` wherever the answer is the reference's (wrenches, epsilon, force
 closure, ``assess``, ``TendonStatics``); ``"reference"`` for ``min_grip_forces``, whose HiGHS

@@ -190,12 +190,12 @@ def ferrari_canny(grasp: Grasp, num_edges: int = 8, method: str = "auto",
 
     The radius of the largest origin-centred ball in the hull of the primitive wrenches
     (unit total normal force), torques divided by the grasp's torque scale. Rank < 6 gives
-    0.0 before any hull is built. ``method``: "qhull", "fast" (kernel, qhull fallback) or
-    "auto" (= "fast" with ``backend="compiled"``, "qhull" with "reference").
+    0.0 before any hull is built. ``method`` picks the hull route: "qhull" (the reference),
+    "fast"/"auto" (the certified kernel, qhull where it cannot certify); ``backend`` the wrench
+    builder (bitwise the same wrenches either way).
     """
     method = _check_method(method, METHODS)
-    if check_backend(backend) == "reference" and method == "auto":
-        method = "qhull"
+    check_backend(backend)
     return _epsilon(primitive_wrenches(grasp, num_edges=num_edges, backend=backend), method)
 
 
@@ -224,12 +224,11 @@ def is_force_closure(grasp: Grasp, num_edges: int = 8, method: str = "auto",
 
     ``method``: "lp" (HiGHS: a strictly positive convex combination equal to 0 exists,
     smallest weight > LP_TOL), "hull" (qhull epsilon > 0 after the ORIGIN_TOL cut), "auto"
-    (the compiled kernel's certified answer, same relative margin, else "lp"; "lp" with
-    ``backend="reference"``). Independent of the torque scale.
+    (the compiled kernel's certified answer, same relative margin, else "lp"); ``backend``
+    the wrench builder. Independent of the torque scale.
     """
     method = _check_method(method, ("auto", "lp", "hull"))
-    if check_backend(backend) == "reference" and method == "auto":
-        method = "lp"
+    check_backend(backend)
     w = primitive_wrenches(grasp, num_edges=num_edges, backend=backend)
     if w.shape[0] < 7:
         return False

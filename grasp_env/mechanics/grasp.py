@@ -126,8 +126,14 @@ class Grasp:
         if fields is None:
             fields = _checked_fields(positions, normals, mu, center, model, torsion,
                                      torque_scale)
-        for name, value in zip(self.__slots__, fields, strict=True):
-            object.__setattr__(self, name, value)
+        put = object.__setattr__
+        put(self, "positions", fields[0])
+        put(self, "normals", fields[1])
+        put(self, "mu", fields[2])
+        put(self, "torsion", fields[3])
+        put(self, "model", fields[4])
+        put(self, "center", fields[5])
+        put(self, "torque_scale", fields[6])
 
     @property
     def count(self) -> int:
@@ -175,12 +181,15 @@ def _checked_fields(positions, normals, mu, center, model, torsion, torque_scale
             _readonly(np.array(tor)), model, _readonly(np.array(c)), rho)
 
 
-def _coefficient(x: object, k: int) -> np.ndarray | None:
-    """A (k,) float64 array for a float or a C-contiguous (k,) float64 array, else None."""
+_EMPTY = np.empty(0)
+
+
+def _coefficient(x: object, k: int) -> tuple[float, np.ndarray] | None:
+    """(scalar, per-contact array) kernel arguments for a float or a (k,) float64 array."""
     if type(x) is float or type(x) is np.float64:
-        return np.full(k, x)
+        return float(x), _EMPTY
     if type(x) is np.ndarray and x.dtype == _F64 and x.shape == (k,) and x.flags.c_contiguous:
-        return x.copy()
+        return 0.0, x
     return None
 
 
@@ -206,48 +215,62 @@ def _compiled_fields(positions, normals, mu, center, model, torsion, torque_scal
     else:
         return None
     k = p.shape[0]
-    mu_a, tor = _coefficient(mu, k), _coefficient(torsion, k)
-    if mu_a is None or tor is None:
-        return None
+    mu_args, tor_args = _coefficient(mu, k), _coefficient(torsion, k)
     kernels = compiled_kernels()
-    if kernels is None:
+    if mu_args is None or tor_args is None or kernels is None:
         return None
-    status, un, rho = kernels.checked_unit_normals(p, n, c, mu_a, tor, rho_in)
+    status, un, mu_a, tor, rho = kernels.checked_grasp(p, n, c, *mu_args, *tor_args, rho_in)
     if status != kernels.OK:
         return None
-    return (_readonly(p.copy()), _readonly(un), _readonly(mu_a), _readonly(tor), model,
-            _readonly(c.copy()), rho)
+    p, c = p.copy(), c.copy()
+    for a in (p, un, mu_a, tor, c):
+        a.setflags(write=False)
+    return p, un, mu_a, tor, model, c, rho
 
 
 # --------------------------------------------------------------------------- legacy forms
-_GRASP_ARGS = ("positions", "normals", "mu", "center", "model", "torsion", "torque_scale")
-
-
 def grasp_call(*legacy: str, **defaults: Any) -> Callable[[Callable], Callable]:
     """Let a function ``f(grasp, **options)`` also take the old keyword form.
 
-    ``legacy`` lists the old parameters in their positional order; names in ``_GRASP_ARGS``
-    build the :class:`Grasp`, the others are passed to ``f``; ``defaults`` are the old
-    defaults. A call whose first argument is a ``Grasp`` goes straight to ``f``.
+    ``legacy`` lists the old parameters in their positional order; the Grasp's own names
+    (positions, normals, mu, center, model, torsion, torque_scale) build the :class:`Grasp`,
+    the others are passed to ``f``; ``defaults`` are the old
+    defaults. A call whose first argument is a ``Grasp`` goes straight to ``f``. The binding
+    is done by hand (``inspect.Signature.bind`` costs ~10 us, more than the compiled work).
     """
-    params = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD,
-                                default=defaults.get(name, inspect.Parameter.empty))
-              for name in legacy]
-    old = inspect.Signature(params)
+    names = frozenset(legacy)
+    required = [n for n in legacy if n not in defaults]
+    start = {n: defaults[n] for n in legacy if n in defaults}
+    mu0, rho0 = defaults.get("mu"), defaults.get("torque_scale")
 
     def wrap(f: Callable) -> Callable:
-        options = set(inspect.signature(f).parameters) - {"grasp"}
+        options = frozenset(inspect.signature(f).parameters) - {"grasp"} - names
 
         @functools.wraps(f)
         def call(*args: Any, **kwargs: Any) -> Any:
-            if (args and isinstance(args[0], Grasp)) or isinstance(kwargs.get("grasp"), Grasp):
+            if (args and type(args[0]) is Grasp) or type(kwargs.get("grasp")) is Grasp:
                 return f(*args, **kwargs)
-            extra = {k: kwargs.pop(k) for k in list(kwargs) if k in options and k not in legacy}
-            bound = old.bind(*args, **kwargs)
-            bound.apply_defaults()
-            values = bound.arguments
-            g = Grasp(**{k: values.pop(k) if k in values else defaults[k]
-                         for k in _GRASP_ARGS if k in values or k in defaults})
+            if len(args) > len(legacy):
+                raise TypeError(f"{f.__name__}() takes at most {len(legacy)} positional "
+                                f"arguments ({len(args)} given)")
+            values = dict(start)
+            values.update(zip(legacy, args))
+            extra = {}
+            for k, v in kwargs.items():
+                if k in options:
+                    extra[k] = v
+                elif k not in names:
+                    raise TypeError(f"{f.__name__}() got an unexpected keyword argument {k!r}")
+                elif k in legacy[:len(args)]:
+                    raise TypeError(f"{f.__name__}() got multiple values for argument {k!r}")
+                else:
+                    values[k] = v
+            missing = [n for n in required if n not in values]
+            if missing:
+                raise TypeError(f"{f.__name__}() missing required arguments: {missing}")
+            pop = values.pop
+            g = Grasp(pop("positions"), pop("normals"), pop("mu", mu0), pop("center"),
+                      pop("model", "point"), pop("torsion", 0.0), pop("torque_scale", rho0))
             return f(g, **values, **extra)
 
         call.__doc__ = (f.__doc__ or "") + (

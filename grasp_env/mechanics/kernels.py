@@ -6,7 +6,7 @@ function here has a numpy reference and a test that keeps the pair equal:
 =============================  ==============================================  ==============
 kernel                         numpy reference                                 equality
 =============================  ==============================================  ==============
-``checked_unit_normals``       ``grasp.Grasp`` validation (``unit_normals``,   bitwise
+``checked_grasp``              ``grasp.Grasp`` validation (``unit_normals``,   bitwise
                                ``torque_scale_for``)
 ``primitive_wrenches``         ``contacts.primitive_wrenches``                 bitwise
 ``min_grip``                   ``grip.min_grip_forces`` (HiGHS)                objective 1e-6
@@ -44,27 +44,33 @@ LP_MAX_ITER = 500
 
 # --------------------------------------------------------------------------- grasp checks
 @njit(cache=True, nogil=True)
-def checked_unit_normals(p, n, c, mu, tor, rho_in):
-    """(status, unit normals (k, 3), rho) of a grasp, checking every value on the way.
+def checked_grasp(p, n, c, mu_s, mu_a, tor_s, tor_a, rho_in):
+    """(status, unit normals (k, 3), mu (k,), torsion (k,), rho) of a grasp, checked on the way.
 
-    ``rho_in`` > 0 is the torque scale; <= 0 means the default max_i |p_i - c| (1 if 0).
-    FAILED on NaN/inf, a negative coefficient, a zero normal or an overflowing lever arm.
+    ``mu_a``/``tor_a`` of length k give per-contact values, else the scalars ``mu_s``/``tor_s``
+    apply to every contact (the returned arrays are new either way). ``rho_in`` > 0 is the
+    torque scale; <= 0 means the default max_i |p_i - c| (1 if 0). FAILED on NaN/inf, a
+    negative coefficient, a zero normal or an overflowing lever arm.
     """
     k = p.shape[0]
     un = np.empty((k, 3))
+    mu = np.empty(k)
+    tor = np.empty(k)
     if not (math.isfinite(c[0]) and math.isfinite(c[1]) and math.isfinite(c[2])):
-        return FAILED, un, 0.0
+        return FAILED, un, mu, tor, 0.0
     rho2 = 0.0
     for i in range(k):
+        mu[i] = mu_a[i] if mu_a.shape[0] == k else mu_s
+        tor[i] = tor_a[i] if tor_a.shape[0] == k else tor_s
         x, y, z = n[i, 0], n[i, 1], n[i, 2]
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)
                 and math.isfinite(p[i, 0]) and math.isfinite(p[i, 1]) and math.isfinite(p[i, 2])
                 and math.isfinite(mu[i]) and mu[i] >= 0.0
                 and math.isfinite(tor[i]) and tor[i] >= 0.0):
-            return FAILED, un, 0.0
+            return FAILED, un, mu, tor, 0.0
         s = max(abs(x), abs(y), abs(z))
         if s == 0.0:
-            return FAILED, un, 0.0
+            return FAILED, un, mu, tor, 0.0
         e = -math.frexp(s)[1]  # exact power-of-two scaling (grasp.unit_normals)
         x, y, z = math.ldexp(x, e), math.ldexp(y, e), math.ldexp(z, e)
         nn = math.sqrt((x * x + y * y) + z * z)
@@ -74,11 +80,11 @@ def checked_unit_normals(p, n, c, mu, tor, rho_in):
         if not q <= rho2:  # also catches inf/nan lever arms
             rho2 = q
     if rho_in > 0.0:
-        return OK, un, rho_in
+        return OK, un, mu, tor, rho_in
     rho = math.sqrt(rho2)
     if not math.isfinite(rho):
-        return FAILED, un, 0.0
-    return OK, un, rho if rho > 0.0 else 1.0
+        return FAILED, un, mu, tor, 0.0
+    return OK, un, mu, tor, rho if rho > 0.0 else 1.0
 
 
 # --------------------------------------------------------------------------- cones
