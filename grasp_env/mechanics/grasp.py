@@ -254,7 +254,7 @@ def grasp_call(*legacy: str, **defaults: Any) -> Callable[[Callable], Callable]:
                 raise TypeError(f"{f.__name__}() takes at most {len(legacy)} positional "
                                 f"arguments ({len(args)} given)")
             values = dict(start)
-            values.update(zip(legacy, args))
+            values.update(zip(legacy, args, strict=False))  # fewer args than names: fine
             extra = {}
             for k, v in kwargs.items():
                 if k in options:
