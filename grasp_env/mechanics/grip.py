@@ -43,14 +43,7 @@ class GripResult:
     message: str
 
 
-_F64 = np.dtype(np.float64)
-
-
 def _as_wrench(x: object) -> np.ndarray:
-    """as_point(x, "external_wrench", 6), with a quick accept for a finite float64 (6,) array."""
-    if (type(x) is np.ndarray and x.dtype == _F64 and x.shape == (6,)
-            and math.isfinite(sum(x.tolist()))):  # a finite sum: every entry finite
-        return x
     return as_point(x, "external_wrench", 6)
 
 
