@@ -2,10 +2,11 @@
 
 * ``scripted`` (:class:`MechanicsGripAgent`): closes the hand with a fixed closing
   tension until the fingers touch, then commands the tendon tensions that the mechanics
-  say hold the object: the minimum-grip LP (``grasp_env.mechanics.min_grip_forces``) for
-  the object's weight times a safety factor, mapped to joint torques (J^T f at MuJoCo's
-  contacts) and to tendon tensions by tendon statics (bounded NNLS with the springs,
-  ``grasp_env.mechanics.statics.tendon_tensions_for_torques``). It is *privileged*: it
+  say hold the object: ``grasp_env.mechanics.assess`` of its contacts (the same call as the
+  env's reward, with the reference backend): the minimum-grip LP for the object's weight
+  times a safety factor, mapped to joint torques (J^T f at MuJoCo's contacts) and to tendon
+  tensions by tendon statics (bounded least squares with the springs,
+  ``grasp_env.mechanics.statics.TendonStatics``). It is *privileged*: it
   reads the MuJoCo state and the true mass (``env.unwrapped.agent_view``), not the
   observation - a reference that shows the task is solvable, not a policy a robot could run as is.
 * ``max_squeeze``: every tendon at T_max on every step (action +1).
@@ -24,8 +25,8 @@ from agents.policies import register_agent
 from grasp_env import constants as C
 from grasp_env.envs import features as F
 from grasp_env.envs.grasp import GraspEnv
-from grasp_env.mechanics import min_grip_forces
-from grasp_env.mechanics.statics import contacts_joint_torques, tendon_tensions_for_torques
+from grasp_env.mechanics import assess
+from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["ConstantTensionAgent", "MechanicsGripAgent"]
 
@@ -89,6 +90,7 @@ class MechanicsGripAgent:
         ids = view.ids
         t_max = view.t_max
         self.t_max = t_max
+        self.statics = TendonStatics(view.model, ids.tendons, ids.hand_dof)
         self.closing = np.zeros(len(ids.actuators))
         for i, name in enumerate(C.ALL_TENDONS):
             frac = closing_scale * CLOSING.get(name, 0.0) + cocontraction
@@ -110,17 +112,16 @@ class MechanicsGripAgent:
         cs = F.hand_object_contacts(m, d, e.object_geom_mask, ids.geom_finger)
         if cs.fingers_in_contact(ids.n_fingers) < self.min_fingers:
             return self.closing.copy()
-        com = d.xipos[ids.object_body]
         load = np.zeros(6)
         load[:3] = self.safety * e.object.mass * m.opt.gravity
-        grip = min_grip_forces(cs.positions, cs.normals, cs.mu, com, load)
-        if not grip.feasible:
+        # the reference backend (HiGHS LP, mj_jac + bounded least squares): this agent is
+        # the readable oracle, the env's reward uses the compiled twins of the same chain
+        quality = assess(cs.as_grasp(d.xipos[ids.object_body]), load, backend="reference",
+                         quality=False, statics=self.statics, data=d,
+                         bodies=m.geom_bodyid[cs.hand_geoms], max_tension=self.t_max)
+        if not quality.grip_feasible:
             return self.closing.copy()
-        bodies = m.geom_bodyid[cs.hand_geoms]
-        tau = -contacts_joint_torques(m, d, bodies, cs.positions, -grip.forces)
-        res = tendon_tensions_for_torques(m, d, tau[ids.hand_dof], tendon_ids=ids.tendons,
-                                          dof_ids=ids.hand_dof, max_tension=self.t_max)
-        return np.clip(np.maximum(res.tensions, self.floor * self.closing), 0.0, self.t_max)
+        return np.clip(np.maximum(quality.tensions, self.floor * self.closing), 0.0, self.t_max)
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         # Latch: never relax a tendon within an episode, so the grip does not creep as the

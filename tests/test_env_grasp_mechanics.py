@@ -35,7 +35,7 @@ def _evaluate(v, cs):
     com = d.xipos[ids.object_body]
     rot = d.xmat[ids.object_body].reshape(3, 3)
     weight = v.object.mass * m.opt.gravity
-    args = (m, d, cs, com, (cs.positions - com) @ rot, cs.normals @ rot, weight,
+    args = (d, cs, com, (cs.positions - com) @ rot, cs.normals @ rot, weight,
             v.object.shape.half_extent)
     return mech, args, mech.evaluate(*args)
 
@@ -74,8 +74,8 @@ def test_cache_reuses_until_a_contact_moves_and_reset_forgets():
     v, cs = _closed_hand()
     mech, args, first = _evaluate(v, cs)
     assert mech.evaluate(*args) is first  # same contacts: the cached metrics
-    p_local = args[4] + 2e-3  # every contact moved 2 mm in the object frame: recompute
-    again = mech.evaluate(*args[:4], p_local, *args[5:])
+    p_local = args[3] + 2e-3  # every contact moved 2 mm in the object frame: recompute
+    again = mech.evaluate(*args[:3], p_local, *args[4:])
     assert again is not first and again.epsilon == pytest.approx(first.epsilon)
     empty = mech.reset()
     assert empty.epsilon == 0.0 and math.isinf(empty.min_grip_force)

@@ -1,14 +1,10 @@
-"""``mechanics.assess`` called the way the env reward and the scripted agent will call it gives,
-bit for bit, what their current code paths compute, on live states of seeded episodes.
-
-(a) the env (``GraspEnv._mechanics``): point or soft model by condim, 8 edges, torque scale =
-    the object's half extent, load = weight, compiled backend; compared with the step's
-    ``info`` (epsilon, force_closure, min_grip_force, grip_feasible, tension_needed). The env
-    caches its mechanics while the contacts stay put; the test turns the cache off so that
-    every step's ``info`` belongs to that step's contacts.
-(b) the scripted agent (``MechanicsGripAgent.tensions``): HiGHS grip for safety * weight,
-    mj_jac statics with BVLS bounded by T_max (reference backend); compared with the
-    tensions it returns.
+"""The env's mechanics ``info`` is ``mechanics.assess`` of that step's contacts, bit for bit,
+on live states of seeded episodes (random and scripted actions, point and soft contacts):
+point or soft model by condim, 8 edges, torque scale = the object's half extent, load =
+weight, compiled backend (epsilon, force_closure, min_grip_force, grip_feasible,
+tension_needed). The env caches its mechanics while the contacts stay put; the test turns the
+cache off so that every step's ``info`` belongs to that step's contacts. (That the figures
+are also those of the code before ``assess`` existed is tests/test_golden_episodes.py.)
 """
 
 from __future__ import annotations
@@ -20,7 +16,7 @@ import pytest
 import grasp_env  # noqa: F401
 from agents.scripted import MechanicsGripAgent
 from grasp_env.envs import features as F
-from grasp_env.envs import grasp as env_module
+from grasp_env.envs import grasp_mechanics as env_module
 from grasp_env.mechanics import Grasp, assess
 from grasp_env.mechanics.statics import TendonStatics
 
@@ -28,37 +24,20 @@ ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 
 
 def _contacts(env):
-    u = env.unwrapped
-    mask = np.zeros(u.model.ngeom, dtype=bool)
-    mask[u.ids.object_geoms] = True
-    return F.hand_object_contacts(u.model, u.data, mask, u.ids.geom_finger)
+    v = env.unwrapped.agent_view
+    return F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
 
 
 def _env_quality(env, statics):
     """assess as the env reward will call it."""
-    u = env.unwrapped
-    m, d, ids = u.model, u.data, u.ids
+    v = env.unwrapped.agent_view
+    m, d, ids = v.model, v.data, v.ids
     cs = _contacts(env)
     grasp = Grasp(cs.positions, cs.normals, cs.mu, d.xipos[ids.object_body],
-                  model=cs.contact_model, torsion=cs.torsion, torque_scale=u.obj.half_extent)
-    load = np.r_[u.obj.mass * m.opt.gravity, 0.0, 0.0, 0.0]
+                  model=cs.contact_model, torsion=cs.torsion,
+                  torque_scale=v.object.shape.half_extent)
+    load = np.r_[v.object.mass * m.opt.gravity, 0.0, 0.0, 0.0]
     return assess(grasp, load, statics=statics, data=d, bodies=m.geom_bodyid[cs.hand_geoms])
-
-
-def _agent_tensions(agent, statics):
-    """The scripted agent's tensions, its mechanics through assess (reference backend)."""
-    u = agent.env
-    m, d, ids = u.model, u.data, u.ids
-    cs = _contacts(u)
-    if cs.fingers_in_contact(ids.n_fingers) < agent.min_fingers:
-        return agent.closing.copy()
-    grasp = Grasp(cs.positions, cs.normals, cs.mu, d.xipos[ids.object_body])
-    load = np.r_[agent.safety * u.obj.mass * m.opt.gravity, 0.0, 0.0, 0.0]
-    q = assess(grasp, load, backend="reference", quality=False, statics=statics, data=d,
-               bodies=m.geom_bodyid[cs.hand_geoms], max_tension=agent.t_max)
-    if not q.grip_feasible:
-        return agent.closing.copy()
-    return np.clip(np.maximum(q.tensions, agent.floor * agent.closing), 0.0, agent.t_max)
 
 
 def _check_info(info, q, where):
@@ -71,12 +50,12 @@ def _check_info(info, q, where):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("policy", ["random", "scripted"])
-def test_assess_reproduces_the_env_and_the_agent(env_id, policy, monkeypatch):
-    monkeypatch.setattr(env_module, "_CACHE_POS_TOL", -1.0)  # refresh mechanics every step
+def test_env_info_is_assess_of_the_contacts(env_id, policy, monkeypatch):
+    monkeypatch.setattr(env_module, "CACHE_POS_TOL", -1.0)  # refresh mechanics every step
     env = gym.make(env_id)
     u = env.unwrapped
     statics = TendonStatics(u.model, u.ids.tendons, u.ids.hand_dof)
-    steps = feasible = closure = agent_steps = 0
+    steps = feasible = closure = 0
     for seed in range(5):
         obs, _ = env.reset(seed=7_000 + seed)
         agent = MechanicsGripAgent(env) if policy == "scripted" else None
@@ -86,10 +65,6 @@ def test_assess_reproduces_the_env_and_the_agent(env_id, policy, monkeypatch):
             if agent is None:
                 action = rng.uniform(-1, 1, 16).astype(np.float32)
             else:
-                want = _agent_tensions(agent, statics)
-                got = agent.tensions()
-                assert np.array_equal(got, want), (seed, steps)
-                agent_steps += not np.array_equal(got, agent.closing)
                 action = agent.predict(obs)
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
@@ -103,12 +78,10 @@ def test_assess_reproduces_the_env_and_the_agent(env_id, policy, monkeypatch):
     env.close()
     # the comparison covers grasps that hold, not only empty hands
     assert steps >= 50 and feasible >= 10 and closure >= 5
-    if policy == "scripted":
-        assert agent_steps >= 10
 
 
-def test_assess_reproduces_the_env_with_soft_contacts(monkeypatch):
-    monkeypatch.setattr(env_module, "_CACHE_POS_TOL", -1.0)
+def test_env_info_is_assess_of_soft_contacts(monkeypatch):
+    monkeypatch.setattr(env_module, "CACHE_POS_TOL", -1.0)
     env = gym.make("grasp_env/GraspCylinder-v0", object_condim=4, torsion=0.004)
     u = env.unwrapped
     statics = TendonStatics(u.model, u.ids.tendons, u.ids.hand_dof)

@@ -30,6 +30,8 @@ import mujoco
 import numba
 import numpy as np
 
+from grasp_env.mechanics import Grasp
+
 from grasp_env.envs.kernels import contact_metrics, fill_observation
 
 __all__ = [
@@ -147,6 +149,12 @@ class ContactSet:
     def signature(self) -> tuple[int, ...]:
         """Sorted hand geom ids in contact: a cheap key for caching per-contact-set results."""
         return tuple(sorted(set(self.hand_geoms.tolist())))
+
+    def as_grasp(self, center: np.ndarray, torque_scale: float | None = None) -> Grasp:
+        """These contacts as a :class:`grasp_env.mechanics.Grasp` about ``center`` (world, m):
+        each contact's own mu and torsion, the soft-finger model if any contact has condim 4."""
+        return Grasp(self.positions, self.normals, self.mu, center, model=self.contact_model,
+                     torsion=self.torsion, torque_scale=torque_scale)
 
 
 _EMPTY3 = np.zeros((0, 3))

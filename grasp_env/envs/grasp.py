@@ -173,7 +173,7 @@ class GraspEnv(gym.Env):
         contacts = F.hand_object_contacts(m, d, ids.object_geom_mask, ids.geom_finger)
         summary = F.contact_summary(d, ids, contacts, obj.mass, self._gravity, self._length,
                                     self._half_width, 0.5 * obj.shape.height)
-        grasp = self._mechanics.evaluate(m, d, contacts, F.object_com(d, ids), summary.p_local,
+        grasp = self._mechanics.evaluate(d, contacts, F.object_com(d, ids), summary.p_local,
                                          summary.n_local, self._weight_force, self._length)
         pos, quat = F.object_pose(d, ids)
         outcome = self._tracker.update(self._step, self._released, pos, quat)

@@ -1,14 +1,16 @@
-"""The env's one call into the grasp mechanics: epsilon, minimum grip and T_needed, cached.
+"""The env's one call into the grasp mechanics: ``mechanics.assess`` of the contacts, cached.
 
-Given the step's :class:`~grasp_env.envs.features.ContactSet` this computes the Ferrari-Canny
-epsilon (force closure = epsilon > 0), the minimum-grip LP for the object's weight and the
-tendon tensions that LP's contact forces need (tendon statics, springs included; with no
-feasible grip, the tension that holds the current posture). Everything is recomputed only
+The step's :class:`~grasp_env.envs.features.ContactSet` becomes a
+:class:`~grasp_env.mechanics.Grasp` about the object's com, and
+:func:`grasp_env.mechanics.assess` gives the Ferrari-Canny epsilon (force closure = epsilon > 0),
+the minimum-grip LP for the object's weight and the tendon tensions that LP's contact forces
+need (:class:`~grasp_env.mechanics.statics.TendonStatics`, springs included; with no feasible
+grip, the tension that holds the current posture). Everything is recomputed only
 when the set of touching hand geoms (or the contact count) changes or a contact moved more
 than :data:`CACHE_POS_TOL` (normal more than :data:`CACHE_NORMAL_TOL`) in the object frame
 since the last evaluation; otherwise the cached values are returned.
 
-This is the only place the env calls mechanics, so moving it to ``mechanics.assess`` is local.
+This is the only place the env calls mechanics; the scripted agent calls the same ``assess``.
 """
 
 from __future__ import annotations
@@ -19,10 +21,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from grasp_env.envs.fast_grip import min_total_normal_force, primitive_wrenches
 from grasp_env.envs.features import ContactSet
-from grasp_env.envs.tendon_statics import FixedTendonStatics
-from grasp_env.mechanics import epsilon_from_wrenches
+from grasp_env.mechanics import assess
+from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "GraspMechanics", "GraspMetrics"]
 
@@ -51,7 +52,11 @@ class GraspMechanics:
 
     def __init__(self, model: mujoco.MjModel, tendons: np.ndarray, hand_dof: np.ndarray,
                  hand_qpos: np.ndarray) -> None:
-        self._statics = FixedTendonStatics(model, tendons, hand_dof, hand_qpos)
+        self._statics = TendonStatics(model, tendons, hand_dof)
+        if not np.array_equal(self._statics.qpos_ids, hand_qpos):
+            raise ValueError(f"hand_qpos {hand_qpos} are not the qpos of hand_dof {hand_dof}")
+        if self._statics.compiled_unsupported is not None:  # the env needs the fast route
+            raise ValueError(self._statics.compiled_unsupported)
         self._geom_body = model.geom_bodyid.copy()
         self.reset()
 
@@ -62,7 +67,7 @@ class GraspMechanics:
         self.metrics = GraspMetrics()
         return self.metrics
 
-    def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData, contacts: ContactSet,
+    def evaluate(self, data: mujoco.MjData, contacts: ContactSet,
                  com: np.ndarray, p_local: np.ndarray, n_local: np.ndarray,
                  weight_force: np.ndarray, torque_scale: float) -> GraspMetrics:
         """The metrics of ``contacts`` (world frame) carrying ``weight_force`` (3,) at ``com``.
@@ -78,28 +83,13 @@ class GraspMechanics:
                     and np.abs(n_local - n0).max(initial=0.0) <= CACHE_NORMAL_TOL):
                 return self.metrics
         self._key, self._local = key, (p_local, n_local)
-        soft = cs.contact_model == "soft"
-        # Point contacts at <= 2 distinct points cannot resist a torque about the line
-        # through them (rank < 6), so epsilon is exactly 0 without building a hull.
-        if cs.count >= 3 or (soft and cs.count == 2):
-            w = primitive_wrenches(cs.positions, cs.normals, cs.mu, com, CONE_EDGES,
-                                   torque_scale, soft=soft, torsion=cs.torsion)
-            epsilon = float(epsilon_from_wrenches(w))
-        else:
-            epsilon = 0.0
+        grasp = cs.as_grasp(com, torque_scale)
         load = np.zeros(6)
         load[:3] = weight_force
-        if cs.count:
-            ok, normal, forces = min_total_normal_force(cs.positions, cs.normals, cs.mu, com,
-                                                        load)
-        else:
-            ok, normal, forces = False, np.zeros(0), np.zeros((0, 3))
-        if not ok:  # nothing to hold: the tension that keeps the current posture
-            forces = np.zeros((cs.count, 3))
-        bodies = self._geom_body[cs.hand_geoms]
-        t_needed = float(self._statics.tensions(model, data, bodies, cs.positions,
-                                                forces).sum())
+        quality = assess(grasp, load, num_edges=CONE_EDGES, statics=self._statics, data=data,
+                         bodies=self._geom_body[cs.hand_geoms])
         self.metrics = GraspMetrics(
-            epsilon=epsilon, force_closure=epsilon > 0.0, grip_feasible=bool(ok),
-            min_grip_force=float(normal.sum()) if ok else math.inf, tension_needed=t_needed)
+            epsilon=quality.epsilon, force_closure=quality.force_closure,
+            grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
+            tension_needed=float(quality.tensions.sum()))
         return self.metrics
