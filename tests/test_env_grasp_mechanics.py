@@ -5,28 +5,13 @@ from __future__ import annotations
 
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import features as F
 from grasp_env.envs.grasp_mechanics import CONE_EDGES, GraspMechanics
 from grasp_env.mechanics import ferrari_canny, min_grip_forces
 from grasp_env.mechanics.statics import contacts_joint_torques, tendon_tensions_for_torques
-
-
-def _closed_hand(seed=0, steps=12, **kwargs):
-    env = gym.make("grasp_env/GraspCylinder-v0", **kwargs)
-    env.reset(seed=seed)
-    a = -np.ones(16, dtype=np.float32)
-    a[[0, 2, 5, 8, 11]] = 0.0
-    for _ in range(steps):
-        env.step(a)
-    v = env.unwrapped.agent_view
-    cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
-    assert cs.count >= 3
-    return v, cs
 
 
 def _evaluate(v, cs):
@@ -41,8 +26,8 @@ def _evaluate(v, cs):
 
 
 @pytest.mark.parametrize(("condim", "model"), [(3, "point"), (4, "soft")])
-def test_epsilon_equals_mechanics_ferrari_canny(condim, model):
-    v, cs = _closed_hand(object_condim=condim, torsion=0.004)
+def test_epsilon_equals_mechanics_ferrari_canny(condim, model, closed_hand):
+    v, cs = closed_hand(object_condim=condim, torsion=0.004)
     assert cs.contact_model == model
     _, _, got = _evaluate(v, cs)
     com = v.data.xipos[v.ids.object_body]
@@ -54,8 +39,8 @@ def test_epsilon_equals_mechanics_ferrari_canny(condim, model):
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_min_grip_and_tension_needed_equal_mechanics(seed):
-    v, cs = _closed_hand(seed)
+def test_min_grip_and_tension_needed_equal_mechanics(seed, closed_hand):
+    v, cs = closed_hand(seed)
     m, d, ids = v.model, v.data, v.ids
     _, _, got = _evaluate(v, cs)
     com = d.xipos[ids.object_body]
@@ -70,8 +55,8 @@ def test_min_grip_and_tension_needed_equal_mechanics(seed):
     assert got.tension_needed == pytest.approx(float(ref.tensions.sum()), rel=1e-5, abs=1e-7)
 
 
-def test_cache_reuses_until_a_contact_moves_and_reset_forgets():
-    v, cs = _closed_hand()
+def test_cache_reuses_until_a_contact_moves_and_reset_forgets(closed_hand):
+    v, cs = closed_hand()
     mech, args, first = _evaluate(v, cs)
     assert mech.evaluate(*args) is first  # same contacts: the cached metrics
     p_local = args[3] + 2e-3  # every contact moved 2 mm in the object frame: recompute

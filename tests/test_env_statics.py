@@ -4,32 +4,17 @@ cannot take says why. (The env's own mechanics step is tested in test_env_grasp_
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import features as F
 from grasp_env.mechanics.statics import TendonStatics
 
 
-def _closed_hand(seed=0, steps=12):
-    env = gym.make("grasp_env/GraspCylinder-v0")
-    env.reset(seed=seed)
-    a = -np.ones(16, dtype=np.float32)
-    a[[0, 2, 5, 8, 11]] = 0.0
-    for _ in range(steps):
-        env.step(a)
-    v = env.unwrapped.agent_view
-    cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
-    assert cs.count >= 3
-    return v, cs
-
-
-def test_compiled_contact_torques_equal_mj_apply_ft():
+def test_compiled_contact_torques_equal_mj_apply_ft(closed_hand):
     import mujoco
 
-    v, cs = _closed_hand(2)
+    v, cs = closed_hand(2)
     m, d = v.model, v.data
     bodies = m.geom_bodyid[cs.hand_geoms]
     rng = np.random.default_rng(0)
@@ -44,12 +29,12 @@ def test_compiled_contact_torques_equal_mj_apply_ft():
 
 
 @pytest.mark.parametrize("seed", [0, 3])
-def test_tendon_statics_backends_agree(seed):
+def test_tendon_statics_backends_agree(seed, closed_hand):
     """TendonStatics: the compiled hinge-chain statics equals the mj_jac reference, with and
     without the T_max bound (BVLS), on the hand's own contacts."""
     from grasp_env.mechanics import Grasp, min_grip_forces
 
-    v, cs = _closed_hand(seed)
+    v, cs = closed_hand(seed)
     m, d, ids = v.model, v.data, v.ids
     statics = TendonStatics(m, ids.tendons, ids.hand_dof)
     assert statics.compiled_unsupported is None

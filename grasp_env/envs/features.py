@@ -30,9 +30,8 @@ import mujoco
 import numba
 import numpy as np
 
-from grasp_env.mechanics import Grasp
-
 from grasp_env.envs.kernels import contact_metrics, fill_observation
+from grasp_env.mechanics import Grasp
 
 __all__ = [
     "ContactMetrics",
