@@ -1,7 +1,7 @@
 """grasp_env: a MuJoCo tendon-driven hand as Gymnasium grasping environments.
 
 Importing the package only registers the environments (the env modules, MuJoCo and numba
-load on ``gymnasium.make``):
+load on ``gymnasium.make``; when they do, ``_numba_cache`` and ``_mujoco_log`` configure them):
 
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
 * ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid.
@@ -13,6 +13,13 @@ Both run at 25 Hz (frame_skip 20 x 2 ms) for 40 steps (1.6 s; the support is rel
 from __future__ import annotations
 
 import gymnasium
+
+from grasp_env._after_import import run_after_import
+
+# numba: kernels cached outside the package, one compile at a time across processes;
+# MuJoCo: warnings to logging, no MUJOCO_LOG.TXT. Applied when each is first imported.
+run_after_import("numba", "grasp_env._numba_cache")
+run_after_import("mujoco", "grasp_env._mujoco_log")
 
 __version__ = "0.1.0"
 

@@ -1,0 +1,68 @@
+"""Run an installer right after a third-party module is first imported.
+
+Why: the package configures numba (cache location, compile lock) and MuJoCo (warning handler)
+for its own use, but ``import grasp_env`` must stay light - it only registers the envs, and the
+mechanics' array API does not load MuJoCo or numba. So the configuration waits for the module:
+if it is already imported it runs now, otherwise a one-shot ``sys.meta_path`` finder lets the
+normal import happen and calls the installer as soon as the module has executed (before any
+code of ours can use it, since ours imports it first).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.abc
+import importlib.util
+import sys
+from collections.abc import Sequence
+from importlib.machinery import ModuleSpec
+from types import ModuleType
+
+
+def run_after_import(module_name: str, installer: str) -> None:
+    """Call ``<installer module>.install(module)`` once ``module_name`` is imported.
+
+    ``installer`` is the dotted name of a module of ours with an ``install(module)`` function;
+    it is imported only then, so it may import ``module_name`` at its top.
+    """
+    if module_name in sys.modules:
+        _install(installer, sys.modules[module_name])
+        return
+    if not any(isinstance(f, _AfterImportFinder) and f.key == (module_name, installer)
+               for f in sys.meta_path):
+        sys.meta_path.insert(0, _AfterImportFinder(module_name, installer))
+
+
+def _install(installer: str, module: ModuleType) -> None:
+    importlib.import_module(installer).install(module)
+
+
+class _AfterImportFinder(importlib.abc.MetaPathFinder):
+    """Finds nothing itself: wraps the real loader's ``exec_module`` for one module, once."""
+
+    def __init__(self, module_name: str, installer: str) -> None:
+        self.key = (module_name, installer)
+
+    def find_spec(self, fullname: str, path: Sequence[str] | None = None,
+                  target: ModuleType | None = None) -> ModuleSpec | None:
+        module_name, installer = self.key
+        if fullname != module_name:
+            return None
+        if self in sys.meta_path:  # one shot: the real finders answer from now on
+            sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(fullname)
+        loader = getattr(spec, "loader", None)
+        if loader is None or not hasattr(loader, "exec_module"):
+            return spec
+        execute = loader.exec_module
+
+        def exec_then_install(module: ModuleType) -> None:
+            try:
+                execute(module)
+            finally:
+                if "exec_module" in vars(loader):  # restore the loader as it was
+                    del loader.exec_module
+            _install(installer, module)
+
+        loader.exec_module = exec_then_install
+        return spec

@@ -1,0 +1,201 @@
+"""Where numba caches this package's compiled kernels, and one compile at a time across processes.
+
+Why: numba (0.68) puts a ``cache=True`` function's cache in ``__pycache__`` beside its source
+file, else in its user-wide directory, and raises at import when neither is writable. So the
+cache lands inside the package (an installed one included), and processes that start at once
+on an empty cache - ``SubprocVecEnv`` workers - each compile every kernel (20-40 s) and race
+on the same index files (numba numbers a function's data files by the index it read, so two
+processes saving different signatures can leave an index entry pointing at the other's code).
+
+What (for functions defined in this package's files, wherever they live in it; numba is not
+otherwise changed):
+
+* cache root: ``$NUMBA_CACHE_DIR`` when set, else the user cache directory
+  (``$XDG_CACHE_HOME/grasp_env/numba``, default ``~/.cache/grasp_env/numba``) - the first
+  that is writable; inside it numba's usual layout (``<dir name>_<sha1 of the dir's path>``,
+  so two checkouts never share entries). If neither is writable: a temporary directory for
+  this process only, removed at exit. Either fallback logs one line on the ``grasp_env``
+  logger. The package directory itself is never written.
+* compile lock: each compile of one of our kernels (cache lookup included) holds an exclusive
+  ``flock`` on ``<root>/compile.lock`` (POSIX; elsewhere no inter-process lock), so a process
+  that finds a kernel missing waits for the one compiling it and then loads it from the cache.
+
+Applied by ``grasp_env/__init__.py`` as soon as numba is imported (``_after_import``); a
+``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's locator list and with it all of this.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import functools
+import logging
+import os
+import shutil
+import tempfile
+import threading
+from collections import Counter
+from collections.abc import Iterator
+from pathlib import Path
+from types import ModuleType
+
+from numba.core import config as numba_config
+from numba.core.caching import CacheImpl, _CacheLocator, _SourceFileBackedLocatorMixin
+from numba.core.compiler_lock import global_compiler_lock
+from numba.core.dispatcher import Dispatcher
+from numba.misc.appdirs import AppDirs
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: numba's atomic file replacement only, no compile lock
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = ["PackageCacheLocator", "cache_root", "choose_root", "install", "kernel_stats"]
+
+LOGGER = logging.getLogger("grasp_env")
+PACKAGE_DIR = os.path.realpath(os.path.dirname(os.path.abspath(__file__)))
+LOCK_NAME = "compile.lock"
+
+#: Per process: kernel signatures of this package compiled here / loaded from the cache.
+_STATS: Counter[str] = Counter()
+_ROOT: list[Path | None] = []  # the chosen root, once chosen
+_root_lock = threading.Lock()
+
+
+def default_roots() -> list[tuple[str, Path]]:
+    """Candidate cache roots, in order of preference, as ``(label, path)``."""
+    roots = []
+    if numba_config.CACHE_DIR:
+        roots.append(("NUMBA_CACHE_DIR", Path(numba_config.CACHE_DIR)))
+    user = AppDirs(appname="grasp_env", appauthor=False).user_cache_dir
+    roots.append(("user cache directory", Path(user) / "numba"))
+    return roots
+
+
+def _writable(path: Path) -> str | None:
+    """None if ``path`` is (made) a writable directory, else why not."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as exc:
+        return f"{type(exc).__name__}: {exc.strerror or exc}"
+    return None
+
+
+def choose_root(candidates: list[tuple[str, Path]]) -> tuple[Path | None, str | None]:
+    """The first writable candidate, else a per-process temporary directory; and the notice
+    to log when that is not the first candidate (None when it is)."""
+    refused = []
+    for label, path in candidates:
+        why = _writable(path)
+        if why is None:
+            if not refused:
+                return path, None
+            return path, (f"grasp_env: numba cache: cannot write {'; '.join(refused)}; "
+                          f"caching compiled kernels in {path}")
+        refused.append(f"{label} {path} ({why})")
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix="grasp_env-numba-"))
+    except OSError as exc:
+        return None, (f"grasp_env: numba cache: cannot write {'; '.join(refused)} nor a "
+                      f"temporary directory ({exc}); numba's own cache lookup applies")
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    return tmp, (f"grasp_env: numba cache: cannot write {'; '.join(refused)}; compiled "
+                 f"kernels are kept for this process only ({tmp}), so every new process "
+                 "compiles them again (20-40 s): set NUMBA_CACHE_DIR to a writable directory")
+
+
+def cache_root() -> Path | None:
+    """This process's cache root, chosen on first use (logging the notice, if any, once)."""
+    with _root_lock:
+        if not _ROOT:
+            root, notice = choose_root(default_roots())
+            if notice:
+                LOGGER.warning(notice)
+            _ROOT.append(root)
+    return _ROOT[0]
+
+
+def in_package(py_file: str) -> bool:
+    """Whether ``py_file`` is one of this package's source files."""
+    path = os.path.realpath(os.path.abspath(py_file))
+    return os.path.commonpath([path, PACKAGE_DIR]) == PACKAGE_DIR
+
+
+class PackageCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """numba cache locator for functions defined in this package: under :func:`cache_root`."""
+
+    def __init__(self, py_func, py_file: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(str(cache_root()),
+                                        self.get_suitable_cache_subpath(py_file))
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func, py_file: str):
+        if not in_package(py_file) or cache_root() is None:
+            return None  # not ours (or nowhere to write): numba's own locators decide
+        return super().from_function(py_func, py_file)
+
+
+# ------------------------------------------------------------------ compile lock
+_lock_depth = 0  # nested compiles (a kernel's callees) in this process; guarded by numba's
+_lock_fd: int | None = None  # global compiler lock, which every compile holds
+
+
+@contextlib.contextmanager
+def _interprocess_lock(root: Path) -> Iterator[None]:
+    """Exclusive flock on ``<root>/compile.lock``, re-entrant within the process."""
+    global _lock_depth, _lock_fd
+    if _lock_depth == 0 and fcntl is not None:
+        try:
+            fd = os.open(root / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError:
+            fd = None  # the cache write will fail the same way; compiling still works
+        if fd is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            _lock_fd = fd
+    _lock_depth += 1
+    try:
+        yield
+    finally:
+        _lock_depth -= 1
+        if _lock_depth == 0 and _lock_fd is not None:
+            os.close(_lock_fd)  # releases the flock
+            _lock_fd = None
+
+
+def _locked(compile_method):
+    """``Dispatcher.compile`` that holds the compile lock for this package's kernels."""
+
+    @functools.wraps(compile_method)
+    def compile(self, sig):  # noqa: A001 - numba's method name
+        impl = getattr(getattr(self, "_cache", None), "_impl", None)
+        if not isinstance(getattr(impl, "locator", None), PackageCacheLocator):
+            return compile_method(self, sig)
+        with global_compiler_lock, _interprocess_lock(cache_root()):
+            misses = sum(self._cache_misses.values())
+            hits = sum(self._cache_hits.values())
+            entry = compile_method(self, sig)
+            _STATS["compiled"] += sum(self._cache_misses.values()) - misses
+            _STATS["loaded"] += sum(self._cache_hits.values()) - hits
+        return entry
+
+    compile.grasp_env_locked = True
+    return compile
+
+
+def kernel_stats() -> dict[str, int]:
+    """This process's count of our kernel signatures compiled and loaded from the cache."""
+    return {"compiled": _STATS["compiled"], "loaded": _STATS["loaded"]}
+
+
+def install(numba_module: ModuleType | None = None) -> None:
+    """Put :class:`PackageCacheLocator` first and lock compiles (idempotent)."""
+    if PackageCacheLocator not in CacheImpl._locator_classes:
+        CacheImpl._locator_classes.insert(0, PackageCacheLocator)
+    if not getattr(Dispatcher.compile, "grasp_env_locked", False):
+        Dispatcher.compile = _locked(Dispatcher.compile)

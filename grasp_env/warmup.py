@@ -1,0 +1,120 @@
+"""Compile every numba kernel the envs use ahead of time: ``python -m grasp_env.warmup``.
+
+Why: a new process's first episode otherwise compiles the kernels first (20-40 s on a 2-core
+machine); ``make setup`` runs this once so that a later process only loads them from the
+cache (``grasp_env._numba_cache``), about 0.3 s. It drives the public APIs rather than naming
+kernels, so it keeps covering them wherever they move: for every registered ``grasp_env/``
+env id and both contact models (``object_condim`` 3 point, 4 soft finger), short episodes
+under random, half-tension (action 0) and max-squeeze (action +1) actions, and, on the
+contacts those make, the mechanics the reference agents and users call (``ferrari_canny``,
+``is_force_closure`` point and soft, ``min_grip_forces``, the tendon statics).
+``tests/test_cold_start.py`` checks that afterwards no reference agent compiles anything.
+Rerunning it on a warm cache only loads (a few seconds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Iterator, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+import grasp_env  # noqa: F401 - registers the env ids
+
+#: ``object_condim`` values: 3 point contact with friction, 4 soft finger.
+CONDIMS = (3, 4)
+#: Steps per warm-up episode: past the support's release (0.2 s = 5 steps), long enough
+#: for the squeeze to make contacts with several fingers.
+STEPS = 12
+SEED = 0
+
+
+def env_ids() -> list[str]:
+    """Registered ids of this package's envs."""
+    return sorted(i for i in gym.registry if i.startswith("grasp_env/"))
+
+
+def _actions(space: gym.spaces.Box, rng: np.random.Generator) -> Iterator[tuple[str, list]]:
+    shape, dtype = space.shape, space.dtype
+    yield "random", [rng.uniform(-1.0, 1.0, shape).astype(dtype) for _ in range(STEPS)]
+    yield "half", [np.zeros(shape, dtype) for _ in range(STEPS)]
+    yield "squeeze", [np.ones(shape, dtype) for _ in range(STEPS)]
+
+
+def exercise_mechanics(env: gym.Env) -> int:
+    """Call the public mechanics on the env's current hand-object contacts; how many."""
+    from grasp_env.envs.features import hand_object_contacts
+    from grasp_env.envs.scene import tendon_max_tensions
+    from grasp_env.mechanics import ferrari_canny, is_force_closure, min_grip_forces
+    from grasp_env.mechanics.statics import contacts_joint_torques, tendon_tensions_for_torques
+
+    base = env.unwrapped
+    m, d, ids = base.model, base.data, base.ids
+    object_mask = np.zeros(m.ngeom, dtype=bool)
+    object_mask[ids.object_geoms] = True
+    cs = hand_object_contacts(m, d, object_mask, ids.geom_finger)
+    if cs.count == 0:
+        return 0
+    com = d.xipos[ids.object_body]
+    for model in ("point", "soft"):
+        ferrari_canny(cs.positions, cs.normals, cs.mu, com, model=model, torsion=cs.torsion)
+        is_force_closure(cs.positions, cs.normals, cs.mu, com, model=model, torsion=cs.torsion)
+    load = np.zeros(6)
+    load[:3] = base.obj.mass * m.opt.gravity
+    grip = min_grip_forces(cs.positions, cs.normals, cs.mu, com, load)
+    forces = grip.forces if grip.feasible else np.zeros((cs.count, 3))
+    tau = -contacts_joint_torques(m, d, m.geom_bodyid[cs.hand_geoms], cs.positions, -forces)
+    tendon_tensions_for_torques(m, d, tau[ids.hand_dof], tendon_ids=ids.tendons,
+                                dof_ids=ids.hand_dof,
+                                max_tension=tendon_max_tensions(m, ids.actuators))
+    return cs.count
+
+
+def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str, float]:
+    """Run the warm-up episodes; returns seconds, episodes and kernel counts of this process."""
+    t0 = time.perf_counter()
+    episodes = 0
+    rng = np.random.default_rng(SEED)
+    for env_id in ids if ids is not None else env_ids():
+        for condim in CONDIMS:
+            env = gym.make(env_id, object_condim=condim)
+            try:
+                for name, actions in _actions(env.action_space, rng):
+                    env.reset(seed=SEED)
+                    touched = 0
+                    for action in actions:
+                        _, _, terminated, truncated, _ = env.step(action)
+                        touched = max(touched, exercise_mechanics(env))
+                        if terminated or truncated:
+                            break
+                    episodes += 1
+                    if verbose:
+                        print(f"  {env_id} condim {condim} {name:8s}: up to {touched} contacts",
+                              flush=True)
+            finally:
+                env.close()
+    from grasp_env import _numba_cache  # imported by now: the envs import numba
+
+    stats = _numba_cache.kernel_stats()
+    return {"seconds": time.perf_counter() - t0, "episodes": episodes, **stats}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m grasp_env.warmup", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quiet", action="store_true", help="print only the summary line")
+    args = parser.parse_args(argv)
+    out = warm_up(verbose=not args.quiet)
+    from grasp_env import _numba_cache
+
+    print(f"grasp_env warm-up: {out['episodes']} episodes in {out['seconds']:.1f} s; kernel "
+          f"signatures compiled {out['compiled']}, loaded from the cache {out['loaded']} "
+          f"(cache: {_numba_cache.cache_root()})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
