@@ -14,7 +14,11 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install -q -e ".[train,dev]"
 	touch $@
 
+# Compile the numba kernels now (cached in ~/.cache/grasp_env/numba, or $$NUMBA_CACHE_DIR), so
+# that a new process's first episode takes about a second instead of 20-40 s; a few seconds
+# when the cache is already warm.
 setup: $(BIN)/.installed
+	$(BIN)/python -m grasp_env.warmup --quiet
 
 # The main job: evaluate the shipped PPO baselines beside the reference agents on held-out
 # seeds (results table, plots, one video per env under outputs/demo/), and render the hand.

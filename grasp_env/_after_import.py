@@ -1,10 +1,10 @@
-"""Run an installer right after a third-party module is first imported.
+"""Import an installer module of ours right after a third-party module is first imported.
 
 Why: the package configures numba (cache location, compile lock) and MuJoCo (warning handler)
 for its own use, but ``import grasp_env`` must stay light - it only registers the envs, and the
 mechanics' array API does not load MuJoCo or numba. So the configuration waits for the module:
 if it is already imported it runs now, otherwise a one-shot ``sys.meta_path`` finder lets the
-normal import happen and calls the installer as soon as the module has executed (before any
+normal import happen and imports the installer as soon as the module has executed (before any
 code of ours can use it, since ours imports it first).
 """
 
@@ -20,21 +20,17 @@ from types import ModuleType
 
 
 def run_after_import(module_name: str, installer: str) -> None:
-    """Call ``<installer module>.install(module)`` once ``module_name`` is imported.
+    """Import the module ``installer`` as soon as ``module_name`` is imported (now if it is).
 
-    ``installer`` is the dotted name of a module of ours with an ``install(module)`` function;
-    it is imported only then, so it may import ``module_name`` at its top.
+    ``installer`` is the dotted name of a module of ours that imports ``module_name`` and
+    configures it when it is imported (so importing it first works too).
     """
     if module_name in sys.modules:
-        _install(installer, sys.modules[module_name])
+        importlib.import_module(installer)
         return
     if not any(isinstance(f, _AfterImportFinder) and f.key == (module_name, installer)
                for f in sys.meta_path):
         sys.meta_path.insert(0, _AfterImportFinder(module_name, installer))
-
-
-def _install(installer: str, module: ModuleType) -> None:
-    importlib.import_module(installer).install(module)
 
 
 class _AfterImportFinder(importlib.abc.MetaPathFinder):
@@ -62,7 +58,7 @@ class _AfterImportFinder(importlib.abc.MetaPathFinder):
             finally:
                 if "exec_module" in vars(loader):  # restore the loader as it was
                     del loader.exec_module
-            _install(installer, module)
+            importlib.import_module(installer)
 
         loader.exec_module = exec_then_install
         return spec

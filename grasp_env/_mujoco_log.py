@@ -9,13 +9,15 @@ process-wide, so it also receives warnings from other models in the process; a c
 user installed first is left in place. MuJoCo still counts the warnings in ``mjData.warning``
 (the envs' instability check reads those counters, not the handler).
 
-Applied by ``grasp_env/__init__.py`` as soon as mujoco is imported (``_after_import``).
+Importing this module applies it; ``grasp_env/__init__.py`` imports it as soon as mujoco is
+imported (``_after_import``).
 """
 
 from __future__ import annotations
 
 import logging
-from types import ModuleType
+
+import mujoco
 
 __all__ = ["LOGGER", "install", "log_warning"]
 
@@ -27,7 +29,10 @@ def log_warning(message: str) -> None:
     LOGGER.warning("MuJoCo warning: %s", message)
 
 
-def install(mujoco: ModuleType) -> None:
-    """Install :func:`log_warning` unless a warning callback is already set."""
+def install() -> None:
+    """Install :func:`log_warning` unless a warning callback is already set (done on import)."""
     if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(log_warning)
+
+
+install()

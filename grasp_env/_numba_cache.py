@@ -20,8 +20,9 @@ otherwise changed):
   ``flock`` on ``<root>/compile.lock`` (POSIX; elsewhere no inter-process lock), so a process
   that finds a kernel missing waits for the one compiling it and then loads it from the cache.
 
-Applied by ``grasp_env/__init__.py`` as soon as numba is imported (``_after_import``); a
-``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's locator list and with it all of this.
+Importing this module applies it; ``grasp_env/__init__.py`` imports it as soon as numba is
+imported (``_after_import``). A ``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's
+locator list and with it all of this.
 """
 
 from __future__ import annotations
@@ -37,7 +38,6 @@ import threading
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
 
 from numba.core import config as numba_config
 from numba.core.caching import CacheImpl, _CacheLocator, _SourceFileBackedLocatorMixin
@@ -50,14 +50,17 @@ try:
 except ImportError:  # not POSIX: numba's atomic file replacement only, no compile lock
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["PackageCacheLocator", "cache_root", "choose_root", "install", "kernel_stats"]
+__all__ = ["PackageCacheLocator", "cache_root", "choose_root", "compiled_signatures",
+           "default_roots", "in_package", "install", "kernel_stats"]
 
 LOGGER = logging.getLogger("grasp_env")
 PACKAGE_DIR = os.path.realpath(os.path.dirname(os.path.abspath(__file__)))
 LOCK_NAME = "compile.lock"
 
-#: Per process: kernel signatures of this package compiled here / loaded from the cache.
-_STATS: Counter[str] = Counter()
+#: Per process: our kernel signatures compiled here / loaded from the cache, as
+#: ``module.qualname(types)`` (a cached kernel's callees load with it, uncounted).
+_COMPILED: list[str] = []
+_LOADED: list[str] = []
 _ROOT: list[Path | None] = []  # the chosen root, once chosen
 _root_lock = threading.Lock()
 
@@ -177,11 +180,11 @@ def _locked(compile_method):
         if not isinstance(getattr(impl, "locator", None), PackageCacheLocator):
             return compile_method(self, sig)
         with global_compiler_lock, _interprocess_lock(cache_root()):
-            misses = sum(self._cache_misses.values())
-            hits = sum(self._cache_hits.values())
+            misses, hits = Counter(self._cache_misses), Counter(self._cache_hits)
             entry = compile_method(self, sig)
-            _STATS["compiled"] += sum(self._cache_misses.values()) - misses
-            _STATS["loaded"] += sum(self._cache_hits.values()) - hits
+            name = f"{self.py_func.__module__}.{self.py_func.__qualname__}"
+            _COMPILED.extend(f"{name}{s}" for s in (self._cache_misses - misses).elements())
+            _LOADED.extend(f"{name}{s}" for s in (self._cache_hits - hits).elements())
         return entry
 
     compile.grasp_env_locked = True
@@ -190,12 +193,20 @@ def _locked(compile_method):
 
 def kernel_stats() -> dict[str, int]:
     """This process's count of our kernel signatures compiled and loaded from the cache."""
-    return {"compiled": _STATS["compiled"], "loaded": _STATS["loaded"]}
+    return {"compiled": len(_COMPILED), "loaded": len(_LOADED)}
 
 
-def install(numba_module: ModuleType | None = None) -> None:
-    """Put :class:`PackageCacheLocator` first and lock compiles (idempotent)."""
+def compiled_signatures() -> list[str]:
+    """This process's compiled kernel signatures, ``module.qualname(types)``, in order."""
+    return list(_COMPILED)
+
+
+def install() -> None:
+    """Put :class:`PackageCacheLocator` first and lock compiles (idempotent; done on import)."""
     if PackageCacheLocator not in CacheImpl._locator_classes:
         CacheImpl._locator_classes.insert(0, PackageCacheLocator)
     if not getattr(Dispatcher.compile, "grasp_env_locked", False):
         Dispatcher.compile = _locked(Dispatcher.compile)
+
+
+install()

@@ -1,0 +1,298 @@
+"""numba cache location and cold start (grasp_env._numba_cache, grasp_env.warmup).
+
+Every process-level test runs a fresh interpreter on a copy of the package in a temporary
+directory, made read-only (``chmod``; root ignores it, so the tests also check that the copy
+is left byte for byte as it was), with HOME and XDG_CACHE_HOME in the temporary directory and
+NUMBA_CACHE_DIR unset, so nothing here reads or writes the user's real cache. Costs on the
+2-core dev machine: the probe-kernel tests 1-4 s each; the full-kernel test ~60 s (it compiles
+every kernel once, into an empty cache).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from grasp_env import _numba_cache
+
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = REPO / "grasp_env"
+
+#: A kernel that exists only in the tests' package copies: compiles in well under a second.
+PROBE = textwrap.dedent("""
+    import numba
+
+    @numba.njit(cache=True)
+    def probe(x):
+        return x + 1.0
+""")
+
+
+def _snapshot(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*"))
+            if p.is_file()}
+
+
+def _set_writable(root: Path, writable: bool) -> None:
+    for p in [root, *root.rglob("*")]:
+        mode = p.stat().st_mode
+        w = stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH
+        p.chmod(mode | stat.S_IWUSR if writable else mode & ~w)
+
+
+@pytest.fixture
+def readonly_package(tmp_path):
+    """(site dir holding a read-only copy of grasp_env with the probe kernel, its snapshot)."""
+    site = tmp_path / "site"
+    shutil.copytree(PACKAGE, site / "grasp_env",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc"))
+    (site / "grasp_env" / "_probe_kernel.py").write_text(PROBE)
+    _set_writable(site, False)
+    before = _snapshot(site)
+    yield site, before
+    _set_writable(site, True)
+
+
+def _env(tmp_path: Path, site: Path, **extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    (tmp_path / "home").mkdir(exist_ok=True)
+    env.update(HOME=str(tmp_path / "home"), XDG_CACHE_HOME=str(tmp_path / "xdg"),
+               PYTHONPATH=os.pathsep.join([str(site), str(REPO)]),
+               PYTHONDONTWRITEBYTECODE="1", MUJOCO_GL="egl")
+    env.update(extra)
+    return env
+
+
+def _python(code: str, env: dict[str, str], cwd: Path, timeout: float = 120.0):
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _json_line(out: str) -> dict:
+    return json.loads(out.strip().splitlines()[-1])
+
+
+PROBE_RUN = """
+    import json, grasp_env
+    from grasp_env import _numba_cache, _probe_kernel
+    assert grasp_env.__file__.startswith({site!r}), grasp_env.__file__
+    value = _probe_kernel.probe(1.0)
+    print(json.dumps(dict(_numba_cache.kernel_stats(), value=value,
+                          cache=_probe_kernel.probe.stats.cache_path)))
+"""
+
+
+# --------------------------------------------------------------------------- import cost
+def test_importing_the_package_loads_neither_numba_nor_mujoco(tmp_path, readonly_package):
+    site, _ = readonly_package
+    r = _python("""
+        import sys, grasp_env, grasp_env.mechanics
+        print(sorted(m for m in ("numba", "mujoco") if m in sys.modules))
+    """, _env(tmp_path, site), tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"
+
+
+# --------------------------------------------------------------------------- choosing the root
+def test_first_writable_root_wins_without_notice(tmp_path):
+    root, notice = _numba_cache.choose_root([("a", tmp_path / "a"), ("b", tmp_path / "b")])
+    assert root == tmp_path / "a" and notice is None
+    assert (tmp_path / "a").is_dir() and not (tmp_path / "b").exists()
+
+
+def test_unwritable_root_falls_back_with_a_one_line_notice(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    root, notice = _numba_cache.choose_root([("NUMBA_CACHE_DIR", blocker / "sub"),
+                                             ("user cache directory", tmp_path / "b")])
+    assert root == tmp_path / "b"
+    assert "\n" not in notice
+    assert f"NUMBA_CACHE_DIR {blocker / 'sub'}" in notice and str(tmp_path / "b") in notice
+
+
+def test_no_writable_root_gives_a_process_temporary_directory(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    root, notice = _numba_cache.choose_root([("user cache directory", blocker / "x")])
+    try:
+        assert root is not None and root.is_dir() and os.access(root, os.W_OK)
+        assert "\n" not in notice
+        assert "this process only" in notice and "NUMBA_CACHE_DIR" in notice
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def test_default_roots_are_numba_cache_dir_then_the_user_cache(monkeypatch, tmp_path):
+    monkeypatch.setattr(_numba_cache.numba_config, "CACHE_DIR", str(tmp_path / "ncd"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert _numba_cache.default_roots() == [
+        ("NUMBA_CACHE_DIR", tmp_path / "ncd"),
+        ("user cache directory", tmp_path / "xdg" / "grasp_env" / "numba")]
+    monkeypatch.setattr(_numba_cache.numba_config, "CACHE_DIR", "")
+    assert [label for label, _ in _numba_cache.default_roots()] == ["user cache directory"]
+
+
+def test_only_package_files_are_ours():
+    assert _numba_cache.in_package(str(PACKAGE / "envs" / "kernels.py"))
+    assert not _numba_cache.in_package(str(REPO / "agents" / "scripted.py"))
+    assert not _numba_cache.in_package(str(PACKAGE) + "_elsewhere/x.py")
+
+
+# --------------------------------------------------------------------------- probe kernel
+def test_readonly_package_caches_in_the_user_cache_directory(tmp_path, readonly_package):
+    site, before = readonly_package
+    env = _env(tmp_path, site)
+    first = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
+    assert first.returncode == 0, first.stderr
+    second = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
+    assert second.returncode == 0, second.stderr
+    a, b = _json_line(first.stdout), _json_line(second.stdout)
+    assert a["value"] == b["value"] == 2.0
+    assert (a["compiled"], b["compiled"], b["loaded"]) == (1, 0, 1)
+    assert a["cache"].startswith(str(tmp_path / "xdg" / "grasp_env" / "numba"))
+    assert list(Path(a["cache"]).glob("_probe_kernel.probe-*.nbi"))
+    assert "grasp_env:" not in first.stderr + second.stderr  # no fallback notice
+    assert _snapshot(site) == before
+
+
+def test_numba_cache_dir_is_honoured(tmp_path, readonly_package):
+    site, before = readonly_package
+    env = _env(tmp_path, site, NUMBA_CACHE_DIR=str(tmp_path / "ncd"))
+    r = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert _json_line(r.stdout)["cache"].startswith(str(tmp_path / "ncd"))
+    assert not (tmp_path / "xdg").exists()
+    assert _snapshot(site) == before
+
+
+def test_nowhere_to_write_still_works_with_one_notice(tmp_path, readonly_package):
+    site, before = readonly_package
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    env = _env(tmp_path, site, HOME=str(blocker), XDG_CACHE_HOME=str(blocker / "xdg"),
+               TMPDIR=str(tmp_path))
+    r = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = _json_line(r.stdout)
+    assert out["value"] == 2.0 and out["compiled"] == 1
+    notices = [ln for ln in r.stderr.splitlines() if ln.startswith("grasp_env: numba cache")]
+    assert len(notices) == 1, r.stderr
+    assert "this process only" in notices[0]
+    assert out["cache"].startswith(str(tmp_path / "grasp_env-numba-"))
+    assert not Path(out["cache"]).exists()  # removed at exit
+    assert _snapshot(site) == before
+
+
+WORKER = """
+    import json, os, sys, time
+    import grasp_env
+    from grasp_env import _numba_cache, _probe_kernel
+    open(os.path.join({barrier!r}, "ready-" + sys.argv[1]), "w").close()
+    while not os.path.exists(os.path.join({barrier!r}, "go")):
+        time.sleep(0.005)
+    value = _probe_kernel.probe(1.0)
+    print(json.dumps(dict(_numba_cache.kernel_stats(), value=value)))
+"""
+
+
+def _start_together(code: str, n: int, env: dict[str, str], cwd: Path, barrier: Path,
+                    timeout: float) -> list[subprocess.CompletedProcess]:
+    """Start ``n`` interpreters running ``code`` (argv[1] = index), release them at once
+    when all are ready, and collect their results."""
+    barrier.mkdir()
+    procs = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(code), str(i)], env=env,
+                              cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for i in range(n)]
+    deadline = time.monotonic() + timeout
+    while len(list(barrier.glob("ready-*"))) < n and time.monotonic() < deadline:
+        if any(p.poll() is not None for p in procs):
+            break
+        time.sleep(0.01)
+    (barrier / "go").touch()
+    results = []
+    for p in procs:
+        out, err = p.communicate(timeout=max(1.0, deadline - time.monotonic()))
+        results.append(subprocess.CompletedProcess(p.args, p.returncode, out, err))
+    return results
+
+
+def test_workers_released_at_once_on_an_empty_cache_compile_once(tmp_path, readonly_package):
+    site, before = readonly_package
+    barrier = tmp_path / "barrier"
+    results = _start_together(WORKER.format(barrier=str(barrier)), 4,
+                              _env(tmp_path, site), tmp_path, barrier, timeout=120.0)
+    for r in results:
+        assert r.returncode == 0, r.stderr
+    outs = [_json_line(r.stdout) for r in results]
+    assert all(o["value"] == 2.0 for o in outs)
+    assert sorted(o["compiled"] for o in outs) == [0, 0, 0, 1]
+    assert sum(o["loaded"] for o in outs) == 3
+    assert _snapshot(site) == before
+
+
+# --------------------------------------------------------------------------- every kernel
+WARMUP_WORKER = """
+    import json, sys
+    from grasp_env import _numba_cache, warmup
+    out = warmup.warm_up(verbose=False)
+    print(json.dumps(dict(out, signatures=_numba_cache.compiled_signatures(),
+                          cache=str(_numba_cache.cache_root()))))
+"""
+
+AGENTS = """
+    import json
+    import gymnasium as gym
+    from agents.policies import available_agents, make_agent
+    from grasp_env import _numba_cache, warmup
+
+    names = sorted(n for n, e in available_agents().items() if not e.needs_checkpoint)
+    for env_id in warmup.env_ids():
+        for condim in warmup.CONDIMS:
+            env = gym.make(env_id, object_condim=condim)
+            for name in names:
+                agent = make_agent(name, env, seed=0)
+                obs, info = env.reset(seed=7)
+                if hasattr(agent, "reset"):
+                    agent.reset(obs, info)
+                done = False
+                while not done:
+                    obs, _, terminated, truncated, info = env.step(agent.predict(obs))
+                    done = terminated or truncated
+    print(json.dumps(dict(agents=names, signatures=_numba_cache.compiled_signatures())))
+"""
+
+
+@pytest.mark.slow
+def test_warmup_from_workers_at_once_then_nothing_compiles(tmp_path, readonly_package):
+    """4 processes run the warm-up at once on a read-only copy and an empty cache: no kernel
+    signature is compiled twice, the cache is in XDG_CACHE_HOME, the copy is untouched; then
+    no reference agent, on any env and contact model, compiles anything."""
+    site, before = readonly_package
+    env = _env(tmp_path, site)
+    procs = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(WARMUP_WORKER)], env=env,
+                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for _ in range(4)]
+    results = [p.communicate(timeout=600) + (p.returncode,) for p in procs]
+    for _out, err, rc in results:
+        assert rc == 0, err
+    outs = [_json_line(out) for out, _, _ in results]
+    compiled = [s for o in outs for s in o["signatures"]]
+    assert compiled, "an empty cache must compile something"
+    assert len(compiled) == len(set(compiled)), sorted(compiled)
+    assert {o["cache"] for o in outs} == {str(tmp_path / "xdg" / "grasp_env" / "numba")}
+    assert _snapshot(site) == before
+
+    r = _python(AGENTS, env, tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = _json_line(r.stdout)
+    assert {"random", "scripted"} <= set(out["agents"])
+    assert out["signatures"] == []
