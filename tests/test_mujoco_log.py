@@ -1,0 +1,78 @@
+"""MuJoCo's warnings reach Python logging and no MUJOCO_LOG.TXT is written (grasp_env._mujoco_log).
+
+In-process (the handler is process-wide and installed when mujoco is imported with grasp_env
+loaded); under 1 s.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import grasp_env  # noqa: F401 - registers the envs and installs the handler
+from grasp_env import _mujoco_log
+
+REPO = Path(__file__).resolve().parents[1]
+FREE_BALL = '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>'
+
+
+def _records(caplog) -> list[logging.LogRecord]:
+    return [r for r in caplog.records if r.name == "grasp_env.mujoco"]
+
+
+def test_the_handler_is_installed():
+    assert mujoco.get_mju_user_warning() is _mujoco_log.log_warning
+
+
+def test_unstable_env_step_logs_and_writes_no_log_file(tmp_path, monkeypatch, caplog):
+    monkeypatch.chdir(tmp_path)
+    env = gym.make("grasp_env/GraspCylinder-v0")
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = 1e30  # blows up on the next mj_step
+    with caplog.at_level(logging.WARNING, logger="grasp_env.mujoco"):
+        _, _, _, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    env.close()
+    assert truncated and info["sim_unstable"]  # the env still sees MuJoCo's warning counters
+    records = _records(caplog)
+    assert records and all(r.levelno == logging.WARNING for r in records)
+    assert "unstable" in records[0].getMessage()
+    assert os.listdir(tmp_path) == []
+
+
+def test_warnings_of_any_model_in_the_process_are_logged(tmp_path, monkeypatch, caplog):
+    monkeypatch.chdir(tmp_path)
+    model = mujoco.MjModel.from_xml_string(FREE_BALL)
+    data = mujoco.MjData(model)
+    data.qvel[:] = 1e30
+    with caplog.at_level(logging.WARNING, logger="grasp_env.mujoco"):
+        mujoco.mj_step(model, data)
+    assert any("QVEL" in r.getMessage() for r in _records(caplog))
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_a_users_own_handler_is_left_in_place(tmp_path):
+    code = f"""
+import mujoco
+seen = []
+mujoco.set_mju_user_warning(seen.append)
+import grasp_env
+m = mujoco.MjModel.from_xml_string({FREE_BALL!r})
+d = mujoco.MjData(m)
+d.qvel[:] = 1e30
+mujoco.mj_step(m, d)
+print(len(seen), mujoco.get_mju_user_warning() is not None)
+"""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["1", "True"]
+    assert "grasp_env.mujoco" not in r.stderr and "MuJoCo warning" not in r.stderr
