@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import importlib.abc
 import importlib.util
+import logging
 import sys
 from collections.abc import Sequence
 from importlib.machinery import ModuleSpec
@@ -26,11 +27,22 @@ def run_after_import(module_name: str, installer: str) -> None:
     configures it when it is imported (so importing it first works too).
     """
     if module_name in sys.modules:
-        importlib.import_module(installer)
+        _import_installer(installer, module_name)
         return
     if not any(isinstance(f, _AfterImportFinder) and f.key == (module_name, installer)
                for f in sys.meta_path):
         sys.meta_path.insert(0, _AfterImportFinder(module_name, installer))
+
+
+def _import_installer(installer: str, module_name: str) -> None:
+    """Import ``installer``; if that fails (say a numba release renamed what it uses), log one
+    line and leave ``module_name`` at its defaults rather than break its import."""
+    try:
+        importlib.import_module(installer)
+    except Exception as exc:  # noqa: BLE001 - any failure: the module still works unconfigured
+        logging.getLogger("grasp_env").warning(
+            "grasp_env: could not configure %s (%s: %s); its defaults apply", module_name,
+            type(exc).__name__, exc)
 
 
 class _AfterImportFinder(importlib.abc.MetaPathFinder):
@@ -58,7 +70,7 @@ class _AfterImportFinder(importlib.abc.MetaPathFinder):
             finally:
                 if "exec_module" in vars(loader):  # restore the loader as it was
                     del loader.exec_module
-            importlib.import_module(installer)
+            _import_installer(installer, module_name)
 
         loader.exec_module = exec_then_install
         return spec

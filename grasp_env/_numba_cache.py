@@ -155,7 +155,8 @@ def _interprocess_lock(root: Path) -> Iterator[None]:
     global _lock_depth, _lock_fd
     if _lock_depth == 0 and fcntl is not None:
         try:
-            fd = os.open(root / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o666)
+            # read-only is enough for flock, and opens another user's lock file too
+            fd = os.open(root / LOCK_NAME, os.O_RDONLY | os.O_CREAT, 0o666)
         except OSError:
             fd = None  # the cache write will fail the same way; compiling still works
         if fd is not None:
