@@ -51,7 +51,7 @@ except ImportError:  # not POSIX: numba's atomic file replacement only, no compi
     fcntl = None  # type: ignore[assignment]
 
 __all__ = ["PackageCacheLocator", "cache_root", "choose_root", "compiled_signatures",
-           "default_roots", "in_package", "install", "kernel_stats"]
+           "default_roots", "in_package", "install", "kernel_stats", "loaded_signatures"]
 
 LOGGER = logging.getLogger("grasp_env")
 PACKAGE_DIR = os.path.realpath(os.path.dirname(os.path.abspath(__file__)))
@@ -200,6 +200,11 @@ def kernel_stats() -> dict[str, int]:
 def compiled_signatures() -> list[str]:
     """This process's compiled kernel signatures, ``module.qualname(types)``, in order."""
     return list(_COMPILED)
+
+
+def loaded_signatures() -> list[str]:
+    """This process's kernel signatures loaded from the cache, in order."""
+    return list(_LOADED)
 
 
 def install() -> None:

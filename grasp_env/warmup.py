@@ -7,8 +7,10 @@ kernels, so it keeps covering them wherever they move: for every registered ``gr
 env id and both contact models (``object_condim`` 3 point, 4 soft finger), short episodes
 under random, half-tension (action 0) and max-squeeze (action +1) actions, and, on the
 contacts those make, the mechanics the reference agents and users call (``ferrari_canny``,
-``is_force_closure`` point and soft, ``min_grip_forces``, the tendon statics).
-``tests/test_cold_start.py`` checks that afterwards no reference agent compiles anything.
+``is_force_closure`` point and soft, ``min_grip_forces``, the tendon statics); then the epsilon
+and force-closure API once more on a plain-numpy grasp, as a user of the mechanics calls it.
+``tests/test_cold_start.py`` checks that the reference agents and that plain mechanics call use
+no kernel signature the warm-up does not.
 Rerunning it on a warm cache only loads (a few seconds).
 """
 
@@ -73,6 +75,20 @@ def exercise_mechanics(env: gym.Env) -> int:
     return cs.count
 
 
+def exercise_user_mechanics() -> float:
+    """The public epsilon and force-closure API on a plain-numpy grasp (five contacts on a
+    sphere), point and soft: what a user of ``grasp_env.mechanics`` calls first."""
+    from grasp_env.mechanics import ferrari_canny, is_force_closure
+
+    p = 0.03 * np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]])
+    n = -p / np.linalg.norm(p, axis=1)[:, None]
+    eps = 0.0
+    for model in ("point", "soft"):
+        eps = ferrari_canny(p, n, 0.5, np.zeros(3), model=model, torsion=0.005)
+        is_force_closure(p, n, np.full(len(p), 0.5), np.zeros(3), model=model, torsion=0.005)
+    return eps
+
+
 def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str, float]:
     """Run the warm-up episodes; returns seconds, episodes and kernel counts of this process."""
     t0 = time.perf_counter()
@@ -96,6 +112,7 @@ def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str,
                               flush=True)
             finally:
                 env.close()
+    exercise_user_mechanics()
     from grasp_env import _numba_cache  # imported by now: the envs import numba
 
     stats = _numba_cache.kernel_stats()

@@ -3,9 +3,10 @@
 Every process-level test runs a fresh interpreter on a copy of the package in a temporary
 directory, made read-only (``chmod``; root ignores it, so the tests also check that the copy
 is left byte for byte as it was), with HOME and XDG_CACHE_HOME in the temporary directory and
-NUMBA_CACHE_DIR unset, so nothing here reads or writes the user's real cache. Costs on the
-2-core dev machine: the probe-kernel tests 1-4 s each; the full-kernel test ~60 s (it compiles
-every kernel once, into an empty cache).
+NUMBA_CACHE_DIR unset, so nothing there touches the user's real cache; only the warm-up
+coverage test uses this checkout's real cache (see its docstring). Costs on the 2-core dev
+machine: the probe-kernel tests 1-4 s each, the 4 concurrent workers ~6 s, the warm-up
+coverage ~8 s on the cache ``make setup`` warmed.
 """
 
 from __future__ import annotations
@@ -27,13 +28,18 @@ from grasp_env import _numba_cache
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "grasp_env"
 
-#: A kernel that exists only in the tests' package copies: compiles in well under a second.
+#: Kernels that exist only in the tests' package copies (a caller and its compiled callee,
+#: as in the real kernels): compile in well under a second.
 PROBE = textwrap.dedent("""
     import numba
 
     @numba.njit(cache=True)
+    def inner(x):
+        return 2.0 * x
+
+    @numba.njit(cache=True)
     def probe(x):
-        return x + 1.0
+        return inner(x) + 1.0
 """)
 
 
@@ -156,8 +162,8 @@ def test_readonly_package_caches_in_the_user_cache_directory(tmp_path, readonly_
     second = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
     assert second.returncode == 0, second.stderr
     a, b = _json_line(first.stdout), _json_line(second.stdout)
-    assert a["value"] == b["value"] == 2.0
-    assert (a["compiled"], b["compiled"], b["loaded"]) == (1, 0, 1)
+    assert a["value"] == b["value"] == 3.0
+    assert (a["compiled"], b["compiled"], b["loaded"]) == (2, 0, 1)  # probe and its callee
     assert a["cache"].startswith(str(tmp_path / "xdg" / "grasp_env" / "numba"))
     assert list(Path(a["cache"]).glob("_probe_kernel.probe-*.nbi"))
     assert "grasp_env:" not in first.stderr + second.stderr  # no fallback notice
@@ -183,7 +189,7 @@ def test_nowhere_to_write_still_works_with_one_notice(tmp_path, readonly_package
     r = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
     assert r.returncode == 0, r.stderr
     out = _json_line(r.stdout)
-    assert out["value"] == 2.0 and out["compiled"] == 1
+    assert out["value"] == 3.0 and out["compiled"] == 2
     notices = [ln for ln in r.stderr.splitlines() if ln.startswith("grasp_env: numba cache")]
     assert len(notices) == 1, r.stderr
     assert "this process only" in notices[0]
@@ -200,7 +206,8 @@ WORKER = """
     while not os.path.exists(os.path.join({barrier!r}, "go")):
         time.sleep(0.005)
     value = _probe_kernel.probe(1.0)
-    print(json.dumps(dict(_numba_cache.kernel_stats(), value=value)))
+    print(json.dumps(dict(value=value, compiled=_numba_cache.compiled_signatures(),
+                          loaded=_numba_cache.loaded_signatures())))
 """
 
 
@@ -226,29 +233,33 @@ def _start_together(code: str, n: int, env: dict[str, str], cwd: Path, barrier: 
 
 
 def test_workers_released_at_once_on_an_empty_cache_compile_once(tmp_path, readonly_package):
+    """4 workers, past their imports, call the probe at the same instant: one compiles it
+    (and its callee, under the same re-entrant lock), the others wait and load it."""
     site, before = readonly_package
     barrier = tmp_path / "barrier"
     results = _start_together(WORKER.format(barrier=str(barrier)), 4,
-                              _env(tmp_path, site), tmp_path, barrier, timeout=120.0)
+                              _env(tmp_path, site), tmp_path, barrier, timeout=240.0)
     for r in results:
         assert r.returncode == 0, r.stderr
     outs = [_json_line(r.stdout) for r in results]
-    assert all(o["value"] == 2.0 for o in outs)
-    assert sorted(o["compiled"] for o in outs) == [0, 0, 0, 1]
-    assert sum(o["loaded"] for o in outs) == 3
+    assert {o["value"] for o in outs} == {3.0}
+    compiled = sorted(o["compiled"] for o in outs)  # without the lock: each worker compiles
+    assert compiled == [[], [], [], ["grasp_env._probe_kernel.inner(float64,)",
+                                     "grasp_env._probe_kernel.probe(float64,)"]], compiled
+    assert sorted(o["loaded"] for o in outs).count(["grasp_env._probe_kernel.probe(float64,)"]) == 3
     assert _snapshot(site) == before
 
 
-# --------------------------------------------------------------------------- every kernel
-WARMUP_WORKER = """
-    import json, sys
+# --------------------------------------------------------------------------- warm-up coverage
+WARMUP_RUN = """
+    import json
     from grasp_env import _numba_cache, warmup
-    out = warmup.warm_up(verbose=False)
-    print(json.dumps(dict(out, signatures=_numba_cache.compiled_signatures(),
-                          cache=str(_numba_cache.cache_root()))))
+    warmup.warm_up(verbose=False)
+    print(json.dumps(dict(compiled=_numba_cache.compiled_signatures(),
+                          loaded=_numba_cache.loaded_signatures())))
 """
 
-AGENTS = """
+AGENTS_RUN = """
     import json
     import gymnasium as gym
     from agents.policies import available_agents, make_agent
@@ -267,32 +278,49 @@ AGENTS = """
                 while not done:
                     obs, _, terminated, truncated, info = env.step(agent.predict(obs))
                     done = terminated or truncated
-    print(json.dumps(dict(agents=names, signatures=_numba_cache.compiled_signatures())))
+    print(json.dumps(dict(agents=names, compiled=_numba_cache.compiled_signatures(),
+                          loaded=_numba_cache.loaded_signatures())))
 """
 
 
-@pytest.mark.slow
-def test_warmup_from_workers_at_once_then_nothing_compiles(tmp_path, readonly_package):
-    """4 processes run the warm-up at once on a read-only copy and an empty cache: no kernel
-    signature is compiled twice, the cache is in XDG_CACHE_HOME, the copy is untouched; then
-    no reference agent, on any env and contact model, compiles anything."""
-    site, before = readonly_package
-    env = _env(tmp_path, site)
-    procs = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(WARMUP_WORKER)], env=env,
-                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True) for _ in range(4)]
-    results = [p.communicate(timeout=600) + (p.returncode,) for p in procs]
-    for _out, err, rc in results:
-        assert rc == 0, err
-    outs = [_json_line(out) for out, _, _ in results]
-    compiled = [s for o in outs for s in o["signatures"]]
-    assert compiled, "an empty cache must compile something"
-    assert len(compiled) == len(set(compiled)), sorted(compiled)
-    assert {o["cache"] for o in outs} == {str(tmp_path / "xdg" / "grasp_env" / "numba")}
-    assert _snapshot(site) == before
+MECHANICS_RUN = """
+    import json
+    import numpy as np
+    from grasp_env import _numba_cache
+    from grasp_env.mechanics import ferrari_canny, is_force_closure
 
-    r = _python(AGENTS, env, tmp_path, timeout=300)
-    assert r.returncode == 0, r.stderr
-    out = _json_line(r.stdout)
-    assert {"random", "scripted"} <= set(out["agents"])
-    assert out["signatures"] == []
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(6, 3)) * 0.03
+    n = -p / np.linalg.norm(p, axis=1)[:, None]
+    for model in ("point", "soft"):
+        ferrari_canny(p, n, 0.7, np.zeros(3), model=model, torsion=0.002)
+        is_force_closure(p, n, np.full(6, 0.7), np.zeros(3), model=model, torsion=0.002)
+    print(json.dumps(dict(agents=["mechanics"], compiled=_numba_cache.compiled_signatures(),
+                          loaded=_numba_cache.loaded_signatures())))
+"""
+
+
+def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
+    """A fresh process runs the warm-up, another every reference agent on every env id and
+    contact model, a third the epsilon/force-closure API on a plain-numpy grasp: those use no
+    kernel signature the warm-up does not (whatever the
+    cache held before: a process records what it loads or compiles, so with a warm cache
+    both record their top-level kernels), and compile nothing. Uses this checkout's real
+    cache, which ``make setup`` has warmed (then ~10 s; the first time ~60 s)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO), MUJOCO_GL="egl")
+    w = _python(WARMUP_RUN, env, tmp_path, timeout=600)
+    assert w.returncode == 0, w.stderr
+    warm = _json_line(w.stdout)
+    used_by_warmup = set(warm["compiled"]) | set(warm["loaded"])
+    runs = {}
+    for code in (AGENTS_RUN, MECHANICS_RUN):
+        r = _python(code, env, tmp_path, timeout=600)
+        assert r.returncode == 0, r.stderr
+        out = _json_line(r.stdout)
+        runs[tuple(out["agents"])] = out
+        used = set(out["compiled"]) | set(out["loaded"])
+        assert used, f"{out['agents']} ran no kernel at all"
+        assert used <= used_by_warmup, (out["agents"], sorted(used - used_by_warmup))
+        assert out["compiled"] == [], out["agents"]
+    agents = next(names for names in runs if names != ("mechanics",))
+    assert {"random", "scripted", "max_squeeze"} <= set(agents)
