@@ -48,6 +48,11 @@ def _snapshot(root: Path) -> dict[str, bytes]:
             if p.is_file()}
 
 
+def _listing(root: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in root.rglob("*") if p.is_file()}
+
+
 def _set_writable(root: Path, writable: bool) -> None:
     for p in [root, *root.rglob("*")]:
         mode = p.stat().st_mode
@@ -306,8 +311,10 @@ def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
     kernel signature the warm-up does not (whatever the
     cache held before: a process records what it loads or compiles, so with a warm cache
     both record their top-level kernels), and compile nothing. Uses this checkout's real
-    cache, which ``make setup`` has warmed (then ~10 s; the first time ~60 s)."""
-    env = dict(os.environ, PYTHONPATH=str(REPO), MUJOCO_GL="egl")
+    cache, which ``make setup`` has warmed (then ~8 s; the first time ~60 s). Meanwhile
+    nothing in the package directory may change (all env ids, agents, contact models)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO), MUJOCO_GL="egl", PYTHONDONTWRITEBYTECODE="1")
+    package_before = _listing(PACKAGE)
     w = _python(WARMUP_RUN, env, tmp_path, timeout=600)
     assert w.returncode == 0, w.stderr
     warm = _json_line(w.stdout)
@@ -324,3 +331,4 @@ def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
         assert out["compiled"] == [], out["agents"]
     agents = next(names for names in runs if names != ("mechanics",))
     assert {"random", "scripted", "max_squeeze"} <= set(agents)
+    assert _listing(PACKAGE) == package_before  # the package directory is never written
