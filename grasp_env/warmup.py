@@ -28,7 +28,7 @@ import grasp_env  # noqa: F401 - registers the env ids
 
 #: ``object_condim`` values: 3 point contact with friction, 4 soft finger.
 CONDIMS = (3, 4)
-#: Steps per warm-up episode: past the support's release (0.2 s = 5 steps), long enough
+#: Steps per warm-up episode: past the support's release (5 steps by default), long enough
 #: for the squeeze to make contacts with several fingers.
 STEPS = 12
 SEED = 0
