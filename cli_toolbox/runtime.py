@@ -10,8 +10,6 @@ from types import FrameType, TracebackType
 
 from cli_toolbox.errors import UsageError
 
-#: Logger that receives MuJoCo's warnings (instead of a ``MUJOCO_LOG.TXT`` in the cwd).
-MUJOCO_LOGGER = "mujoco"
 INTERRUPT_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -95,22 +93,17 @@ class InterruptFlag:
         self._previous.clear()
 
 
-def _log_mujoco_warning(message: str) -> None:
-    logging.getLogger(MUJOCO_LOGGER).warning(message.strip())
-
-
 def route_mujoco_warnings(log_file: Path | str | None = None) -> None:
-    """Send MuJoCo's warnings to the ``mujoco`` Python logger instead of ``MUJOCO_LOG.TXT``
-    in the working directory (and of printing them); with ``log_file``, also append them
-    there (one line each, safe from several processes). No-op without MuJoCo."""
-    try:
-        import mujoco
-    except ImportError:  # pragma: no cover - mujoco is a core dependency
-        return
-    mujoco.set_mju_user_warning(_log_mujoco_warning)
+    """MuJoCo's warnings reach the ``grasp_env.MUJOCO_LOGGER`` logger, never ``MUJOCO_LOG.TXT``
+    in the working directory: ``grasp_env`` installs that warning callback when MuJoCo loads
+    (importing both here makes sure it has). With ``log_file``, also append them there (one line
+    each, safe from several processes) instead of printing them on the terminal."""
+    import grasp_env
+    import mujoco  # noqa: F401  (loading it installs grasp_env's warning callback)
+
     if log_file is None:
         return
-    logger = logging.getLogger(MUJOCO_LOGGER)
+    logger = logging.getLogger(grasp_env.MUJOCO_LOGGER)
     path = str(Path(log_file).resolve())
     if any(getattr(h, "baseFilename", None) == path for h in logger.handlers):
         return

@@ -16,6 +16,10 @@ import gymnasium
 
 from grasp_env._after_import import run_after_import
 
+#: Logger that receives MuJoCo's warnings once MuJoCo loads (``grasp_env._mujoco_log``); defined
+#: before the hooks below, which may run at once when MuJoCo is already imported.
+MUJOCO_LOGGER = "grasp_env.mujoco"
+
 # numba: kernels cached outside the package, one compile at a time across processes;
 # MuJoCo: warnings to logging, no MUJOCO_LOG.TXT. Applied when each is first imported.
 run_after_import("numba", "grasp_env._numba_cache")

@@ -19,9 +19,11 @@ import logging
 
 import mujoco
 
+from grasp_env import MUJOCO_LOGGER
+
 __all__ = ["LOGGER", "install", "log_warning"]
 
-LOGGER = logging.getLogger("grasp_env.mujoco")
+LOGGER = logging.getLogger(MUJOCO_LOGGER)
 
 
 def log_warning(message: str) -> None:

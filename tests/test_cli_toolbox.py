@@ -382,7 +382,7 @@ from cli_toolbox.runtime import route_mujoco_warnings
 records = []
 handler = logging.Handler()
 handler.emit = records.append
-logging.getLogger("mujoco").addHandler(handler)
+logging.getLogger("grasp_env.mujoco").addHandler(handler)
 route_mujoco_warnings({log!r})
 model = mujoco.MjModel.from_xml_string(
     '<mujoco><worldbody><body><joint type="slide"/><geom size=".1"/></body></worldbody>'
