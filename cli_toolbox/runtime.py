@@ -98,8 +98,9 @@ def route_mujoco_warnings(log_file: Path | str | None = None) -> None:
     in the working directory: ``grasp_env`` installs that warning callback when MuJoCo loads
     (importing both here makes sure it has). With ``log_file``, also append them there (one line
     each, safe from several processes) instead of printing them on the terminal."""
-    import grasp_env
     import mujoco  # noqa: F401  (loading it installs grasp_env's warning callback)
+
+    import grasp_env
 
     if log_file is None:
         return
