@@ -23,12 +23,11 @@ the largest wrench norm) of zero are reported as exactly 0.0 and "not force clos
 sets whose points all lie within that distance of one 5-flat (rank < 6, fewer than 7 points).
 
 The numba kernel is compiled on the first call (not at import: importing this module does not
-import numba) and cached on disk (``cache=True``, in ``grasp_env/mechanics/__pycache__``; numba
-falls back to its user-wide cache directory when that is read-only, and ``NUMBA_CACHE_DIR``
-overrides both).  Measured on the 2-core dev machine: the very first call in a fresh clone
-compiles for about 10 s; every later process loads the cache, and its first call costs about
-0.3 s (importing numba plus loading the machine code).  Call :func:`warmup` once in the parent
-before starting ``SubprocVecEnv`` workers so that they do not all compile at the same time.
+import numba) and cached on disk where ``grasp_env._numba_cache`` puts every kernel of the
+package: ``$NUMBA_CACHE_DIR`` or ``~/.cache/grasp_env/numba``, never the package directory,
+with an inter-process lock so that workers starting together compile each kernel once.
+``make setup`` compiles everything ahead of time (``python -m grasp_env.warmup``); after that a
+new process's first call costs about 0.3 s (importing numba plus loading the machine code).
 Each thread gets its own workspace and the kernel releases the GIL, so threads may call it
 concurrently.
 
