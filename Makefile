@@ -33,7 +33,7 @@ results: setup
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/results
 
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 lint: setup
 	$(BIN)/ruff check .

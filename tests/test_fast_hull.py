@@ -259,8 +259,9 @@ def test_warmup_returns_seconds():
     assert 0.0 <= warmup() < 600.0
 
 
-def test_works_in_a_fresh_process(tmp_path):
-    """The kernel compiles or loads from a (possibly empty) cache in a new interpreter."""
+def test_works_in_a_fresh_process():
+    """The kernel loads (or compiles) from the package's cache in a new interpreter. (Empty,
+    read-only and shared-by-workers caches are tests/test_cold_start.py's subject.)"""
     code = textwrap.dedent(
         """
         import numpy as np
@@ -270,13 +271,9 @@ def test_works_in_a_fresh_process(tmp_path):
         print(repr(eps), ok, is_force_closure_fast(w))
         """
     )
-    for _ in range(2):  # first run fills the cache dir, second loads from it
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
-        out = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300,
-        )
-        assert out.returncode == 0, out.stderr
-        eps_s, ok_s, fc_s = out.stdout.split(maxsplit=2)
-        assert abs(float(eps_s) - 1 / np.sqrt(6)) <= EXACT
-        assert ok_s == "True" and fc_s.strip() == "(True, True)"
-    assert any((tmp_path / "numba-cache").rglob("*.nbi"))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    eps_s, ok_s, fc_s = out.stdout.split(maxsplit=2)
+    assert abs(float(eps_s) - 1 / np.sqrt(6)) <= EXACT
+    assert ok_s == "True" and fc_s.strip() == "(True, True)"

@@ -54,14 +54,25 @@ def _same(key: str, got: np.ndarray, want: np.ndarray) -> None:
         np.testing.assert_array_equal(got, want, err_msg=key, strict=True)
 
 
-@pytest.mark.parametrize("env_id", R.ENV_IDS)
-@pytest.mark.parametrize("policy", ["random", "scripted"])
-def test_replay_matches_recording(recording, envs, env_id, policy):
+#: Episodes per test case: small chunks so that pytest-xdist spreads the replay over the cores.
+CHUNK = 25
+
+
+def _cases() -> list[tuple[str, str, list[int]]]:
+    """(env id, policy, recording indices) per test case, covering every recorded episode."""
+    groups: dict[tuple[str, str], list[int]] = {}
+    for n, (env_id, policy, _seed) in enumerate(R.episode_plan()):
+        groups.setdefault((env_id, policy), []).append(n)
+    return [(env_id, policy, idx[i:i + CHUNK]) for (env_id, policy), idx in groups.items()
+            for i in range(0, len(idx), CHUNK)]
+
+
+@pytest.mark.parametrize(("env_id", "policy", "episodes"), _cases(),
+                         ids=lambda v: f"{v[0]}-{v[-1]}" if isinstance(v, list) else str(v))
+def test_replay_matches_recording(recording, envs, env_id, policy, episodes):
     plan = R.episode_plan()
-    checked = 0
-    for n, (eid, pol, seed) in enumerate(plan):
-        if eid != env_id or pol != policy:
-            continue
+    for n in episodes:
+        _, _, seed = plan[n]
         ep = R.run_episode(envs[env_id], policy, seed, actions=recording[f"{n}/action"])
         for key, value in ep.items():
             if key == "agent_action":
@@ -69,8 +80,12 @@ def test_replay_matches_recording(recording, envs, env_id, policy):
                     _same(f"{n}/agent_action", value, recording[f"{n}/action"])
                 continue
             _same(f"{n}/{key}", value, recording[f"{n}/{key}"])
-        checked += 1
-    assert checked == (R.N_RANDOM if policy == "random" else R.N_SCRIPTED)
+
+
+def test_cases_cover_every_recorded_episode():
+    covered = sorted(n for _, _, idx in _cases() for n in idx)
+    assert covered == list(range(len(R.episode_plan())))
+    assert len(R.episode_plan()) == len(R.ENV_IDS) * (R.N_RANDOM + R.N_SCRIPTED)
 
 
 def test_recording_covers_outcomes(recording):
