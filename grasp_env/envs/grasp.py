@@ -22,7 +22,12 @@ import numpy as np
 from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
-from grasp_env.envs.grasp_mechanics import GraspMechanics, GraspMetrics
+from grasp_env.envs.grasp_mechanics import (
+    NO_CONTACT_FORCES,
+    AppliedMetrics,
+    GraspMechanics,
+    GraspMetrics,
+)
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.placement import start_pose
@@ -173,8 +178,10 @@ class GraspEnv(gym.Env):
         contacts = F.hand_object_contacts(m, d, ids.object_geom_mask, ids.geom_finger)
         summary = F.contact_summary(d, ids, contacts, obj.mass, self._gravity, self._length,
                                     self._half_width, 0.5 * obj.shape.height)
-        grasp = self._mechanics.evaluate(d, contacts, F.object_com(d, ids), summary.p_local,
-                                         summary.n_local, self._weight_force, self._length)
+        com = F.object_com(d, ids)
+        grasp = self._mechanics.evaluate(d, contacts, com, summary.p_local, summary.n_local,
+                                         self._weight_force, self._length)
+        forces = self._mechanics.applied(contacts, com, self._weight_force)
         pos, quat = F.object_pose(d, ids)
         outcome = self._tracker.update(self._step, self._released, pos, quat)
         applied = float(tension.sum())
@@ -187,7 +194,7 @@ class GraspEnv(gym.Env):
         scaled = R.scale_terms(terms, self.weights)
         reward = float(sum(scaled.values()))
         info = self._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
-                               grasp, outcome, applied, scaled)
+                               grasp, forces, outcome, applied, scaled)
 
         obs = self._observation()
         if self.render_mode == "human":
@@ -210,8 +217,9 @@ class GraspEnv(gym.Env):
         return 0.5 * (a + 1.0) * self._t_max
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
-                   grasp: GraspMetrics, outcome: Outcome, applied: float,
-                   scaled: dict[str, float], sim_unstable: bool = False) -> dict[str, Any]:
+                   grasp: GraspMetrics, forces: AppliedMetrics, outcome: Outcome,
+                   applied: float, scaled: dict[str, float],
+                   sim_unstable: bool = False) -> dict[str, Any]:
         """The step's ``info`` (keys and meanings: ``envs.info.STEP_INFO``)."""
         info: dict[str, Any] = {
             "epsilon": grasp.epsilon,
@@ -223,6 +231,8 @@ class GraspEnv(gym.Env):
             "grip_feasible": grasp.grip_feasible,
             "tendon_tension": applied,
             "tension_needed": grasp.tension_needed,
+            "load_margin": forces.load_margin,
+            "friction_margin": forces.friction_margin,
             "is_success": outcome.success,
             "released": self._released,
             "sim_unstable": sim_unstable,
@@ -234,7 +244,7 @@ class GraspEnv(gym.Env):
     def _unstable_step(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """The physics blew up: a finite state, no grasp, every reward term 0, truncate."""
         self.scene.reset_to_finite_state()
-        info = self._step_info(0, 0.0, 0, GraspMetrics(), _NO_OUTCOME,
+        info = self._step_info(0, 0.0, 0, GraspMetrics(), NO_CONTACT_FORCES, _NO_OUTCOME,
                                float(self._tension.sum()), dict.fromkeys(R.REWARD_TERMS, 0.0),
                                sim_unstable=True)
         return self._observation(), 0.0, False, True, info

@@ -10,6 +10,10 @@ when the set of touching hand geoms (or the contact count) changes or a contact 
 than :data:`CACHE_POS_TOL` (normal more than :data:`CACHE_NORMAL_TOL`) in the object frame
 since the last evaluation; otherwise the cached values are returned.
 
+:meth:`GraspMechanics.applied` grades the contact forces the hand applies at this step
+(``mechanics.load_margin`` and ``mechanics.friction_margin``, compiled in one pass by
+``mechanics.applied_margins``); the forces change every step, so they are not cached.
+
 This is the only place the env calls mechanics; the scripted agent calls the same ``assess``.
 """
 
@@ -22,10 +26,11 @@ import mujoco
 import numpy as np
 
 from grasp_env.envs.features import ContactSet
-from grasp_env.mechanics import assess
+from grasp_env.mechanics import applied_kernels, applied_margins, assess
 from grasp_env.mechanics.statics import TendonStatics
 
-__all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "GraspMechanics", "GraspMetrics"]
+__all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "NO_CONTACT_FORCES", "AppliedMetrics",
+           "GraspMechanics", "GraspMetrics"]
 
 #: Contact movement in the object frame (m) below which the cached result is reused.
 CACHE_POS_TOL = 1e-3
@@ -45,6 +50,19 @@ class GraspMetrics:
     grip_feasible: bool = False
     min_grip_force: float = math.inf
     tension_needed: float = 0.0
+
+
+@dataclass(frozen=True)
+class AppliedMetrics:
+    """Qualities of the applied contact forces: spare friction along the weight (in weights)
+    and the unused share of the contacts' friction (``grasp_env.mechanics.applied``)."""
+
+    load_margin: float
+    friction_margin: float
+
+
+#: What the two qualities are with no contact (-1: nothing carries the load; 0: no friction).
+NO_CONTACT_FORCES = AppliedMetrics(load_margin=-1.0, friction_margin=0.0)
 
 
 class GraspMechanics:
@@ -93,3 +111,20 @@ class GraspMechanics:
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
             tension_needed=float(quality.tensions.sum()))
         return self.metrics
+
+    def applied(self, contacts: ContactSet, com: np.ndarray,
+                weight_force: np.ndarray) -> AppliedMetrics:
+        """Load and friction margins of the forces ``contacts`` apply, the load being
+        ``weight_force`` (3,) (before release too: the weight the grip is about to carry).
+
+        MuJoCo's contact normals are unit already, so the compiled twin runs on the contact
+        arrays without building a Grasp (~1 us instead of ~15); equal to
+        ``mechanics.applied_margins(contacts.as_grasp(com), ...)`` to 1e-12 (tested)."""
+        status, load_m, spare = applied_kernels.applied_margins(
+            contacts.normals, contacts.mu, contacts.forces, weight_force)
+        if status != applied_kernels.OK:  # the reference raises, naming the bad value
+            load = np.zeros(6)
+            load[:3] = weight_force
+            return AppliedMetrics(*applied_margins(contacts.as_grasp(com), contacts.forces,
+                                                   load))
+        return AppliedMetrics(load_m, spare)

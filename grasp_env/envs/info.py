@@ -18,6 +18,11 @@ STEP_INFO: dict[str, str] = {
     "grip_feasible": "True if the current contacts can carry the weight (min-grip LP feasible)",
     "tendon_tension": "sum of the applied tendon tensions, N",
     "tension_needed": "sum of the tendon tensions the statics need for the minimum grip, N",
+    "load_margin": ("friction the applied normal forces make available along the weight, minus "
+                    "what the weight and their own push need, in weights (-1 no contact, "
+                    "< 0 cannot hold; not in the reward)"),
+    "friction_margin": ("1 - sum |friction force| / sum mu x normal force of the applied "
+                        "contact forces (1 unused, 0 at the cone boundary; not in the reward)"),
     "is_success": "the episode's success flag (see the env's Episode End section)",
     "released": "True once the support is gone and gravity acts",
     "sim_unstable": "True on the step where the physics blew up (the episode truncates)",

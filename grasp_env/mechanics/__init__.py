@@ -2,15 +2,18 @@
 
 A :class:`Grasp` (contacts, model, centre, torque scale; validated once) is what every grasp
 function takes; :func:`assess` gives the figures an env or agent needs in one call
-(:class:`GraspQuality`). ``backend="compiled" | "reference"`` selects the compiled twins or
-the numpy references (``grasp_env.mechanics.backend``). SI units; conventions in ``grasp``,
-``contacts`` and docs/mechanics.md (normals point into the object, cone edges with unit normal
+(:class:`GraspQuality`); ``load_margin`` and ``friction_margin`` grade the contact forces
+actually applied (``applied``; both at once, compiled: ``applied_margins``).
+``backend="compiled" | "reference"`` selects the compiled twins or the numpy references
+(``grasp_env.mechanics.backend``). SI units; conventions in ``grasp``, ``contacts`` and
+docs/mechanics.md (normals point into the object, cone edges with unit normal
 component, wrench [f, (p - c) x f / rho]). Tendon statics (``TendonStatics``) and inverse
 dynamics on a MuJoCo model live in the submodules ``grasp_env.mechanics.statics`` and
 ``grasp_env.mechanics.dynamics`` (not imported here, so importing the array API does not load
 MuJoCo).
 """
 
+from grasp_env.mechanics.applied import applied_margins, friction_margin, load_margin
 from grasp_env.mechanics.assess import GraspQuality, assess
 from grasp_env.mechanics.backend import BACKENDS
 from grasp_env.mechanics.closure import (
@@ -32,6 +35,7 @@ from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residua
 
 __all__ = [
     "BACKENDS",
+    "applied_margins",
     "Grasp",
     "GraspQuality",
     "GripResult",
@@ -41,8 +45,10 @@ __all__ = [
     "ferrari_canny_linf",
     "ferrari_canny_planar",
     "friction_cone_edges",
+    "friction_margin",
     "grasp_matrix",
     "is_force_closure",
+    "load_margin",
     "min_grip_forces",
     "planar_primitive_wrenches",
     "primitive_wrenches",

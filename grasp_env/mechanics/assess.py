@@ -20,7 +20,10 @@ Contract (what a caller may rely on):
   forces, max_tension, backend)``, with ``forces`` = ``grip.forces`` when the grip is
   feasible and zeros otherwise (then they are the tensions that hold the posture alone).
 * ``wrench_residual`` (only with ``applied_forces``, the (k, 3) forces on the object):
-  ``wrench_residual(grasp.positions, applied_forces, grasp.center, load)``, (6,) N and N m.
+  ``wrench_residual(grasp.positions, applied_forces, grasp.center, load)``, (6,) N and N m;
+  ``load_margin`` = ``load_margin(grasp, applied_forces, load)`` and ``friction_margin`` =
+  ``friction_margin(grasp, applied_forces)`` (``grasp_env.mechanics.applied``), None without
+  ``applied_forces`` (``load_margin`` also None for a load with no force part).
 * ``backend`` ("compiled" | "reference", ``grasp_env.mechanics.backend``) selects every
   step at once: the compiled wrench builder + certified epsilon kernel + dense simplex +
   hinge-chain statics, or numpy + qhull + HiGHS + mj_jac/NNLS.
@@ -33,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from grasp_env.mechanics.applied import friction_margin, load_margin
 from grasp_env.mechanics.backend import check_backend
 from grasp_env.mechanics.checks import as_point
 from grasp_env.mechanics.closure import ferrari_canny
@@ -52,6 +56,8 @@ class GraspQuality:
     grip: GripResult
     tensions: np.ndarray | None
     wrench_residual: np.ndarray | None
+    load_margin: float | None = None
+    friction_margin: float | None = None
 
     @property
     def grip_feasible(self) -> bool:
@@ -110,10 +116,13 @@ def assess(
         forces = grip.forces if grip.feasible else np.zeros((grasp.count, 3))
         tensions = statics.tensions(data, bodies, grasp.positions, forces,
                                     max_tension=max_tension, backend=backend)
-    residual = None
+    residual = margin = spare = None
     if applied_forces is not None:
         residual = wrench_residual(grasp.positions, applied_forces, grasp.center, load)
-    return GraspQuality(epsilon, closure, grip, tensions, residual)
+        if np.any(load[:3] != 0.0):  # a pure moment has no direction to carry along
+            margin = load_margin(grasp, applied_forces, load)
+        spare = friction_margin(grasp, applied_forces)
+    return GraspQuality(epsilon, closure, grip, tensions, residual, margin, spare)
 
 
 __all__ = ["MIN_CONTACTS_FOR_CLOSURE", "GraspQuality", "assess"]
