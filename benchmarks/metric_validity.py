@@ -1,0 +1,333 @@
+"""Do the analytic metrics in ``info`` predict success? ROC AUC with bootstrap intervals.
+
+For each registered env id, ``--episodes`` seeded episodes from a fixed mix of policies that
+spans good and bad grasps (episode i, seed ``--seed * 10**6 + i``, policy by ``i % 10``):
+
+* 0-3 ``constant``: every tendon at one level a ~ U(-1, 1) plus per-tendon noise N(0, 0.3),
+  clipped, the same every step (a = -1 relaxed, +1 full tension);
+* 4-6 ``scripted``: the privileged mechanics agent with perturbed parameters, safety
+  U(1, 3), closing_scale U(0, 1.5), cocontraction U(0, 0.5);
+* 7 ``random``: uniform actions;  8 ``max_squeeze``: every tendon at T_max;
+* 9 ``constant_jitter``: a constant as above plus fresh N(0, 0.3) noise every step.
+
+Each analytic quantity is read from ``info`` at two moments: **pre-release** (the last step
+before the support goes, step ``settle_time / dt``; every episode) and **hold start** (the
+step whose pose becomes the hold pose, the end of the load-transfer window; only episodes not
+dropped by then, for which the outcome is still open). The label is the episode's final
+``is_success``. AUC = P(metric of a success > metric of a failure), ties counted half
+(Mann-Whitney with average ranks), each metric oriented *a priori* (lower is better for
+``min_grip_force``, ``wrench_residual``, ``tension_needed``), so AUC < 0.5 means it ranks the
+wrong way. 95 % intervals: percentile bootstrap over episodes (``--boot`` resamples).
+Calibration: success rate per decile of each metric (equal-count groups), one PNG per env.
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/metric_validity.py --episodes 320
+
+Episode records are cached as JSON under ``--out`` per env (reused when the configuration
+matches; ``--fresh`` reruns). Runtime here: ~1-2 min per env on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from scipy.stats import rankdata
+
+import grasp_env  # noqa: F401  (registers the envs)
+from agents.scripted import MechanicsGripAgent
+from grasp_env.envs import features as F
+from grasp_env.mechanics.statics import TendonStatics
+
+ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
+#: metric -> (how it is read from one step's info, +1 higher is better / -1 lower is better)
+METRICS: dict[str, int] = {
+    "epsilon": +1,
+    "force_closure": +1,
+    "grip_feasible": +1,
+    "min_grip_force": -1,
+    "wrench_residual": -1,
+    "tension_needed": -1,
+    "tension_ratio": +1,  # tendon_tension / tension_needed (the README's "tension/min")
+    "load_margin": +1,
+    "friction_margin": +1,
+    # not analytic qualities, for comparison: how hard it squeezes, how many fingers touch
+    "tendon_tension": +1,
+    "fingers_in_contact": +1,
+}
+MOMENTS = ("pre_release", "hold_start")
+CALIBRATED = ("epsilon", "min_grip_force", "tension_ratio", "wrench_residual", "load_margin",
+              "friction_margin")
+POLICY_BY_SLOT = ("constant",) * 4 + ("scripted",) * 3 + ("random", "max_squeeze",
+                                                         "constant_jitter")
+VERSION = 2  # of the record format and the policy mix: a change invalidates the cache
+
+
+# --------------------------------------------------------------------------- episodes
+def _read(info: dict, env: gym.Env, statics: TendonStatics) -> dict[str, float]:
+    """The metrics of one step's info, plus two diagnostics that are not info keys:
+
+    ``push``: net push of the applied normal forces along gravity, in weights (< 0: they
+    push the object up, against gravity - the wedge effect); ``tension_posture``: the tendon
+    statics with zero contact forces (the tension the springs alone ask for in this posture,
+    what ``tension_needed`` falls back to when the grip is infeasible).
+    """
+    out = {k: float(info[k]) for k in METRICS if k in info}
+    out["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+    v = env.unwrapped.agent_view
+    cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
+    g = v.model.opt.gravity
+    fn = np.einsum("ij,ij->i", cs.forces, cs.normals)
+    out["push"] = float(fn @ (cs.normals @ g)) / (v.object.mass * float(g @ g))
+    out["tension_posture"] = float(statics.tensions(
+        v.data, v.model.geom_bodyid[cs.hand_geoms], cs.positions, np.zeros((cs.count, 3))).sum())
+    return out
+
+
+def _policy(env: gym.Env, slot: str, rng: np.random.Generator):
+    """(description, action function) of one episode's policy."""
+    shape = env.action_space.shape
+    if slot in ("constant", "constant_jitter"):
+        level = float(rng.uniform(-1.0, 1.0))
+        base = np.clip(level + rng.normal(0.0, 0.3, shape), -1.0, 1.0)
+        if slot == "constant":
+            return {"level": level}, lambda obs: base.astype(np.float32)
+        step_rng = np.random.default_rng(rng.integers(2**63))
+        return {"level": level}, lambda obs: np.clip(
+            base + step_rng.normal(0.0, 0.3, shape), -1.0, 1.0).astype(np.float32)
+    if slot == "scripted":
+        params = {"safety": float(rng.uniform(1.0, 3.0)),
+                  "closing_scale": float(rng.uniform(0.0, 1.5)),
+                  "cocontraction": float(rng.uniform(0.0, 0.5))}
+        agent = MechanicsGripAgent(env, **params)
+        agent.reset()
+        return params, agent.predict
+    if slot == "random":
+        env.action_space.seed(int(rng.integers(2**31)))
+        return {}, lambda obs: env.action_space.sample()
+    if slot == "max_squeeze":
+        return {}, lambda obs: np.ones(shape, dtype=np.float32)
+    raise ValueError(f"unknown policy slot {slot!r}")
+
+
+def run_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
+    """One record per episode: policy, outcome, metrics at both moments."""
+    env = gym.make(env_id)
+    base = env.unwrapped
+    settle = int(round(base.config.settle_time / base.dt))
+    hold = settle + int(round(base.config.hold_delay / base.dt))  # the hold pose's step
+    statics = TendonStatics(base.model, base.ids.tendons, base.ids.hand_dof)
+    records = []
+    for i in range(episodes):
+        rng = np.random.default_rng([seed, i])
+        slot = POLICY_BY_SLOT[i % len(POLICY_BY_SLOT)]
+        obs, _ = env.reset(seed=seed * 10**6 + i)
+        params, act = _policy(env, slot, rng)
+        rec: dict = {"episode": i, "policy": slot, "params": params,
+                     "mass": float(base.obj.mass), "mu": float(base.obj.mu)}
+        step = 0
+        while True:
+            obs, _, terminated, truncated, info = env.step(act(obs))
+            step += 1
+            if step == settle:
+                rec["pre_release"] = _read(info, env, statics)
+            if step == hold and not terminated:
+                rec["hold_start"] = _read(info, env, statics)
+            if terminated or truncated:
+                break
+        rec.update(success=bool(info["is_success"]), steps=step, dropped=bool(terminated))
+        records.append(rec)
+    env.close()
+    return records
+
+
+# --------------------------------------------------------------------------- statistics
+def auc(score: np.ndarray, label: np.ndarray) -> float:
+    """ROC AUC of ``score`` for ``label`` (ties half); NaN without both classes."""
+    label = np.asarray(label, bool)
+    n1, n0 = int(label.sum()), int((~label).sum())
+    if n1 == 0 or n0 == 0:
+        return math.nan
+    ranks = rankdata(score)
+    return float((ranks[label].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
+
+
+def bootstrap_auc(score: np.ndarray, label: np.ndarray, boot: int,
+                  rng: np.random.Generator) -> tuple[float, float]:
+    """Percentile 95 % interval of the AUC over episode resamples."""
+    n = score.size
+    values = [auc(score[idx], label[idx]) for idx in rng.integers(0, n, (boot, n))]
+    values = np.array(values)
+    values = values[np.isfinite(values)]
+    return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
+
+
+def column(records: list[dict], moment: str, metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """(oriented score, success) over the episodes that have ``moment``."""
+    rows = [r for r in records if moment in r]
+    score = np.array([r[moment][metric] for r in rows], float) * METRICS[metric]
+    return score, np.array([r["success"] for r in rows], bool)
+
+
+def auc_table(records: list[dict], boot: int, seed: int) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    rows = []
+    for moment in MOMENTS:
+        for metric in METRICS:
+            score, label = column(records, moment, metric)
+            lo, hi = bootstrap_auc(score, label, boot, rng)
+            rows.append({"moment": moment, "metric": metric, "n": int(label.size),
+                         "success": float(label.mean()), "auc": auc(score, label),
+                         "lo": lo, "hi": hi})
+    return rows
+
+
+def deciles(score: np.ndarray, label: np.ndarray, groups: int = 10) -> np.ndarray:
+    """Success rate in equal-count groups of ascending ``score`` (ties broken by order)."""
+    order = np.argsort(score, kind="stable")
+    return np.array([label[part].mean() for part in np.array_split(order, groups)])
+
+
+def calibration_plot(env_id: str, records: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(MOMENTS), len(CALIBRATED), figsize=(2.3 * len(CALIBRATED), 5.2),
+                             sharex=True, sharey=True)
+    for row, moment in zip(axes, MOMENTS, strict=True):
+        for ax, metric in zip(row, CALIBRATED, strict=True):
+            score, label = column(records, moment, metric)
+            ax.bar(np.arange(1, 11), deciles(score, label), color="tab:blue", alpha=0.75)
+            ax.axhline(label.mean(), color="k", lw=0.8, ls="--")
+            arrow = "" if METRICS[metric] > 0 else " (low=best)"
+            ax.set_title(f"{metric}{arrow}\nAUC {auc(score, label):.2f}", fontsize=8)
+            ax.set_xticks([1, 5, 10])
+            ax.tick_params(labelsize=7)
+        row[0].set_ylabel(f"{moment.replace('_', ' ')}\nsuccess rate (n={label.size})",
+                          fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("decile (1 worst)", fontsize=7)
+    fig.suptitle(f"{env_id}: success rate by metric decile (dashed: overall)", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- diagnostics
+def diagnostics(records: list[dict]) -> list[str]:
+    """Numbers behind the findings: the ratio's two denominators, the wedge push."""
+    lines = []
+    pre = [r for r in records if "pre_release" in r]
+    feas = np.array([r["pre_release"]["grip_feasible"] > 0 for r in pre])
+    y = np.array([r["success"] for r in pre])
+    need = np.array([r["pre_release"]["tension_needed"] for r in pre])
+    ratio = np.array([r["pre_release"]["tension_ratio"] for r in pre])
+    applied = np.array([r["pre_release"]["tendon_tension"] for r in pre])
+    lines.append(f"pre-release grip feasible in {feas.mean():.0%} of episodes; success "
+                 f"{y[feas].mean():.0%} feasible vs {y[~feas].mean():.0%} infeasible")
+    lines.append(f"tension_needed median {np.median(need[feas]):.0f} N feasible vs "
+                 f"{np.median(need[~feas]):.0f} N infeasible (posture only); ratio median "
+                 f"{np.median(ratio[feas]):.2f} vs {np.median(ratio[~feas]):.2f}")
+    lines.append(f"AUC tension_ratio: all {auc(ratio, y):.3f}, feasible only "
+                 f"{auc(ratio[feas], y[feas]):.3f}; AUC tendon_tension feasible only "
+                 f"{auc(applied[feas], y[feas]):.3f}")
+    posture = np.array([r["pre_release"]["tension_posture"] for r in pre])
+    share = posture[feas] / np.maximum(need[feas], 1e-9)
+    lines.append(f"feasible grips: the posture alone (springs, zero contact force) asks for "
+                 f"{np.median(share):.0%} of tension_needed (median); AUC (higher better) of "
+                 f"tension_posture {auc(posture, y):.3f}, of tension_needed "
+                 f"{auc(need, y):.3f}, of the contact part tension_needed - posture "
+                 f"{auc(need - posture, y):.3f}")
+    for slot in ("constant", "scripted"):
+        s = np.array([r["policy"] == slot for r in pre])
+        lines.append(f"  {slot}: n={s.sum()} success {y[s].mean():.0%}; AUC tension_ratio "
+                     f"{auc(ratio[s], y[s]):.3f}, tendon_tension {auc(applied[s], y[s]):.3f}, "
+                     f"tension_needed (lower better) {auc(-need[s], y[s]):.3f}")
+    const = [r for r in records if r["policy"] == "constant"]
+    level = np.array([r["params"]["level"] for r in const])
+    for lo, hi in zip(np.linspace(-1, 1, 5)[:-1], np.linspace(-1, 1, 5)[1:], strict=True):
+        part = [r for r, a in zip(const, level, strict=True) if lo <= a < hi]
+        if not part:
+            continue
+        push = np.median([r["pre_release"]["push"] for r in part])
+        lm = np.median([r["pre_release"]["load_margin"] for r in part])
+        tn = np.median([r["pre_release"]["tension_needed"] for r in part])
+        tp = np.median([r["pre_release"]["tension_posture"] for r in part])
+        ta = np.median([r["pre_release"]["tendon_tension"] for r in part])
+        lines.append(f"  constant level [{lo:+.1f}, {hi:+.1f}): n={len(part)} success "
+                     f"{np.mean([r['success'] for r in part]):.0%}, dropped before the hold "
+                     f"{np.mean(['hold_start' not in r for r in part]):.0%}, "
+                     f"pre-release normal push along gravity {push:+.2f} weights, "
+                     f"load_margin {lm:+.2f}; tension applied {ta:.0f} N, needed {tn:.0f} N, "
+                     f"posture alone {tp:.0f} N")
+    return lines
+
+
+# --------------------------------------------------------------------------- main
+def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
+    path = args.out / (env_id.split("/")[-1] + ".json")
+    config = {"version": VERSION, "episodes": args.episodes, "seed": args.seed}
+    if path.exists() and not args.fresh:
+        cached = json.loads(path.read_text())
+        if cached.get("config") == config:
+            return cached["records"]
+    t0 = time.perf_counter()
+    records = run_episodes(env_id, args.episodes, args.seed)
+    print(f"{env_id}: {args.episodes} episodes in {time.perf_counter() - t0:.0f} s")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"config": config, "records": records}))
+    return records
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=320)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--boot", type=int, default=2000)
+    parser.add_argument("--out", type=Path, default=Path("outputs/metric_validity"))
+    parser.add_argument("--img", type=Path, default=Path("docs/img"))
+    parser.add_argument("--envs", nargs="+", default=list(ENV_IDS))
+    parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
+    args = parser.parse_args(argv)
+    if args.episodes < 20 or args.boot < 100:
+        parser.error(f"need --episodes >= 20 and --boot >= 100, got {args.episodes}, "
+                     f"{args.boot}")
+    report = []
+    for env_id in args.envs:
+        records = _records(env_id, args)
+        name = env_id.split("/")[-1]
+        mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(POLICY_BY_SLOT)}
+        rate = {s: np.mean([r["success"] for r in records if r["policy"] == s]) for s in mix}
+        report.append(f"## {env_id}: {len(records)} episodes, success "
+                      f"{np.mean([r['success'] for r in records]):.1%}")
+        report.append("policies (episodes, success): " + ", ".join(
+            f"{s} {mix[s]} / {rate[s]:.0%}" for s in mix))
+        report.append("")
+        report.append("| moment | metric | n | success | AUC [95% CI] |")
+        report.append("|---|---|---|---|---|")
+        for row in auc_table(records, args.boot, args.seed):
+            report.append(f"| {row['moment']} | {row['metric']} | {row['n']} | "
+                          f"{row['success']:.0%} | {row['auc']:.3f} "
+                          f"[{row['lo']:.3f}, {row['hi']:.3f}] |")
+        report.append("")
+        report += ["    " + line for line in diagnostics(records)]
+        report.append("")
+        img = args.img / f"metric_validity_{name}.png"
+        calibration_plot(env_id, records, img)
+        report.append(f"calibration plot: {img}")
+        report.append("")
+    text = "\n".join(report)
+    print(text)
+    (args.out / "table.md").write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
