@@ -250,6 +250,21 @@ def diagnostics(records: list[dict]) -> list[str]:
         lines.append(f"  {slot}: n={s.sum()} success {y[s].mean():.0%}; AUC tension_ratio "
                      f"{auc(ratio[s], y[s]):.3f}, tendon_tension {auc(applied[s], y[s]):.3f}, "
                      f"tension_needed (lower better) {auc(-need[s], y[s]):.3f}")
+    keys = ("epsilon", "load_margin", "friction_margin", "tendon_tension")
+    for slot in dict.fromkeys(POLICY_BY_SLOT):
+        part = [r for r in pre if r["policy"] == slot]
+        ys = np.array([r["success"] for r in part])
+        lines.append(f"  pre-release AUC within {slot} (n={len(part)}, success {ys.mean():.0%}): "
+                     + ", ".join(f"{k} {auc(np.array([r['pre_release'][k] for r in part]), ys):.3f}"
+                                 for k in keys))
+    part = [r for r in pre if r["policy"] != "random"]
+    ys = np.array([r["success"] for r in part])
+    rand = [r for r in pre if r["policy"] == "random"]
+    lines.append("  pre-release AUC without the random policy: " + ", ".join(
+        f"{k} {auc(np.array([r['pre_release'][k] for r in part]), ys):.3f}" for k in keys))
+    lines.append("  pre-release medians, random episodes / successes: " + ", ".join(
+        f"{k} {np.median([r['pre_release'][k] for r in rand]):.2f} / "
+        f"{np.median([r['pre_release'][k] for r in pre if r['success']]):.2f}" for k in keys))
     const = [r for r in records if r["policy"] == "constant"]
     level = np.array([r["params"]["level"] for r in const])
     for lo, hi in zip(np.linspace(-1, 1, 5)[:-1], np.linspace(-1, 1, 5)[1:], strict=True):
