@@ -1,15 +1,18 @@
 """env.step time vs the physics time of the same steps, measured in one run; reset time.
 
-Scripted-agent episodes are recorded first, then replayed (the envs are deterministic):
+Episodes of two policies - uniform random actions (seeded) and the scripted agent
+(``agents.scripted.MechanicsGripAgent``) - are recorded first, then replayed (the envs are
+deterministic):
 for each step the state before it is copied into a second MjData; ``env.step`` (reward
 computed, as on every step) is timed on the env and ``mj_step(nstep=frame_skip)`` with the
 same ctrl and mocap is timed on the copy (MuJoCo alone), so both columns cover exactly the
 same physics, interleaved in one run. Every episode is replayed 3 times and each step's
 time is the minimum over the replays, for both columns (noise filter, as in ``timeit``).
 Reported per env step: mean times, the ratio of the means and of the medians, and the
-reset time::
+reset time, per env and policy::
 
     .venv/bin/python benchmarks/bench_env.py --episodes 20
+    .venv/bin/python benchmarks/bench_env.py --episodes 20 --policies random
 """
 
 from __future__ import annotations
@@ -31,18 +34,28 @@ import grasp_env  # noqa: E402,F401
 from agents.scripted import MechanicsGripAgent  # noqa: E402
 
 
-def record_actions(env_id: str, episodes: int) -> list[list[np.ndarray]]:
-    """Scripted-agent action sequences, recorded first so that no agent computation runs
-    between the timed steps (it would evict the caches and bill the env for it)."""
+POLICIES = ("scripted", "random")
+
+
+def record_actions(env_id: str, episodes: int, policy: str = "scripted"
+                   ) -> list[list[np.ndarray]]:
+    """Action sequences of ``policy`` (``scripted`` or seeded uniform ``random``), recorded
+    first so that no agent computation runs between the timed steps (it would evict the
+    caches and bill the env for it)."""
+    if policy not in POLICIES:
+        raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
     env = gym.make(env_id)
-    agent = MechanicsGripAgent(env)
+    agent = MechanicsGripAgent(env) if policy == "scripted" else None
     out = []
     for ep in range(episodes):
         obs, info = env.reset(seed=10_000 + ep)
-        agent.reset(obs, info)
+        rng = np.random.default_rng(10_000 + ep)
+        if agent is not None:
+            agent.reset(obs, info)
         acts = []
         for _ in range(grasp_env.MAX_EPISODE_STEPS):
-            a = agent.predict(obs)
+            a = (agent.predict(obs) if agent is not None
+                 else rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
             acts.append(a)
             obs, _, term, trunc, _ = env.step(a)
             if term or trunc:
@@ -104,17 +117,22 @@ def bench(env_id: str, episodes: list[list[np.ndarray]], wrapped: bool,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--policies", nargs="+", choices=POLICIES, default=list(POLICIES))
     args = parser.parse_args(argv)
-    print(f"{'env':<26}{'wrappers':<10}{'steps':>6}{'env.step ms':>13}{'physics ms':>12}"
-          f"{'ratio(mean)':>13}{'ratio(med)':>12}{'reset ms':>10}")
-    for env_id in ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"):
-        episodes = record_actions(env_id, args.episodes)
-        for wrapped in (False, True):
-            r = bench(env_id, episodes, wrapped)
-            print(f"{env_id.split('/')[-1]:<26}{'make' if wrapped else 'none':<10}"
-                  f"{r['steps']:>6d}{r['env_ms_mean']:>13.3f}{r['phys_ms_mean']:>12.3f}"
-                  f"{r['ratio_mean']:>13.3f}{r['ratio_median']:>12.3f}"
-                  f"{r['reset_ms_median']:>10.2f}")
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    print(f"{'env':<20}{'policy':<10}{'wrappers':<10}{'steps':>6}{'env.step ms':>13}"
+          f"{'physics ms':>12}{'ratio(mean)':>13}{'ratio(med)':>12}{'reset ms':>10}")
+    for env_id in grasp_env._ENVS:
+        for policy in args.policies:
+            episodes = record_actions(env_id, args.episodes, policy)
+            for wrapped in (False, True):
+                r = bench(env_id, episodes, wrapped)
+                print(f"{env_id.split('/')[-1]:<20}{policy:<10}"
+                      f"{'make' if wrapped else 'none':<10}"
+                      f"{r['steps']:>6d}{r['env_ms_mean']:>13.3f}{r['phys_ms_mean']:>12.3f}"
+                      f"{r['ratio_mean']:>13.3f}{r['ratio_median']:>12.3f}"
+                      f"{r['reset_ms_median']:>10.2f}")
     return 0
 
 
