@@ -33,7 +33,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import grasp_env  # noqa: E402,F401
 from agents.scripted import MechanicsGripAgent  # noqa: E402
 
-
 POLICIES = ("scripted", "random")
 
 

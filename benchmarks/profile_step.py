@@ -76,7 +76,7 @@ def profiled_step(env, action, stats: dict[str, list]):
     env._tension = tension
     before = F.warning_counts(d)
     t1 = ns()
-    ncon, hand_rows, niter = [], [], []
+    ncon, niter = [], []
     for _ in range(env.frame_skip):
         mujoco.mj_step(m, d)
         ncon.append(d.ncon)
@@ -113,7 +113,7 @@ def profiled_step(env, action, stats: dict[str, list]):
     obs = env._observation()
     t9 = ns()
     for name, a, b in zip(PARTS, (t0, t1, t2, t3, t4, t5, t6, t7, t8),
-                          (t1, t2, t3, t4, t5, t6, t7, t8, t9)):
+                          (t1, t2, t3, t4, t5, t6, t7, t8, t9), strict=True):
         stats[name].append((b - a) * 1e-3)
     stats["ncon"].extend(ncon)
     stats["iter"].extend(niter)
@@ -158,7 +158,7 @@ def profile(env_id: str, policy: str, episodes: int) -> dict[str, float]:
                  if agent is None else agent.predict(obs))
             got = profiled_step(env, a, stats)
             want = ref.step(a)
-            if not all(_same(g, w) for g, w in zip(got, want)):
+            if not all(_same(g, w) for g, w in zip(got, want, strict=True)):
                 raise AssertionError(f"{env_id} {policy} seed {seed}: profiled_step differs "
                                      "from env.step (update it to mirror GraspEnv.step)")
             obs = got[0]
