@@ -1,0 +1,281 @@
+"""Candidate cheaper physics for a future ``-v1``: cost and fidelity, measured, NOT adopted.
+
+Each candidate :class:`PhysicsSetting` is applied by :func:`apply_physics` to one env
+instance's own compiled model (``gym.make(id).unwrapped`` compiles its own ``MjModel``, so
+the registered v0 ids and every other env are untouched): solver options on ``model.opt``
+and ``env.frame_skip``. The control period ``timestep x frame_skip`` must stay the env's
+``dt`` (40 ms), so the settle phase, the hold window and the step limit keep their meaning;
+a setting that changes it raises.
+
+For every env id, seed and setting (settings interleaved per seed, so machine load hits
+them alike) this runs three kinds of seeded episodes:
+
+* ``random`` (uniform actions): cost;
+* ``scripted`` (``agents.scripted.MechanicsGripAgent``, held-out seeds): cost, success,
+  and the analytic metrics the env reports on the same grasps - mean epsilon, force
+  closure, min grip force (feasible steps) and tension needed, over the steps after release;
+* ``hold`` (a constant uniform action, :data:`HOLD_ACTION`: every tendon at T_max / 2 for
+  the cylinder, T_max / 4 for the pyramid, the grips that hold most default objects; see
+  docs/environments.md "What success alone does not measure"): slip and creep of the held object, as ``python -m grasp_env.hand.measure`` measures them
+  on its fixed scene: ``slip`` = distance (mm) of the object from its hold pose (taken
+  0.32 s after release) at the end, ``creep`` = the rate (mm/s) of that distance over the
+  last 0.4 s; means over the held episodes, and how many held.
+
+Cost is MuJoCo's own ``mjData.timer`` (``mjTIMER_STEP``) per env step, so Python overhead
+is excluded; ``unstable`` counts steps flagged ``sim_unstable``.
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --episodes 20
+
+Not a substitute for the adoption bar: 200 scripted episodes per env and setting (issue 9)
+and ``grasp_env.hand.measure``'s load sweep.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import grasp_env  # noqa: E402
+from agents.scripted import MechanicsGripAgent  # noqa: E402
+from grasp_env.envs import features as F  # noqa: E402
+
+ENV_IDS = tuple(grasp_env._ENVS)
+SEED_BASE = 900_000  # held out: the golden replay, bench_env and eval use other seeds
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
+          "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+#: constant action of the ``hold`` episodes, by object kind (no agent feedback in the loop).
+HOLD_ACTION = {"cylinder": 0.0, "pyramid": -0.5}
+#: creep is measured over this many final env steps (0.4 s at 25 Hz).
+CREEP_STEPS = 10
+
+
+@dataclass(frozen=True)
+class PhysicsSetting:
+    """Solver options a candidate changes; None keeps the env's (v0) value."""
+
+    name: str
+    cone: str | None = None
+    impratio: float | None = None
+    iterations: int | None = None
+    tolerance: float | None = None
+    noslip_iterations: int | None = None
+    timestep: float | None = None
+    frame_skip: int | None = None
+
+
+CANDIDATES = (
+    PhysicsSetting("v0"),
+    PhysicsSetting("impratio 10", impratio=10.0),
+    PhysicsSetting("pyramidal", cone="pyramidal"),
+    PhysicsSetting("iter 20, tol 1e-6", iterations=20, tolerance=1e-6),
+    PhysicsSetting("4 ms x 10", timestep=0.004, frame_skip=10),
+    PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8),
+    PhysicsSetting("4 ms x 10, impratio 10", timestep=0.004, frame_skip=10, impratio=10.0),
+    PhysicsSetting("impratio 10, noslip 3", impratio=10.0, noslip_iterations=3),
+)
+
+
+def apply_physics(env, setting: PhysicsSetting) -> None:
+    """Write ``setting`` into this env instance's compiled model (the probe hook).
+
+    ``env`` must be unwrapped and own its model; dt = timestep x frame_skip must not change.
+    """
+    m = env.model
+    timestep = m.opt.timestep if setting.timestep is None else setting.timestep
+    frame_skip = env.frame_skip if setting.frame_skip is None else setting.frame_skip
+    if not math.isclose(timestep * frame_skip, env.dt, rel_tol=1e-12):
+        raise ValueError(f"{setting.name}: timestep {timestep} x frame_skip {frame_skip} "
+                         f"!= the env's dt {env.dt} (the task's timing would change)")
+    if setting.cone is not None:
+        if setting.cone not in _CONES:
+            raise ValueError(f"{setting.name}: cone must be one of {tuple(_CONES)}, "
+                             f"got {setting.cone!r}")
+        m.opt.cone = _CONES[setting.cone]
+    for name in ("impratio", "iterations", "tolerance", "noslip_iterations"):
+        value = getattr(setting, name)
+        if value is not None:
+            setattr(m.opt, name, value)
+    m.opt.timestep = timestep
+    env.frame_skip = frame_skip
+
+
+def describe_v0(env) -> str:
+    """The v0 solver options, for the report."""
+    o = env.model.opt
+    return (f"cone {mujoco.mjtCone(o.cone).name}, impratio {o.impratio:g}, solver "
+            f"{mujoco.mjtSolver(o.solver).name}, iterations {o.iterations}, tolerance "
+            f"{o.tolerance:g}, noslip {o.noslip_iterations}, integrator "
+            f"{mujoco.mjtIntegrator(o.integrator).name}, {o.timestep * 1e3:g} ms x "
+            f"{env.frame_skip}")
+
+
+def collision_pairs(env) -> list[tuple[str, str]]:
+    """Body pairs whose geoms pass MuJoCo's contype/conaffinity filter (what broad phase can
+    hand to narrow phase), to see whether any pair could be excluded."""
+    m = env.model
+    pairs = set()
+    for a in range(m.ngeom):
+        for b in range(a + 1, m.ngeom):
+            ba, bb = m.geom_bodyid[a], m.geom_bodyid[b]
+            if ba == bb:
+                continue
+            if (m.geom_contype[a] & m.geom_conaffinity[b]) or (
+                    m.geom_contype[b] & m.geom_conaffinity[a]):
+                ta = mujoco.mjtGeom(m.geom_type[a]).name[7:].lower()
+                tb = mujoco.mjtGeom(m.geom_type[b]).name[7:].lower()
+                pairs.add(tuple(sorted((f"{m.body(ba).name}:{ta}", f"{m.body(bb).name}:{tb}"))))
+    return sorted(pairs)
+
+
+def _episode(env, seed: int, policy: str) -> dict[str, float]:
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    agent = MechanicsGripAgent(env) if policy == "scripted" else None
+    if agent is not None:
+        agent.reset(obs, info)
+    timer = env.data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
+    t_start = timer.duration
+    steps, unstable = 0, 0
+    eps, closure, grip, needed, dist = [], [], [], [], []
+    hold_step = env._tracker.hold_step  # the env step whose pose is the hold pose
+    hold_pos = None
+    info = {}
+    while True:
+        if policy == "random":
+            a = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
+        elif policy == "hold":
+            a = np.full(env.action_space.shape, HOLD_ACTION[env.agent_view.shape.kind],
+                        np.float32)
+        else:
+            a = agent.predict(obs)
+        obs, _, term, trunc, info = env.step(a)
+        steps += 1
+        unstable += bool(info["sim_unstable"])
+        if info["released"]:
+            eps.append(info["epsilon"])
+            closure.append(float(info["force_closure"]))
+            needed.append(info["tension_needed"])
+            if info["grip_feasible"]:
+                grip.append(info["min_grip_force"])
+        pos, _ = F.object_pose(env.data, env.ids)
+        if steps == hold_step:
+            hold_pos = pos.copy()
+        if hold_pos is not None:
+            dist.append(float(np.linalg.norm(pos - hold_pos)))
+        if term or trunc or steps >= grasp_env.MAX_EPISODE_STEPS:
+            break
+    full = steps == grasp_env.MAX_EPISODE_STEPS and len(dist) > CREEP_STEPS
+    return {
+        "phys_ms": 1e3 * (timer.duration - t_start) / steps, "steps": steps,
+        "unstable": unstable, "success": float(info.get("is_success", False)),
+        "epsilon": float(np.mean(eps)) if eps else math.nan,
+        "closure": float(np.mean(closure)) if closure else math.nan,
+        "grip": float(np.mean(grip)) if grip else math.nan,
+        "needed": float(np.mean(needed)) if needed else math.nan,
+        "slip_mm": 1e3 * dist[-1] if full else math.nan,
+        "creep_mm_s": (1e3 * (dist[-1] - dist[-1 - CREEP_STEPS]) / (CREEP_STEPS * env.dt)
+                       if full else math.nan),
+    }
+
+
+def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
+          random_episodes: int) -> dict[str, dict[str, float]]:
+    """Per setting: the means described in the module docstring."""
+    envs = {}
+    for s in settings:
+        env = gym.make(env_id).unwrapped
+        apply_physics(env, s)
+        envs[s.name] = env
+    runs: dict[str, dict[str, list]] = {s.name: {} for s in settings}
+
+    def add(name: str, policy: str, r: dict[str, float]) -> None:
+        for k, v in r.items():
+            runs[name].setdefault(f"{policy}/{k}", []).append(v)
+
+    for i in range(max(episodes, random_episodes)):
+        for s in settings:  # interleaved: one episode of every setting per seed
+            env = envs[s.name]
+            if i < random_episodes:
+                add(s.name, "random", _episode(env, SEED_BASE + i, "random"))
+            if i < episodes:
+                add(s.name, "scripted", _episode(env, SEED_BASE + 50_000 + i, "scripted"))
+                add(s.name, "hold", _episode(env, SEED_BASE + 50_000 + i, "hold"))
+    out = {}
+    for name, r in runs.items():
+        held = np.array(r["hold/success"]) > 0
+        slip = np.array(r["hold/slip_mm"])[held]
+        creep = np.array(r["hold/creep_mm_s"])[held]
+        out[name] = {
+            "random_ms": float(np.median(r["random/phys_ms"])),
+            "scripted_ms": float(np.median(r["scripted/phys_ms"])),
+            "success": float(np.mean(r["scripted/success"])),
+            "n": len(r["scripted/success"]),
+            "epsilon": float(np.nanmean(r["scripted/epsilon"])),
+            "closure": float(np.nanmean(r["scripted/closure"])),
+            "grip": float(np.nanmean(r["scripted/grip"])),
+            "needed": float(np.nanmean(r["scripted/needed"])),
+            "held": int(held.sum()),
+            "slip_mm": float(np.mean(slip)) if slip.size else math.nan,
+            "creep_mm_s": float(np.mean(creep)) if creep.size else math.nan,
+            "unstable": int(sum(r["random/unstable"]) + sum(r["scripted/unstable"])
+                            + sum(r["hold/unstable"])),
+        }
+    for env in envs.values():
+        env.close()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=20,
+                        help="scripted and hold episodes per env and setting")
+    parser.add_argument("--random-episodes", type=int, default=10)
+    parser.add_argument("--only", nargs="+", default=None,
+                        help="setting names to run (v0 is always included)")
+    args = parser.parse_args(argv)
+    if args.episodes < 1 or args.random_episodes < 1:
+        parser.error(f"--episodes and --random-episodes must be >= 1, got {args.episodes}, "
+                     f"{args.random_episodes}")
+    settings = CANDIDATES
+    if args.only:
+        names = {s.name for s in CANDIDATES}
+        bad = [n for n in args.only if n not in names]
+        if bad:
+            parser.error(f"unknown setting(s) {bad}; choose from {sorted(names)}")
+        settings = tuple(s for s in CANDIDATES if s.name == "v0" or s.name in args.only)
+    first = gym.make(ENV_IDS[0]).unwrapped
+    print(f"v0 physics: {describe_v0(first)}")
+    print("collision pairs passing contype/conaffinity: "
+          + ", ".join(f"{a} - {b}" for a, b in collision_pairs(first)))
+    print(f"scripted/hold episodes per env and setting: {args.episodes}; random: "
+          f"{args.random_episodes}\n")
+    print("| env | setting | physics ms/step random | scripted | vs v0 (random) | "
+          "scripted success | mean epsilon | force closure | min grip N | T needed N | "
+          "hold: held | slip mm | creep mm/s | unstable steps |")
+    print("|---" * 14 + "|")
+    for env_id in ENV_IDS:
+        res = probe(env_id, settings, args.episodes, args.random_episodes)
+        base = res["v0"]["random_ms"]
+        for name, r in res.items():
+            print(f"| {env_id.split('/')[-1]} | {name} | {r['random_ms']:.2f} | "
+                  f"{r['scripted_ms']:.2f} | {r['random_ms'] / base:.2f}x | "
+                  f"{100 * r['success']:.0f} % ({r['n']}) | {r['epsilon']:.4f} | "
+                  f"{r['closure']:.2f} | {r['grip']:.2f} | {r['needed']:.1f} | "
+                  f"{r['held']}/{r['n']} | {r['slip_mm']:.2f} | {r['creep_mm_s']:.2f} | "
+                  f"{r['unstable']} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
