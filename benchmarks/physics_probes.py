@@ -16,10 +16,11 @@ them alike) this runs three kinds of seeded episodes:
   closure, min grip force (feasible steps) and tension needed, over the steps after release;
 * ``hold`` (a constant uniform action, :data:`HOLD_ACTION`: every tendon at T_max / 2 for
   the cylinder, T_max / 4 for the pyramid, the grips that hold most default objects; see
-  docs/environments.md "What success alone does not measure"): slip and creep of the held object, as ``python -m grasp_env.hand.measure`` measures them
-  on its fixed scene: ``slip`` = distance (mm) of the object from its hold pose (taken
-  0.32 s after release) at the end, ``creep`` = the rate (mm/s) of that distance over the
-  last 0.4 s; means over the held episodes, and how many held.
+  docs/environments.md "What success alone does not measure"): slip and creep of the held
+  object, as ``python -m grasp_env.hand.measure`` measures them on its fixed scene:
+  ``slip`` = distance (mm) of the object from its hold pose (taken 0.32 s after release)
+  at the end, ``creep`` = the rate (mm/s) of that distance over the last 0.4 s; means over
+  the held episodes, and how many held.
 
 Cost is MuJoCo's own ``mjData.timer`` (``mjTIMER_STEP``) per env step, so Python overhead
 is excluded; ``unstable`` counts steps flagged ``sim_unstable``.
