@@ -12,7 +12,8 @@ Rows, for every registered grasp env id and, when ``gymnasium_robotics`` is impo
   workers, n_steps 512 (2048-step rollouts), batch 256, 10 epochs, MlpPolicy [256, 256],
   no normalisation - timesteps over the wall time of ``learn(--ppo-steps)`` (worker start
   and a first reset + step in every worker excluded, rollouts and updates included; the
-  count is PPO's ``num_timesteps``, whole rollouts); torch threads at their default.
+  count is PPO's ``num_timesteps``, whole rollouts); one torch thread (``--torch-threads``),
+  the default of ``python -m train``: spare intra-op threads spin against the workers.
 
 Rows are interleaved (A B A B ...) for ``--rounds`` rounds, so machine load hits every id
 alike; the table gives medians and the ratio to HandManipulateBlock-v1 of the same run.
@@ -45,6 +46,7 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402
+from cli_toolbox.runtime import set_torch_threads  # noqa: E402
 
 GR_ID = "HandManipulateBlock-v1"
 DEFAULT_GR_PATH = "/tmp/gr"
@@ -156,8 +158,9 @@ def ppo_fps(env_id: str, timesteps: int, seed: int, gr_path: str) -> float:
     policy = "MultiInputPolicy" if isinstance(vec.observation_space, gym.spaces.Dict) \
         else "MlpPolicy"
     model = PPO(policy, vec, seed=seed, verbose=0, **PPO_CONFIG)
-    vec.reset()  # warm the workers (numba kernels load on first use), not timed
-    vec.step(np.stack([vec.action_space.sample() for _ in range(N_WORKERS)]))
+    vec.reset()  # warm the workers, not timed: squeeze so that contacts (and with them
+    for _ in range(10):  # every mechanics kernel) occur in each worker before learn()
+        vec.step(np.stack([vec.action_space.high] * N_WORKERS))
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps)
     dt = time.perf_counter() - t0
@@ -172,7 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ppo-steps", type=int, default=4096, help="per PPO row")
     parser.add_argument("--gr-path", default=DEFAULT_GR_PATH)
     parser.add_argument("--no-ppo", action="store_true")
+    parser.add_argument("--torch-threads", type=int, default=1)
     args = parser.parse_args(argv)
+    set_torch_threads(args.torch_threads)
     for name in ("rounds", "env_steps", "ppo_steps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -202,7 +207,8 @@ def main(argv: list[str] | None = None) -> int:
            for i in ids}
     ref = med.get(GR_ID)
     print(f"\nmedians over {args.rounds} interleaved rounds ({args.env_steps} env steps, "
-          f"{args.ppo_steps} PPO timesteps per row; ratios to {GR_ID} of this run)")
+          f"{args.ppo_steps} PPO timesteps per row, {args.torch_threads} torch thread(s); "
+          f"ratios to {GR_ID} of this run)")
     print("| env | env steps/s | vs GR | env.step / physics | PPO fps | vs GR |")
     print("|---|---|---|---|---|---|")
     for i in ids:
