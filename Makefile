@@ -41,6 +41,9 @@ lint: setup
 bench: setup
 	$(BIN)/python benchmarks/bench_epsilon.py
 	$(BIN)/python benchmarks/bench_env.py --episodes 20
+	$(BIN)/python benchmarks/profile_step.py --episodes 5
+	$(BIN)/python benchmarks/cold_start.py
+	$(BIN)/python benchmarks/bench_training.py --rounds 3
 
 clean:
 	rm -rf $(VENV) outputs
