@@ -17,11 +17,13 @@ from grasp_env import MAX_EPISODE_STEPS
 from grasp_env import constants as C
 from grasp_env.envs import arguments as A
 from grasp_env.envs import rewards as R
+from grasp_env.envs.disturbance import LOW_FRACTION, DisturbanceSpec
+from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
 from grasp_env.envs.objects import MATERIALS, ObjectRanges
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
 
-__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
+__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "V1_CANDIDATE_KWARGS", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
            "OBJECT_LIMITS_HL", "RENDER_MODES", "TaskConfig", "argument_names"]
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
@@ -61,6 +63,12 @@ MAX_WEIGHT = 1e6
 #: beyond them the object starts outside the grasp region / the soft contacts blow up.
 MAX_JITTER_HL = 0.1
 MAX_TORSION_HL = 0.1
+#: Disturbance limits: pulses per episode, force (weights), torque (weight x L), pulse length.
+MAX_PULSES = 100
+MAX_PULSE_SCALE = 100.0
+#: Crush-limit scale and averaging window (env steps) limits.
+MAX_CRUSH_SCALE = 1e3
+MAX_CRUSH_WINDOW = 50
 
 
 @dataclass(frozen=True)
@@ -96,6 +104,22 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("success_angle", 0.25, "rad of axis tilt from the hold pose"),
     Argument("hold_delay", 0.32, "s after release before the hold pose is taken"),
     Argument("drop_distance", 0.05, "m from the start: the object left the grasp region"),
+    Argument("upright_angle", None,
+             "rad of axis tilt from the pose at reset allowed on every hold step (planned for "
+             "v1, ~0.3)", "None: no bound (v0)"),
+    Argument("disturbance_pulses", 0,
+             f"wrench pulses on the object per episode during the hold, 0-{MAX_PULSES} "
+             "(0 = none, v0; see Disturbances)"),
+    Argument("disturbance_force", 1.0,
+             f"largest pulse force, in object weights (each pulse U({LOW_FRACTION:g}, 1) x it)"),
+    Argument("disturbance_torque", 0.5,
+             f"largest pulse torque, in weight x L (each pulse U({LOW_FRACTION:g}, 1) x it)"),
+    Argument("disturbance_duration", (0.08, 0.24), "(low, high) pulse duration, s"),
+    Argument("crush_scale", None,
+             f"factor on the per-material crush limits {CRUSH_MULTIPLES} x m g / mu "
+             "(see Disturbances)", "None: objects never crush (v0)"),
+    Argument("crush_window", 3, f"env steps the crush measure averages over, 1-"
+             f"{MAX_CRUSH_WINDOW}"),
     Argument("max_episode_steps_hint", MAX_EPISODE_STEPS,
              "horizon of the ``time`` observation when no TimeLimit is known (see Episode "
              "End)"),
@@ -145,6 +169,9 @@ class TaskConfig:
     width: int
     height: int
     weights: Mapping[str, float] = field(default_factory=lambda: dict(R.DEFAULT_WEIGHTS))
+    upright_angle: float | None = None
+    disturbance: DisturbanceSpec = DisturbanceSpec()
+    fragility: FragilitySpec = FragilitySpec()
 
     @classmethod
     def from_kwargs(cls, shape: ObjectShape, kwargs: Mapping[str, Any]) -> TaskConfig:
@@ -192,7 +219,29 @@ class TaskConfig:
             width=A.integer(args["width"], "width", 1, MAX_FRAME_SIDE),
             height=A.integer(args["height"], "height", 1, MAX_FRAME_SIDE),
             weights=weights,
+            upright_angle=_optional_real(args["upright_angle"], "upright_angle", 0.0, math.pi),
+            disturbance=_disturbance(args),
+            fragility=FragilitySpec(
+                scale=_optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
+                window=A.integer(args["crush_window"], "crush_window", 1, MAX_CRUSH_WINDOW)),
         )
+
+
+def _optional_real(value: object, name: str, low: float, high: float) -> float | None:
+    """None (the option is off) or a finite real in ``(low, high]``."""
+    return None if value is None else A.real(value, name, low, high, low_open=True)
+
+
+def _disturbance(args: Mapping[str, Any]) -> DisturbanceSpec:
+    return DisturbanceSpec(
+        pulses=A.integer(args["disturbance_pulses"], "disturbance_pulses", 0, MAX_PULSES),
+        force_scale=A.real(args["disturbance_force"], "disturbance_force", 0.0,
+                           MAX_PULSE_SCALE),
+        torque_scale=A.real(args["disturbance_torque"], "disturbance_torque", 0.0,
+                            MAX_PULSE_SCALE),
+        duration_range=A.real_pair(args["disturbance_duration"], "disturbance_duration", 0.0,
+                                   MAX_PHASE_TIME),
+    )
 
 
 def _hand(args: Mapping[str, Any]) -> HandParams:

@@ -22,6 +22,8 @@ import numpy as np
 from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
+from grasp_env.envs.disturbance import NO_PULSES, draw_schedule
+from grasp_env.envs.fragility import CrushMonitor, crush_limit
 from grasp_env.envs.grasp_mechanics import (
     NO_CONTACT_FORCES,
     AppliedMetrics,
@@ -42,6 +44,8 @@ __all__ = ["GraspEnv", "GraspCylinderEnv", "GraspPyramidEnv"]
 
 
 _NO_OUTCOME = Outcome(held_now=False, dropped=False, success=False)
+_NO_PUSH = np.zeros(6)
+_NO_PUSH.flags.writeable = False
 
 
 class GraspEnv(gym.Env):
@@ -70,7 +74,9 @@ class GraspEnv(gym.Env):
         self._settle_steps = int(round(cfg.settle_time / self.dt))
         hold_steps = self._settle_steps + int(round(cfg.hold_delay / self.dt))
         self._tracker = HoldTracker(cfg.drop_distance, cfg.success_distance,
-                                    cfg.success_angle, hold_steps)
+                                    cfg.success_angle, hold_steps, cfg.upright_angle)
+        self._crush = CrushMonitor(cfg.fragility.window)
+        self._pulses = NO_PULSES
         self._horizon = cfg.max_episode_steps_hint
         self._obs = ObservationBuilder(ids)
         self.obs_layout = self._obs.layout
@@ -134,8 +140,17 @@ class GraspEnv(gym.Env):
         self._half_width = shape.half_width
         self._grasp = self._mechanics.reset()
         self._tension = np.zeros(len(ids.actuators))
+        # v1 options draw last, and only when on, so v0's random stream is untouched
+        self._pulses = draw_schedule(cfg.disturbance, self.np_random,
+                                     self._tracker.hold_step + 1, self._horizon, self.dt,
+                                     obj.mass * float(np.linalg.norm(self._gravity)),
+                                     self._length)
+        limit = crush_limit(cfg.fragility, obj.material, obj.mass, obj.mu,
+                            float(np.linalg.norm(self._gravity)))
+        self._crush.start(limit)
         obs = self._observation()
-        info = {"object": obj.info(), "sim_unstable": False, "is_success": False}
+        info = {"object": obj.info(), "sim_unstable": False, "is_success": False,
+                "crush_limit": limit}
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -169,6 +184,9 @@ class GraspEnv(gym.Env):
             self._release()
         self.scene.command(tension)
         self._tension = tension
+        push = self._pulses.at(self._step + 1) if self._pulses is not NO_PULSES else _NO_PUSH
+        if self._pulses is not NO_PULSES:
+            self.scene.push_object(push)
         before = F.warning_counts(d)
         mujoco.mj_step(m, d, nstep=self.frame_skip)
         self._step += 1
@@ -184,22 +202,28 @@ class GraspEnv(gym.Env):
         forces = self._mechanics.applied(contacts, com, self._weight_force)
         pos, quat = F.object_pose(d, ids)
         outcome = self._tracker.update(self._step, self._released, pos, quat)
+        grip_force, crushed = self._crush.update(float(contacts.normal_forces.sum()))
+        if crushed:
+            self._tracker.fail()
+            outcome = Outcome(held_now=False, dropped=outcome.dropped, success=False)
+        failed = outcome.dropped or crushed
         applied = float(tension.sum())
         terms = R.reward_terms(
             tip_gaps=summary.tip_gaps, fingers_in_contact=summary.fingers_in_contact,
             n_fingers=ids.n_fingers, epsilon=grasp.epsilon, force_closure=grasp.force_closure,
             residual=summary.residual, released=self._released, held_now=outcome.held_now,
-            dropped=outcome.dropped, applied_tension=applied,
+            dropped=failed, applied_tension=applied,
             tension_needed=grasp.tension_needed, max_tension=self._t_max_sum)
         scaled = R.scale_terms(terms, self.weights)
         reward = float(sum(scaled.values()))
         info = self._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
-                               grasp, forces, outcome, applied, scaled)
+                               grasp, forces, outcome, applied, scaled, push, grip_force,
+                               crushed)
 
         obs = self._observation()
         if self.render_mode == "human":
             self.render()
-        return obs, reward, outcome.dropped, False, info
+        return obs, reward, failed, False, info
 
     def _tensions(self, action: np.ndarray) -> np.ndarray:
         """Action in [-1, 1]^16 (clipped) -> tendon tensions in [0, T_max] (N)."""
@@ -218,7 +242,8 @@ class GraspEnv(gym.Env):
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
                    grasp: GraspMetrics, forces: AppliedMetrics, outcome: Outcome,
-                   applied: float, scaled: dict[str, float],
+                   applied: float, scaled: dict[str, float], push: np.ndarray,
+                   grip_force: float, crushed: bool,
                    sim_unstable: bool = False) -> dict[str, Any]:
         """The step's ``info`` (keys and meanings: ``envs.info.STEP_INFO``)."""
         info: dict[str, Any] = {
@@ -236,6 +261,10 @@ class GraspEnv(gym.Env):
             "is_success": outcome.success,
             "released": self._released,
             "sim_unstable": sim_unstable,
+            "disturbance_force": push[:3].copy(),
+            "disturbance_torque": push[3:].copy(),
+            "grip_force": grip_force,
+            "crushed": crushed,
         }
         for k, v in scaled.items():
             info[REWARD_PREFIX + k] = v
@@ -246,7 +275,7 @@ class GraspEnv(gym.Env):
         self.scene.reset_to_finite_state()
         info = self._step_info(0, 0.0, 0, GraspMetrics(), NO_CONTACT_FORCES, _NO_OUTCOME,
                                float(self._tension.sum()), dict.fromkeys(R.REWARD_TERMS, 0.0),
-                               sim_unstable=True)
+                               _NO_PUSH, 0.0, False, sim_unstable=True)
         return self._observation(), 0.0, False, True, info
 
     def _observation(self) -> np.ndarray:

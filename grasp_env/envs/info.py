@@ -26,6 +26,17 @@ STEP_INFO: dict[str, str] = {
     "is_success": "the episode's success flag (see the env's Episode End section)",
     "released": "True once the support is gone and gravity acts",
     "sim_unstable": "True on the step where the physics blew up (the episode truncates)",
+    "disturbance_force": ("(3,) external force on the object's com during this step, world, N "
+                          "(zeros without disturbances)"),
+    "disturbance_torque": ("(3,) external torque on the object during this step, world, N m "
+                           "(zeros without disturbances)"),
+    "grip_force": ("crush measure: total hand-object contact normal force, N, averaged over "
+                   "the last crush_window steps"),
+    "crushed": "True if grip_force exceeded the object's crush limit (the episode terminates)",
+}
+#: Keys of ``info`` on ``reset`` beside ``object`` (see the env's Episode End section).
+RESET_INFO: dict[str, str] = {
+    "crush_limit": "the object's crush limit on grip_force, N (inf when objects never crush)",
 }
 STEP_INFO_KEYS: tuple[str, ...] = tuple(STEP_INFO)
 
@@ -44,5 +55,5 @@ METRIC_KEYS: tuple[str, ...] = (
 #: Step-info keys starting with this prefix are reward terms (logged as ``reward/<term>``).
 REWARD_PREFIX = "reward_"
 
-__all__ = ["STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
+__all__ = ["RESET_INFO", "STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
 

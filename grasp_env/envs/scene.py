@@ -4,7 +4,8 @@ Resetting must take a few milliseconds, so the scene is compiled once and each e
 object is written into the compiled model by the shape's writer (``grasp_env.shapes``,
 checked against a fresh compile in ``tests/test_shapes.py``). Reads of MuJoCo state are
 ``envs.features``; this module holds the writes: the object, its start pose, the settle
-phase's support and damper, the release, the tendon commands.
+phase's support and damper, the release, the tendon commands, the
+external disturbance wrench.
 """
 
 from __future__ import annotations
@@ -147,6 +148,11 @@ class GraspScene:
     def command(self, tension: np.ndarray) -> None:
         """Tendon tensions (N, >= 0) to the motors (a pulling cable is a negative force)."""
         self.data.ctrl[self.ids.actuators] = -tension
+
+    def push_object(self, wrench: np.ndarray) -> None:
+        """External wrench on the object (world force N, torque N m, about its com) for the
+        next physics steps: ``data.xfrc_applied`` (``envs.disturbance`` decides it)."""
+        self.data.xfrc_applied[self.ids.object_body] = wrench
 
     def reset_to_finite_state(self) -> None:
         """After a blow-up: MuJoCo's default state, so the last observation is finite."""

@@ -4,8 +4,10 @@ The object is *dropped* once its centre is more than ``drop_distance`` from wher
 After release the grip yields while the weight comes on (soft contacts, finger springs), so
 the *hold pose* is taken at the end of a load-transfer window (``hold_delay``); from then on
 the object is *held* while it stays within ``success_distance`` and ``success_angle`` (tilt
-of its axis; spin about the axis is ignored) of that pose. Success: never dropped and held
-on every step from the hold pose to the end.
+of its axis; spin about the axis is ignored) of that pose and, with ``upright_angle`` set
+(planned for v1), within ``upright_angle`` of the axis it had at reset: a hold pose may not
+itself be tilted (a glass held 30 degrees off upright spills). Success: never dropped and
+held on every step from the hold pose to the end.
 """
 
 from __future__ import annotations
@@ -46,20 +48,24 @@ class HoldTracker:
     """Tracks one episode's drop, hold pose and success (reset by :meth:`start`)."""
 
     def __init__(self, drop_distance: float, success_distance: float, success_angle: float,
-                 hold_step: int) -> None:
+                 hold_step: int, upright_angle: float | None = None) -> None:
         self.drop_distance = drop_distance
         self.success_distance = success_distance
         self.success_angle = success_angle
+        #: largest tilt from the reset orientation on a hold step (None: unbounded, v0).
+        self.upright_angle = upright_angle
         #: the step at which the hold pose is taken (release step + load-transfer window).
         self.hold_step = hold_step
         self._start = np.zeros(3)
         self._hold_pos = np.zeros(3)
         self._hold_quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._start_quat = self._hold_quat.copy()
         self._held = True
 
     def start(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """A new episode with the object at ``pos`` (world) and orientation ``quat``."""
         self._start = pos.copy()
+        self._start_quat = quat.copy()
         self.set_hold_pose(pos, quat)
         self._held = True
 
@@ -67,6 +73,14 @@ class HoldTracker:
         """Measure the hold from this pose (the env also sets it at release)."""
         self._hold_pos = pos.copy()
         self._hold_quat = quat.copy()
+
+    def fail(self) -> None:
+        """The episode failed otherwise (the object was crushed): no success from now on."""
+        self._held = False
+
+    def tilt_from_start(self, quat: np.ndarray) -> float:
+        """Tilt (rad) of the object's axis from its orientation at reset."""
+        return axis_tilt(quat, self._start_quat)
 
     def update(self, step: int, released: bool, pos: np.ndarray, quat: np.ndarray) -> Outcome:
         """The outcome after env step ``step`` with the object at ``pos`` / ``quat``."""
@@ -79,7 +93,9 @@ class HoldTracker:
             if step >= self.hold_step:
                 off = pos - self._hold_pos
                 within = (math.sqrt(float(off @ off)) <= self.success_distance
-                          and axis_tilt(quat, self._hold_quat) <= self.success_angle)
+                          and axis_tilt(quat, self._hold_quat) <= self.success_angle
+                          and (self.upright_angle is None
+                               or self.tilt_from_start(quat) <= self.upright_angle))
             else:
                 within = True
             self._held = self._held and within and not dropped
