@@ -9,6 +9,11 @@
   ``grasp_env.mechanics.statics.TendonStatics``). It is *privileged*: it
   reads the MuJoCo state and the true mass (``env.unwrapped.agent_view``), not the
   observation - a reference that shows the task is solvable, not a policy a robot could run as is.
+  With the candidate v1 rules on (``envs.config.V1_CANDIDATE_KWARGS``) it also knows the
+  rules: the LP load adds the largest disturbance pulse (``disturbance_force`` weights, along
+  gravity, the worst case for a friction grip), and with a crush limit it scales its
+  tensions down whenever the grip force passes :data:`CRUSH_CAP` of the limit (a gentler
+  closing profile, tried, dropped most objects: the fingers then never close firmly). With those options off every step is v0's, bit for bit.
 * ``max_squeeze``: every tendon at T_max on every step (action +1).
 
 Both register with ``agents.policies.register_agent``; ``random`` is built in there.
@@ -60,6 +65,10 @@ PROFILES: dict[str, dict[str, float]] = {
 }
 
 
+#: Fraction of the crush limit the agent keeps its grip force under.
+CRUSH_CAP = 0.6
+
+
 class MechanicsGripAgent:
     """Tendon tensions from the minimum-grip LP + tendon statics (see module docstring).
 
@@ -79,6 +88,10 @@ class MechanicsGripAgent:
                  floor: float | None = None, closing_scale: float | None = None,
                  cocontraction: float | None = None) -> None:
         self.env = _grasp_env(env)
+        rules = self.env.config
+        self.fragile = rules.fragility.active
+        #: the largest pulse force, in weights, the grip must carry on top of the weight.
+        self.pulse = rules.disturbance.force_scale if rules.disturbance.active else 0.0
         prof = PROFILES[self.env.agent_view.shape.kind]
         safety = prof["safety"] if safety is None else safety
         floor = prof["floor"] if floor is None else floor
@@ -113,7 +126,7 @@ class MechanicsGripAgent:
         if cs.fingers_in_contact(ids.n_fingers) < self.min_fingers:
             return self.closing.copy()
         load = np.zeros(6)
-        load[:3] = self.safety * e.object.mass * m.opt.gravity
+        load[:3] = (self.safety + self.pulse) * e.object.mass * m.opt.gravity
         # the reference backend (HiGHS LP, mj_jac + bounded least squares): this agent is
         # the readable oracle, the env's reward uses the compiled twins of the same chain
         quality = assess(cs.as_grasp(d.xipos[ids.object_body]), load, backend="reference",
@@ -128,8 +141,19 @@ class MechanicsGripAgent:
         # contact set (and with it the LP optimum) changes from step to step.
         t = np.maximum(self.tensions(), self.last_tension) if self.latched else self.tensions()
         self.latched = self.latched or bool(np.any(t != self.closing))
+        if self.fragile:
+            t = self._under_crush_cap(t)
         self.last_tension = t
         return (2.0 * t / self.t_max - 1.0).astype(np.float32)
+
+
+    def _under_crush_cap(self, t: np.ndarray) -> np.ndarray:
+        """``t`` scaled down by the grip force's excess over :data:`CRUSH_CAP` x the limit."""
+        e = self.env.agent_view
+        cs = F.hand_object_contacts(e.model, e.data, e.object_geom_mask, e.ids.geom_finger)
+        grip = float(cs.normal_forces.sum())
+        cap = CRUSH_CAP * self.env.crush_limit
+        return t * (cap / grip) if grip > cap else t
 
 
 class ConstantTensionAgent:

@@ -5,9 +5,11 @@ Measure: the *grip force* is the total normal force the hand's contacts press in
 step, averaged over the last ``window`` env steps (a crush needs sustained load; one
 solver spike of a fresh contact must not break a glass).
 
-Limit: ``scale x CRUSH_MULTIPLES[material] x m g / mu``. ``m g / mu`` is the analytic minimum
-total normal force of a friction grip whose normals are horizontal (friction ``mu N`` must
-carry the weight ``m g``), so the limit is "this many times the least squeeze that could
+Limit: ``scale x CRUSH_MULTIPLES[material] x G_min`` with ``G_min = m g / (sin a + mu cos a)``
+the analytic minimum total normal force of a friction grip on side faces tilted by ``a`` from
+vertical (the cylinder's wall: a = 0, G_min = m g / mu; the apex-down pyramid's faces:
+a = atan(half base / height), their normals point up, so the squeeze itself carries part of
+the weight like a wedge). So the limit reads "this many times the least squeeze that could
 hold it": a grip of a few times the minimum fits under it, max squeeze (~190 N on objects of
 1-10 N) does not. Because the limit follows the object's own weight and friction, and those
 span a wide range, one constant command cannot both hold the heavy, slippery objects and
@@ -17,17 +19,22 @@ terminates with ``info["crushed"] = True``.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
-__all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit"]
+from grasp_env.shapes import ObjectShape, Pyramid
 
-#: Crush limit per material, in multiples of the object's friction-limited minimum grip
-#: ``m g / mu``: metal (a can) takes the most, glass-like "plastic" cups and rubber less.
+__all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit", "minimum_grip",
+           "side_face_tilt"]
+
+#: Crush limit per material, in multiples of the object's analytic minimum grip
+#: (:func:`minimum_grip`): metal (a can) takes the most, thin plastic cups and rubber less.
 CRUSH_MULTIPLES: dict[str, float] = {
     "plastic": 6.0,
     "metal": 8.0,
     "rubber": 6.0,
+    "glass": 5.0,
 }
 
 
@@ -44,14 +51,33 @@ class FragilitySpec:
         return self.scale is not None
 
 
-def crush_limit(spec: FragilitySpec, material: str, mass: float, mu: float,
-                gravity: float) -> float:
+def side_face_tilt(shape: ObjectShape) -> float:
+    """Tilt (rad) of the gripped side faces from vertical, positive where their inward normals
+    point up (the apex-down pyramid), negative where down (apex up), 0 for the cylinder."""
+    if shape.kind == "cylinder":
+        return 0.0
+    if isinstance(shape, Pyramid):
+        tilt = math.atan2(shape.half_width, shape.height)
+        return -tilt if shape.apex_up else tilt
+    raise ValueError(f"no side-face tilt defined for shape kind {shape.kind!r}")
+
+
+def minimum_grip(weight: float, mu: float, tilt: float) -> float:
+    """Least total normal force (N) on faces tilted by ``tilt`` that carries ``weight`` (N):
+    each newton of normal force lifts ``sin(tilt) + mu cos(tilt)``."""
+    lift = math.sin(tilt) + mu * math.cos(tilt)
+    if not lift > 0.0:
+        raise ValueError(f"no friction grip carries the object: mu={mu!r} on faces tilted "
+                         f"{math.degrees(tilt):.1f} degrees (sin + mu cos = {lift:.3g} <= 0)")
+    return weight / lift
+
+
+def crush_limit(spec: FragilitySpec, material: str, weight: float, mu: float,
+                tilt: float) -> float:
     """The crush limit (N of total normal force) of one object; inf when crushing is off."""
     if spec.scale is None:
-        return float("inf")
-    if mu <= 0.0:
-        raise ValueError(f"crush limit needs mu > 0, got mu={mu!r}")
-    return spec.scale * CRUSH_MULTIPLES[material] * mass * gravity / mu
+        return math.inf
+    return spec.scale * CRUSH_MULTIPLES[material] * minimum_grip(weight, mu, tilt)
 
 
 class CrushMonitor:

@@ -23,7 +23,7 @@ from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
 from grasp_env.envs.disturbance import NO_PULSES, draw_schedule
-from grasp_env.envs.fragility import CrushMonitor, crush_limit
+from grasp_env.envs.fragility import CrushMonitor, crush_limit, side_face_tilt
 from grasp_env.envs.grasp_mechanics import (
     NO_CONTACT_FORCES,
     AppliedMetrics,
@@ -103,6 +103,11 @@ class GraspEnv(gym.Env):
                          self.obj)
 
     @property
+    def crush_limit(self) -> float:
+        """This episode's crush limit on ``info["grip_force"]``, N (inf: objects never crush)."""
+        return self._crush.limit
+
+    @property
     def time_horizon(self) -> int:
         """Steps the ``time`` observation counts to 1 over (the episode's step limit)."""
         return self._horizon
@@ -145,8 +150,9 @@ class GraspEnv(gym.Env):
                                      self._tracker.hold_step + 1, self._horizon, self.dt,
                                      obj.mass * float(np.linalg.norm(self._gravity)),
                                      self._length)
-        limit = crush_limit(cfg.fragility, obj.material, obj.mass, obj.mu,
-                            float(np.linalg.norm(self._gravity)))
+        limit = crush_limit(cfg.fragility, obj.material,
+                            obj.mass * float(np.linalg.norm(self._gravity)), obj.mu,
+                            side_face_tilt(shape))
         self._crush.start(limit)
         obs = self._observation()
         info = {"object": obj.info(), "sim_unstable": False, "is_success": False,

@@ -6,7 +6,8 @@ resizing a compiled model) are ``grasp_env.shapes``.
 
 Materials: the seed (section 2.3) assumes ``mu`` 0.2-0.4 for plastic and metal on the
 fingers; rubber (``mu`` ~ 0.8-1.0 on skin-like pads) is added so the task spans an easy
-and a hard friction regime. ``mu`` is the finger-object coefficient (the object's geom has
+and a hard friction regime. Glass (``mu`` 0.15-0.25, below every v0 material) is for the
+candidate v1 rules' wider friction range; the v0 default materials do not include it. ``mu`` is the finger-object coefficient (the object's geom has
 contact priority, so MuJoCo uses it for every hand-object contact).
 """
 
@@ -35,6 +36,8 @@ MATERIALS: dict[str, Material] = {
     "plastic": Material("plastic", (0.3, 0.4), (0.2, 0.45, 0.85, 1.0)),
     "metal": Material("metal", (0.2, 0.3), (0.7, 0.7, 0.72, 1.0)),
     "rubber": Material("rubber", (0.8, 1.0), (0.15, 0.15, 0.15, 1.0)),
+    # below v0's friction (planned for v1; not in the v0 default materials)
+    "glass": Material("glass", (0.15, 0.25), (0.75, 0.9, 0.9, 1.0)),
 }
 
 

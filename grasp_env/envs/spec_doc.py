@@ -16,6 +16,8 @@ from collections import OrderedDict
 from grasp_env import MAX_EPISODE_STEPS
 from grasp_env.envs import config as K
 from grasp_env.envs import rewards as R
+from grasp_env.envs.disturbance import LOW_FRACTION
+from grasp_env.envs.fragility import CRUSH_MULTIPLES
 from grasp_env.envs.grasp_mechanics import CACHE_POS_TOL, CONE_EDGES
 from grasp_env.envs.observation import OBS_CLIP, OBSERVATION_DOC, observation_layout
 from grasp_env.envs.scene import SETTLE_DAMPING
@@ -200,6 +202,26 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     contacts, finger springs): with the scripted agent the object tilts up to ~0.75 rad in
     the first 0.3 s after release, then stays put.
 
+    ## Disturbances, fragile objects, upright (planned for v1; all off by default = v0)
+    ``disturbance_pulses`` > 0: that many rectangular wrench pulses act on the object's com
+    (``data.xfrc_applied``) per episode, each starting at a uniformly drawn step after the
+    hold pose is taken and lasting U``disturbance_duration`` s (whole steps, at least one); its
+    force is U({low:g}, 1) x ``disturbance_force`` x m g, its torque U({low:g}, 1) x
+    ``disturbance_torque`` x m g x L (L the largest half-dimension), each in a uniformly random
+    direction; overlapping pulses add. The schedule is drawn from the reset seed after
+    everything else, so without pulses the random stream is v0's. ``info["disturbance_force"]``
+    / ``info["disturbance_torque"]`` report this step's wrench (world frame); the success
+    tolerances apply through the pulses. ``wrench_residual`` and the equilibrium term count
+    hand contacts and gravity only, so a grip that resists a pulse shows about pulse / weight
+    there. ``crush_scale`` set: the object crushes when ``info["grip_force"]`` (total
+    hand-object contact normal force, averaged over the last ``crush_window`` steps) exceeds
+    ``crush_scale x multiple x m g / (sin a + mu cos a)``, the least squeeze that carries the
+    weight on side faces tilted a from vertical (cylinder a = 0; apex-down pyramid a =
+    atan(half base / height)), with multiples per material {multiples}; a crush terminates the
+    episode as a failure (``info["crushed"] = True``, the drop penalty applies);
+    ``reset``'s info has ``crush_limit`` (N, inf when off). ``upright_angle`` set: success
+    also needs the object's axis within that angle of its axis at reset on every hold step.
+
     ## Arguments
     ``gymnasium.make("grasp_env/{env_id}", **kwargs)``; every argument is checked at make
     (a bool, string or complex number where a number is expected raises, naming it; an
@@ -212,6 +234,9 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
 
     ## Version History
     - v0: initial version.
+    - v1 (planned, not registered yet): the v0 task with disturbance pulses, a crush limit,
+      an upright bound and wider object ranges (heavier objects, glass), the kwargs
+      ``envs.config.V1_CANDIDATE_KWARGS``, on the physics chosen for v1.
     """
 
 
@@ -233,5 +258,6 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         episode_s=MAX_EPISODE_STEPS * dt, hz=1.0 / dt, hold=_DEFAULT["hold_delay"],
         hold_steps=round(_DEFAULT["hold_delay"] / dt), sd=_DEFAULT["success_distance"],
         sa=_DEFAULT["success_angle"], env_id=env_id,
-        argument_list=_argument_list(shape),
+        argument_list=_argument_list(shape), low=LOW_FRACTION,
+        multiples=", ".join(f"{k} {v:g}" for k, v in CRUSH_MULTIPLES.items()),
     ))
