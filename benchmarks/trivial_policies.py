@@ -15,6 +15,7 @@ interval) and crush / drop rates of:
     python benchmarks/trivial_policies.py                      # 100 / 200 episodes per env
     python benchmarks/trivial_policies.py --episodes 30 --scripted-episodes 60   # quicker
     python benchmarks/trivial_policies.py --probe '{"mass_range": [0.5, 0.6]}'  # scripted only
+    python benchmarks/trivial_policies.py --probe '{}' --agent '{"safety": 2.0}'  # agent probe
 
 Targets (issue 10): every trivial policy <= 20 %, scripted >= 85 %.
 """
@@ -89,9 +90,9 @@ def random_policy(env) -> Callable[[int], Policy]:
     return make
 
 
-def scripted(env) -> Callable[[int], Policy]:
+def scripted(env, **agent_kwargs) -> Callable[[int], Policy]:
     def make(seed: int) -> Policy:
-        agent = MechanicsGripAgent(env)
+        agent = MechanicsGripAgent(env, **agent_kwargs)
         return agent.predict
     return make
 
@@ -128,6 +129,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--horizon", type=int, default=40, help="steps per episode (v0 TimeLimit)")
     ap.add_argument("--probe", type=str, default=None,
                     help="JSON kwargs over the candidate; runs only the scripted agent")
+    ap.add_argument("--agent", type=str, default="{}",
+                    help="JSON kwargs of the scripted agent (MechanicsGripAgent)")
     args = ap.parse_args(argv)
     for kind in args.env:
         kwargs = dict(V1_CANDIDATE_KWARGS[kind])
@@ -149,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
             print(row("best per-tendon constant", run(env, constant(best), held_out,
                                                       args.horizon)))
             print(f"    (search success {rate:.0%}; action {np.round(best, 2).tolist()})")
-        print(row("scripted", run(env, scripted(env), scripted_seeds, args.horizon)))
+        print(row("scripted", run(env, scripted(env, **json.loads(args.agent)), scripted_seeds, args.horizon)))
         print(f"    ({time.perf_counter() - t0:.0f} s)", flush=True)
         env.close()
 

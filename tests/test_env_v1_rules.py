@@ -120,7 +120,8 @@ def test_minimum_grip_and_limit_formulas():
 def test_crush_monitor_averages_over_its_window():
     m = CrushMonitor(3)
     m.start(10.0)
-    assert m.update(30.0) == (30.0, True)
+    assert m.update(30.0) == (10.0, False)  # the window starts at 0 N
+    assert m.update(30.0) == (20.0, True)
     m.start(10.0)
     assert m.update(0.0) == (0.0, False)
     assert m.update(0.0) == (0.0, False)

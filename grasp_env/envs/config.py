@@ -52,18 +52,18 @@ HAND_BREADTH_RANGE = (0.065, 0.10)
 
 #: The candidate v1 rules (issue 10; not registered yet): the v1 ids will be these kwargs on
 #: top of the physics chosen for v1. Heavier objects and glass (mu 0.15-0.25) widen the
-#: ranges where the scripted agent still holds (probes: docs/environments.md, "Candidate v1
-#: rules"); the table of ``benchmarks/trivial_policies.py`` is measured with them.
+#: ranges where the scripted agent still holds; the table of ``benchmarks/trivial_policies.py``
+#: is measured with them (probes and table: docs/environments.md, "Candidate v1 rules").
+#: Not in it yet, because the scripted reference cannot meet them (measured there):
+#: ``upright_angle`` ~0.35 (it tilts the cylinder 36 degrees median from upright) and, on
+#: the pyramid, disturbance pulses (even 0.5 weights unseat the apex-down wedge: 30 %).
 _V1_RULES: dict[str, Any] = {
     "materials": ("plastic", "metal", "rubber", "glass"),
     "crush_scale": 1.0,
-    "disturbance_pulses": 2,
-    "disturbance_force": 1.0,
-    "disturbance_torque": 0.25,
-    "upright_angle": 0.35,
 }
 V1_CANDIDATE_KWARGS: dict[str, dict[str, Any]] = {
-    "cylinder": {**_V1_RULES, "mass_range": (0.05, 0.6)},
+    "cylinder": {**_V1_RULES, "mass_range": (0.15, 0.6), "disturbance_pulses": 2,
+                 "disturbance_force": 1.0, "disturbance_torque": 0.25},
     "pyramid": {**_V1_RULES, "mass_range": (0.05, 0.3)},
 }
 

@@ -2,8 +2,9 @@
 
 Measure: the *grip force* is the total normal force the hand's contacts press into the object
 (``sum normal_forces`` of ``envs.features.hand_object_contacts``, N) at the end of each env
-step, averaged over the last ``window`` env steps (a crush needs sustained load; one
-solver spike of a fresh contact must not break a glass).
+step, averaged over the last ``window`` env steps, steps before the episode counting as
+0 N (a crush needs sustained load; the impact of closing fingers or one solver spike of a
+fresh contact must not break a glass).
 
 Limit: ``scale x CRUSH_MULTIPLES[material] x G_min`` with ``G_min = m g / (sin a + mu cos a)``
 the analytic minimum total normal force of a friction grip on side faces tilted by ``a`` from
@@ -84,16 +85,18 @@ class CrushMonitor:
     """Window mean of the grip force, compared with one episode's limit."""
 
     def __init__(self, window: int) -> None:
+        self._window = window
         self._forces: deque[float] = deque(maxlen=window)
-        self.limit = float("inf")
+        self.limit = math.inf
 
     def start(self, limit: float) -> None:
-        """A new episode whose object crushes above ``limit`` N."""
+        """A new episode whose object crushes above ``limit`` N; the window starts at 0 N."""
         self._forces.clear()
+        self._forces.extend([0.0] * self._window)
         self.limit = limit
 
     def update(self, total_normal_force: float) -> tuple[float, bool]:
         """Add this step's grip force (N); the window mean and whether it crushed."""
         self._forces.append(total_normal_force)
-        mean = sum(self._forces) / len(self._forces)
+        mean = sum(self._forces) / self._window
         return mean, mean > self.limit
