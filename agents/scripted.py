@@ -13,7 +13,8 @@
   rules: the LP load adds the largest disturbance pulse (``disturbance_force`` weights, along
   gravity, the worst case for a friction grip), and with a crush limit it scales its
   tensions down whenever the grip force passes :data:`CRUSH_CAP` of the limit (a gentler
-  closing profile, tried, dropped most objects: the fingers then never close firmly). With those options off every step is v0's, bit for bit.
+  closing profile, tried, dropped most objects: the fingers then never close firmly). With
+  those options off every step is v0's, bit for bit.
 * ``max_squeeze``: every tendon at T_max on every step (action +1).
 
 Both register with ``agents.policies.register_agent``; ``random`` is built in there.

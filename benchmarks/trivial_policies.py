@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from agents.scripted import ConstantTensionAgent, MechanicsGripAgent  # noqa: E402
+from agents.scripted import MechanicsGripAgent  # noqa: E402
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
 from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv  # noqa: E402
 
@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> None:
             print(row("best per-tendon constant", run(env, constant(best), held_out,
                                                       args.horizon)))
             print(f"    (search success {rate:.0%}; action {np.round(best, 2).tolist()})")
-        print(row("scripted", run(env, scripted(env, **json.loads(args.agent)), scripted_seeds, args.horizon)))
+        agent = scripted(env, **json.loads(args.agent))
+        print(row("scripted", run(env, agent, scripted_seeds, args.horizon)))
         print(f"    ({time.perf_counter() - t0:.0f} s)", flush=True)
         env.close()
 

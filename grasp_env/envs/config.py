@@ -23,8 +23,9 @@ from grasp_env.envs.objects import MATERIALS, ObjectRanges
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
 
-__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "V1_CANDIDATE_KWARGS", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
-           "OBJECT_LIMITS_HL", "RENDER_MODES", "TaskConfig", "argument_names"]
+__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
+           "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS", "TaskConfig",
+           "argument_names"]
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
 #: scripted agent's success falls to ~50-70 % on the default hand (20 seeds per probe,

@@ -7,8 +7,9 @@ resizing a compiled model) are ``grasp_env.shapes``.
 Materials: the seed (section 2.3) assumes ``mu`` 0.2-0.4 for plastic and metal on the
 fingers; rubber (``mu`` ~ 0.8-1.0 on skin-like pads) is added so the task spans an easy
 and a hard friction regime. Glass (``mu`` 0.15-0.25, below every v0 material) is for the
-candidate v1 rules' wider friction range; the v0 default materials do not include it. ``mu`` is the finger-object coefficient (the object's geom has
-contact priority, so MuJoCo uses it for every hand-object contact).
+candidate v1 rules' wider friction range; the v0 default materials do not include it.
+``mu`` is the finger-object coefficient (the object's geom has contact priority, so MuJoCo
+uses it for every hand-object contact).
 """
 
 from __future__ import annotations
