@@ -147,7 +147,6 @@ class MechanicsGripAgent:
         self.last_tension = t
         return (2.0 * t / self.t_max - 1.0).astype(np.float32)
 
-
     def _under_crush_cap(self, t: np.ndarray) -> np.ndarray:
         """``t`` scaled down by the grip force's excess over :data:`CRUSH_CAP` x the limit."""
         e = self.env.agent_view

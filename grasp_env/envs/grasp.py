@@ -146,13 +146,11 @@ class GraspEnv(gym.Env):
         self._grasp = self._mechanics.reset()
         self._tension = np.zeros(len(ids.actuators))
         # v1 options draw last, and only when on, so v0's random stream is untouched
+        weight = obj.mass * float(np.linalg.norm(self._gravity))
         self._pulses = draw_schedule(cfg.disturbance, self.np_random,
                                      self._tracker.hold_step + 1, self._horizon, self.dt,
-                                     obj.mass * float(np.linalg.norm(self._gravity)),
-                                     self._length)
-        limit = crush_limit(cfg.fragility, obj.material,
-                            obj.mass * float(np.linalg.norm(self._gravity)), obj.mu,
-                            side_face_tilt(shape))
+                                     weight, self._length)
+        limit = crush_limit(cfg.fragility, obj.material, weight, obj.mu, side_face_tilt(shape))
         self._crush.start(limit)
         obs = self._observation()
         info = {"object": obj.info(), "sim_unstable": False, "is_success": False,
@@ -190,8 +188,9 @@ class GraspEnv(gym.Env):
             self._release()
         self.scene.command(tension)
         self._tension = tension
-        push = self._pulses.at(self._step + 1) if self._pulses is not NO_PULSES else _NO_PUSH
+        push = _NO_PUSH
         if self._pulses is not NO_PULSES:
+            push = self._pulses.at(self._step + 1)
             self.scene.push_object(push)
         before = F.warning_counts(d)
         mujoco.mj_step(m, d, nstep=self.frame_skip)
