@@ -217,3 +217,11 @@ def test_horizon_shorter_than_the_hold_is_refused_with_pulses():
     env = gym.make(CYL, disturbance_pulses=1, max_episode_steps=5)
     with pytest.raises(ValueError, match="no hold steps for disturbances"):
         env.reset(seed=0)
+
+
+def test_reset_info_has_the_documented_reset_keys():
+    from grasp_env.envs.info import RESET_INFO
+
+    _, info = gym.make(PYR, crush_scale=1.0).reset(seed=0)
+    assert set(RESET_INFO) <= set(info)
+    assert 0.0 < info["crush_limit"] < math.inf
