@@ -1,0 +1,102 @@
+"""Fragile objects: a per-object crush limit on the grip (pure numpy; planned for the v1 tasks).
+
+Measure: the *grip force* is the total normal force the hand's contacts press into the object
+(``sum normal_forces`` of ``envs.features.hand_object_contacts``, N) at the end of each env
+step, averaged over the last ``window`` env steps, steps before the episode counting as
+0 N (a crush needs sustained load; the impact of closing fingers or one solver spike of a
+fresh contact must not break a glass).
+
+Limit: ``scale x CRUSH_MULTIPLES[material] x G_min`` with ``G_min = m g / (sin a + mu cos a)``
+the analytic minimum total normal force of a friction grip on side faces tilted by ``a`` from
+vertical (the cylinder's wall: a = 0, G_min = m g / mu; the apex-down pyramid's faces:
+a = atan(half base / height), their normals point up, so the squeeze itself carries part of
+the weight like a wedge). So the limit reads "this many times the least squeeze that could
+hold it": a grip of a few times the minimum fits under it, max squeeze (~190 N on objects of
+1-10 N) does not. Because the limit follows the object's own weight and friction, and those
+span a wide range, one constant command cannot both hold the heavy, slippery objects and
+spare the light, grippy ones. Exceeding the limit crushes the object: the episode fails and
+terminates with ``info["crushed"] = True``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from grasp_env.shapes import ObjectShape, Pyramid
+
+__all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit", "minimum_grip",
+           "side_face_tilt"]
+
+#: Crush limit per material, in multiples of the object's analytic minimum grip
+#: (:func:`minimum_grip`): metal (a can) takes the most, thin plastic cups and rubber less.
+CRUSH_MULTIPLES: dict[str, float] = {
+    "plastic": 6.0,
+    "metal": 8.0,
+    "rubber": 6.0,
+    "glass": 5.0,
+}
+
+
+@dataclass(frozen=True)
+class FragilitySpec:
+    """Validated crush settings (``envs.config``): ``scale`` on :data:`CRUSH_MULTIPLES`
+    (None = objects never crush, v0) and the averaging window in env steps."""
+
+    scale: float | None = None
+    window: int = 3
+
+    @property
+    def active(self) -> bool:
+        return self.scale is not None
+
+
+def side_face_tilt(shape: ObjectShape) -> float:
+    """Tilt (rad) of the gripped side faces from vertical, positive where their inward normals
+    point up (the apex-down pyramid), negative where down (apex up), 0 for the cylinder."""
+    if shape.kind == "cylinder":
+        return 0.0
+    if isinstance(shape, Pyramid):
+        tilt = math.atan2(shape.half_width, shape.height)
+        return -tilt if shape.apex_up else tilt
+    raise ValueError(f"no side-face tilt defined for shape kind {shape.kind!r}")
+
+
+def minimum_grip(weight: float, mu: float, tilt: float) -> float:
+    """Least total normal force (N) on faces tilted by ``tilt`` that carries ``weight`` (N):
+    each newton of normal force lifts ``sin(tilt) + mu cos(tilt)``."""
+    lift = math.sin(tilt) + mu * math.cos(tilt)
+    if not lift > 0.0:
+        raise ValueError(f"no friction grip carries the object: mu={mu!r} on faces tilted "
+                         f"{math.degrees(tilt):.1f} degrees (sin + mu cos = {lift:.3g} <= 0)")
+    return weight / lift
+
+
+def crush_limit(spec: FragilitySpec, material: str, weight: float, mu: float,
+                tilt: float) -> float:
+    """The crush limit (N of total normal force) of one object; inf when crushing is off."""
+    if spec.scale is None:
+        return math.inf
+    return spec.scale * CRUSH_MULTIPLES[material] * minimum_grip(weight, mu, tilt)
+
+
+class CrushMonitor:
+    """Window mean of the grip force, compared with one episode's limit."""
+
+    def __init__(self, window: int) -> None:
+        self._window = window
+        self._forces: deque[float] = deque(maxlen=window)
+        self.limit = math.inf
+
+    def start(self, limit: float) -> None:
+        """A new episode whose object crushes above ``limit`` N; the window starts at 0 N."""
+        self._forces.clear()
+        self._forces.extend([0.0] * self._window)
+        self.limit = limit
+
+    def update(self, total_normal_force: float) -> tuple[float, bool]:
+        """Add this step's grip force (N); the window mean and whether it crushed."""
+        self._forces.append(total_normal_force)
+        mean = sum(self._forces) / self._window
+        return mean, mean > self.limit
