@@ -37,6 +37,7 @@ import argparse
 import math
 import os
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,7 +50,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402
 from agents.scripted import MechanicsGripAgent  # noqa: E402
+from eval.stats import Z_95, wilson_interval  # noqa: E402
 from grasp_env.envs import features as F  # noqa: E402
+from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
 
 ENV_IDS = tuple(grasp_env._ENVS)
 SEED_BASE = 900_000  # held out: the golden replay, bench_env and eval use other seeds
@@ -84,6 +87,11 @@ CANDIDATES = (
     PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8),
     PhysicsSetting("4 ms x 10, impratio 10", timestep=0.004, frame_skip=10, impratio=10.0),
     PhysicsSetting("impratio 10, noslip 3", impratio=10.0, noslip_iterations=3),
+    # issue 9's adoption-bar pair (docs/environments.md "Candidate v1 physics"):
+    PhysicsSetting("5 ms x 8, iter 20, tol 1e-6", timestep=0.005, frame_skip=8,
+                   iterations=20, tolerance=1e-6),
+    PhysicsSetting("4 ms x 10, iter 20, tol 1e-6", timestep=0.004, frame_skip=10,
+                   iterations=20, tolerance=1e-6),
 )
 
 
@@ -191,11 +199,15 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
 
 
 def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
-          random_episodes: int) -> dict[str, dict[str, float]]:
-    """Per setting: the means described in the module docstring."""
+          random_episodes: int, hold_episodes: int | None = None,
+          env_kwargs: dict | None = None) -> dict[str, dict[str, float]]:
+    """Per setting: the means described in the module docstring, and the scripted outcomes
+    per seed (``outcomes``, for the paired comparison with v0). ``hold_episodes`` defaults to
+    ``episodes``; ``env_kwargs`` go to ``gym.make`` (e.g. the candidate v1 rules)."""
+    hold_episodes = episodes if hold_episodes is None else hold_episodes
     envs = {}
     for s in settings:
-        env = gym.make(env_id).unwrapped
+        env = gym.make(env_id, **(env_kwargs or {})).unwrapped
         apply_physics(env, s)
         envs[s.name] = env
     runs: dict[str, dict[str, list]] = {s.name: {} for s in settings}
@@ -204,24 +216,29 @@ def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
         for k, v in r.items():
             runs[name].setdefault(f"{policy}/{k}", []).append(v)
 
-    for i in range(max(episodes, random_episodes)):
+    for i in range(max(episodes, random_episodes, hold_episodes)):
         for s in settings:  # interleaved: one episode of every setting per seed
             env = envs[s.name]
             if i < random_episodes:
                 add(s.name, "random", _episode(env, SEED_BASE + i, "random"))
             if i < episodes:
                 add(s.name, "scripted", _episode(env, SEED_BASE + 50_000 + i, "scripted"))
+            if i < hold_episodes:
                 add(s.name, "hold", _episode(env, SEED_BASE + 50_000 + i, "hold"))
     out = {}
+    nan_list = [math.nan]
     for name, r in runs.items():
-        held = np.array(r["hold/success"]) > 0
-        slip = np.array(r["hold/slip_mm"])[held]
-        creep = np.array(r["hold/creep_mm_s"])[held]
+        held = np.array(r.get("hold/success", [])) > 0
+        slip = np.array(r.get("hold/slip_mm", []))[held]
+        creep = np.array(r.get("hold/creep_mm_s", []))[held]
+        outcomes = np.array(r["scripted/success"]) > 0
         out[name] = {
-            "random_ms": float(np.median(r["random/phys_ms"])),
+            "random_ms": float(np.median(r.get("random/phys_ms", nan_list))),
             "scripted_ms": float(np.median(r["scripted/phys_ms"])),
-            "success": float(np.mean(r["scripted/success"])),
-            "n": len(r["scripted/success"]),
+            "success": float(np.mean(outcomes)),
+            "n": len(outcomes),
+            "outcomes": outcomes,
+            "hold_n": int(held.size),
             "epsilon": float(np.nanmean(r["scripted/epsilon"])),
             "closure": float(np.nanmean(r["scripted/closure"])),
             "grip": float(np.nanmean(r["scripted/grip"])),
@@ -229,25 +246,65 @@ def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
             "held": int(held.sum()),
             "slip_mm": float(np.mean(slip)) if slip.size else math.nan,
             "creep_mm_s": float(np.mean(creep)) if creep.size else math.nan,
-            "unstable": int(sum(r["random/unstable"]) + sum(r["scripted/unstable"])
-                            + sum(r["hold/unstable"])),
+            "unstable": int(sum(sum(r.get(f"{p}/unstable", []))
+                                for p in ("random", "scripted", "hold"))),
         }
     for env in envs.values():
         env.close()
     return out
 
 
+def paired_difference(base: np.ndarray, other: np.ndarray,
+                      z: float = Z_95) -> tuple[float, float, float, int, int]:
+    """Success-rate difference ``other - base`` on the same seeds, with its 95 % Wald interval
+    for paired proportions (the seeds are shared, so the discordant pairs carry the variance,
+    which is far tighter than two independent Wilson intervals), and the discordant counts
+    (base held / other did not, and the reverse)."""
+    base, other = np.asarray(base, bool), np.asarray(other, bool)
+    if base.shape != other.shape or base.size == 0:
+        raise ValueError(f"need two equal, non-empty outcome arrays, got shapes {base.shape} "
+                         f"and {other.shape}")
+    n = base.size
+    lost, gained = int(np.sum(base & ~other)), int(np.sum(~base & other))
+    diff = (gained - lost) / n
+    half = z * math.sqrt(max(0.0, (lost + gained) / n - diff * diff) / n)
+    return diff, diff - half, diff + half, lost, gained
+
+
+def _env_ids(short: list[str] | None) -> tuple[str, ...]:
+    if not short:
+        return ENV_IDS
+    by_short = {e.split("/")[-1]: e for e in ENV_IDS}
+    bad = [s for s in short if s not in by_short and s not in ENV_IDS]
+    if bad:
+        raise ValueError(f"unknown env(s) {bad}; choose from {sorted(by_short)}")
+    return tuple(by_short.get(s, s) for s in short)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20,
-                        help="scripted and hold episodes per env and setting")
-    parser.add_argument("--random-episodes", type=int, default=10)
+                        help="scripted episodes per env and setting")
+    parser.add_argument("--hold-episodes", type=int, default=None,
+                        help="constant-hold episodes per env and setting (default: --episodes)")
+    parser.add_argument("--random-episodes", type=int, default=10,
+                        help="random-action episodes per env and setting (0: no cost column)")
     parser.add_argument("--only", nargs="+", default=None,
                         help="setting names to run (v0 is always included)")
+    parser.add_argument("--env", nargs="+", default=None,
+                        help=f"env ids to run (default all: {[e.split('/')[-1] for e in ENV_IDS]})")
+    parser.add_argument("--v1-rules", action="store_true",
+                        help="make the envs with grasp_env.envs.config.V1_CANDIDATE_KWARGS "
+                             "(the candidate v1 rules) instead of the v0 task")
     args = parser.parse_args(argv)
-    if args.episodes < 1 or args.random_episodes < 1:
-        parser.error(f"--episodes and --random-episodes must be >= 1, got {args.episodes}, "
-                     f"{args.random_episodes}")
+    hold = args.episodes if args.hold_episodes is None else args.hold_episodes
+    if args.episodes < 1 or args.random_episodes < 0 or hold < 0:
+        parser.error(f"need --episodes >= 1, --random-episodes >= 0, --hold-episodes >= 0; "
+                     f"got {args.episodes}, {args.random_episodes}, {hold}")
+    try:
+        env_ids = _env_ids(args.env)
+    except ValueError as e:
+        parser.error(str(e))
     settings = CANDIDATES
     if args.only:
         names = {s.name for s in CANDIDATES}
@@ -255,26 +312,37 @@ def main(argv: list[str] | None = None) -> int:
         if bad:
             parser.error(f"unknown setting(s) {bad}; choose from {sorted(names)}")
         settings = tuple(s for s in CANDIDATES if s.name == "v0" or s.name in args.only)
-    first = gym.make(ENV_IDS[0]).unwrapped
+    first = gym.make(env_ids[0]).unwrapped
     print(f"v0 physics: {describe_v0(first)}")
     print("collision pairs passing contype/conaffinity: "
           + ", ".join(f"{a} - {b}" for a, b in collision_pairs(first)))
-    print(f"scripted/hold episodes per env and setting: {args.episodes}; random: "
-          f"{args.random_episodes}\n")
+    print(f"scripted episodes per env and setting: {args.episodes}; hold: {hold}; random: "
+          f"{args.random_episodes}; rules: {'candidate v1' if args.v1_rules else 'v0'}\n")
     print("| env | setting | physics ms/step random | scripted | vs v0 (random) | "
-          "scripted success | mean epsilon | force closure | min grip N | T needed N | "
+          "scripted success [95 % Wilson] | vs v0, paired [95 %] (lost/gained) | "
+          "mean epsilon | force closure | min grip N | T needed N | "
           "hold: held | slip mm | creep mm/s | unstable steps |")
-    print("|---" * 14 + "|")
-    for env_id in ENV_IDS:
-        res = probe(env_id, settings, args.episodes, args.random_episodes)
-        base = res["v0"]["random_ms"]
+    print("|---" * 15 + "|", flush=True)
+    for env_id in env_ids:
+        t0 = time.perf_counter()
+        kwargs = None
+        if args.v1_rules:
+            kind = gym.make(env_id).unwrapped.agent_view.shape.kind
+            kwargs = dict(V1_CANDIDATE_KWARGS[kind])
+        res = probe(env_id, settings, args.episodes, args.random_episodes, hold, kwargs)
+        base = res["v0"]
         for name, r in res.items():
+            k = int(r["outcomes"].sum())
+            lo, hi = wilson_interval(k, r["n"])
+            d, dlo, dhi, lost, gained = paired_difference(base["outcomes"], r["outcomes"])
             print(f"| {env_id.split('/')[-1]} | {name} | {r['random_ms']:.2f} | "
-                  f"{r['scripted_ms']:.2f} | {r['random_ms'] / base:.2f}x | "
-                  f"{100 * r['success']:.0f} % ({r['n']}) | {r['epsilon']:.4f} | "
-                  f"{r['closure']:.2f} | {r['grip']:.2f} | {r['needed']:.1f} | "
-                  f"{r['held']}/{r['n']} | {r['slip_mm']:.2f} | {r['creep_mm_s']:.2f} | "
-                  f"{r['unstable']} |")
+                  f"{r['scripted_ms']:.2f} | {r['random_ms'] / base['random_ms']:.2f}x | "
+                  f"{100 * r['success']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] ({r['n']}) | "
+                  f"{100 * d:+.1f} [{100 * dlo:+.1f}, {100 * dhi:+.1f}] ({lost}/{gained}) | "
+                  f"{r['epsilon']:.4f} | {r['closure']:.2f} | {r['grip']:.2f} | "
+                  f"{r['needed']:.1f} | {r['held']}/{r['hold_n']} | {r['slip_mm']:.2f} | "
+                  f"{r['creep_mm_s']:.2f} | {r['unstable']} |", flush=True)
+        print(f"<!-- {env_id}: {time.perf_counter() - t0:.0f} s -->", flush=True)
     return 0
 
 
