@@ -188,6 +188,8 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
     return {
         "phys_ms": 1e3 * (timer.duration - t_start) / steps, "steps": steps,
         "unstable": unstable, "success": float(info.get("is_success", False)),
+        "crushed": float(info.get("crushed", False)),
+        "dropped": float(term and not info.get("crushed", False)),
         "epsilon": float(np.mean(eps)) if eps else math.nan,
         "closure": float(np.mean(closure)) if closure else math.nan,
         "grip": float(np.mean(grip)) if grip else math.nan,
@@ -238,6 +240,8 @@ def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
             "success": float(np.mean(outcomes)),
             "n": len(outcomes),
             "outcomes": outcomes,
+            "crushed": int(sum(r["scripted/crushed"])),
+            "dropped": int(sum(r["scripted/dropped"])),
             "hold_n": int(held.size),
             "epsilon": float(np.nanmean(r["scripted/epsilon"])),
             "closure": float(np.nanmean(r["scripted/closure"])),
@@ -320,9 +324,10 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.random_episodes}; rules: {'candidate v1' if args.v1_rules else 'v0'}\n")
     print("| env | setting | physics ms/step random | scripted | vs v0 (random) | "
           "scripted success [95 % Wilson] | vs v0, paired [95 %] (lost/gained) | "
+          "crushed / dropped | "
           "mean epsilon | force closure | min grip N | T needed N | "
           "hold: held | slip mm | creep mm/s | unstable steps |")
-    print("|---" * 15 + "|", flush=True)
+    print("|---" * 16 + "|", flush=True)
     for env_id in env_ids:
         t0 = time.perf_counter()
         kwargs = None
@@ -339,6 +344,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['scripted_ms']:.2f} | {r['random_ms'] / base['random_ms']:.2f}x | "
                   f"{100 * r['success']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] ({r['n']}) | "
                   f"{100 * d:+.1f} [{100 * dlo:+.1f}, {100 * dhi:+.1f}] ({lost}/{gained}) | "
+                  f"{r['crushed']} / {r['dropped']} | "
                   f"{r['epsilon']:.4f} | {r['closure']:.2f} | {r['grip']:.2f} | "
                   f"{r['needed']:.1f} | {r['held']}/{r['hold_n']} | {r['slip_mm']:.2f} | "
                   f"{r['creep_mm_s']:.2f} | {r['unstable']} |", flush=True)
