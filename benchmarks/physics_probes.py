@@ -25,10 +25,18 @@ them alike) this runs three kinds of seeded episodes:
 Cost is MuJoCo's own ``mjData.timer`` (``mjTIMER_STEP``) per env step, so Python overhead
 is excluded; ``unstable`` counts steps flagged ``sim_unstable``.
 
-    MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --episodes 20
+Success is reported with its Wilson interval and, since every setting runs the same seeds,
+as the paired difference from v0 (:func:`paired_difference`). ``--v1-rules`` makes the envs
+with ``grasp_env.envs.config.V1_CANDIDATE_KWARGS`` to see how the rules and the physics
+interact; ``--env`` runs one env per process.
 
-Not a substitute for the adoption bar: 200 scripted episodes per env and setting (issue 9)
-and ``grasp_env.hand.measure``'s load sweep.
+    MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --episodes 20   # quick screen
+    MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --env GraspPyramid-v0 \
+        --episodes 200 --hold-episodes 100 --random-episodes 20 --only "5 ms x 8"  # issue 9's bar
+
+The adoption bar also needs ``grasp_env.hand.measure``'s load sweep at the same solver options
+(``--timestep``, ``--iterations``, ``--tolerance``). Results: docs/environments.md
+"Candidate v1 physics".
 """
 
 from __future__ import annotations
