@@ -39,6 +39,10 @@ class SolverOptions:
     tolerance: float | None = None
 
     def __post_init__(self) -> None:
+        for name in ("timestep", "tolerance"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise ValueError(f"{name} must be a real number or None, got {v!r}")
         t, n, tol = self.timestep, self.iterations, self.tolerance
         if t is not None and not (math.isfinite(t) and 0.0 < t <= 0.04):
             raise ValueError(f"timestep must be in (0, 0.04] s, got {t!r}")
