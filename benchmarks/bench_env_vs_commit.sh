@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# env.step over physics of this tree beside another commit's, interleaved in one run:
+#   bash benchmarks/bench_env_vs_commit.sh [COMMIT=bd540d9] [ROUNDS=3] [EPISODES=10]
+# (issue 8: the refactor's bench_env beside the pre-refactor commit). The other commit is checked
+# out in a temporary git worktree and run with this checkout's .venv (PYTHONPATH makes its code
+# win); each round runs that commit, then this tree. Compare medians of the ratio columns.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+commit=${1:-bd540d9}; rounds=${2:-3}; episodes=${3:-10}
+py="$PWD/.venv/bin/python"
+other=$(mktemp -d)
+git worktree add -q --detach "$other" "$commit"
+trap 'git worktree remove --force "$other"' EXIT
+for i in $(seq "$rounds"); do
+  for dir in "$other" "$PWD"; do
+    echo "== $(cd "$dir" && git rev-parse --short HEAD) round $i"
+    (cd "$dir" && PYTHONPATH="$dir" "$py" benchmarks/bench_env.py --episodes "$episodes" | tail -n +1)
+  done
+done
