@@ -4,7 +4,8 @@
 actions, 100 with the scripted agent) recorded on main at bd540d9 by
 ``tests/golden/record.py``. Replaying the recorded actions must give the same observations,
 rewards, flags, info values and final MuJoCo state, and the scripted agent must choose the
-recorded action on every step.
+recorded action on every step. (Observations are stored as SHA-256 digests of their float32
+bytes: ``record.pack``.)
 
 Comparison: bitwise (``==``, NaN/inf included) for everything, except the keys listed in
 :data:`REORDERED`, whose computation was rewritten with the same mathematics but another
@@ -30,9 +31,9 @@ TOL = 1e-12
 
 
 @pytest.fixture(scope="module")
-def recording() -> dict[str, np.ndarray]:
+def recording() -> list[dict[str, object]]:
     with np.load(R.PATH) as z:
-        return {k: z[k] for k in z.files}
+        return R.unpack({k: z[k] for k in z.files})
 
 
 @pytest.fixture(scope="module")
@@ -73,24 +74,32 @@ def test_replay_matches_recording(recording, envs, env_id, policy, episodes):
     plan = R.episode_plan()
     for n in episodes:
         _, _, seed = plan[n]
-        ep = R.run_episode(envs[env_id], policy, seed, actions=recording[f"{n}/action"])
-        for key, value in ep.items():
-            if key == "agent_action":
-                if policy == "scripted":
-                    _same(f"{n}/agent_action", value, recording[f"{n}/action"])
-                continue
-            _same(f"{n}/{key}", value, recording[f"{n}/{key}"])
+        want = recording[n]
+        ep = R.run_episode(envs[env_id], policy, seed, actions=want["action"])
+        for key in (*R.STEP_KEYS, *R.EPISODE_KEYS):
+            _same(f"{n}/{key}", ep[key], want[key])
+        for key in R.DIGEST_KEYS:
+            assert R.digest(ep[key]) == want[key + "_sha256"], f"{n}/{key} differs"
+        if policy == "scripted":
+            _same(f"{n}/agent_action", ep["agent_action"], want["action"])
 
 
-def test_cases_cover_every_recorded_episode():
+def test_cases_cover_every_recorded_episode(recording):
     covered = sorted(n for _, _, idx in _cases() for n in idx)
-    assert covered == list(range(len(R.episode_plan())))
+    assert covered == list(range(len(R.episode_plan()))) == list(range(len(recording)))
     assert len(R.episode_plan()) == len(R.ENV_IDS) * (R.N_RANDOM + R.N_SCRIPTED)
 
 
 def test_recording_covers_outcomes(recording):
     """The recording exercises holds, drops and both phases (else it would prove little)."""
-    plan = R.episode_plan()
-    success = [bool(recording[f"{n}/is_success"][-1]) for n in range(len(plan))]
-    dropped = [bool(recording[f"{n}/terminated"][-1]) for n in range(len(plan))]
+    success = [bool(e["is_success"][-1]) for e in recording]
+    dropped = [bool(e["terminated"][-1]) for e in recording]
     assert sum(success) >= 50 and sum(dropped) >= 50
+
+
+def test_a_changed_observation_is_caught():
+    """The digest comparison is sensitive to one ulp of one observation entry."""
+    obs = np.linspace(-1, 1, 104, dtype=np.float32).reshape(1, 104)
+    bumped = obs.copy()
+    bumped[0, 50] = np.nextafter(bumped[0, 50], np.float32(2))
+    assert R.digest(obs) != R.digest(bumped) and R.digest(obs) == R.digest(obs.copy())

@@ -11,12 +11,17 @@ action is recomputed on every replayed step and compared with the recorded one.
 
     python tests/golden/record.py            # writes tests/golden/episodes_v0.npz
 
-The recording was made on main at commit bd540d9 (before the mechanics/env refactor).
+The recording was made on main at commit bd540d9 (before the mechanics/env refactor), first
+stored one array per episode and key (7.3 MB, commit 9e74bf2), then repacked without
+re-running anything into the compact layout of :func:`pack` (~1.5 MB): per-step values of all
+episodes concatenated, with the episode lengths; observations (float32 copies of MuJoCo state,
+always compared bitwise) kept as SHA-256 digests of their bytes.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -43,7 +48,51 @@ INFO_KEYS = (
     "reward_equilibrium", "reward_hold", "reward_effort", "reward_drop",
 )
 OBJECT_KEYS = ("size", "height", "mass", "mu")
+#: Per-step arrays stored as values (concatenated over episodes).
+STEP_KEYS = ("action", "reward", "terminated", "truncated", *INFO_KEYS)
+#: Per-episode arrays stored as values (concatenated, with their lengths).
+EPISODE_KEYS = ("object", "final_state")
+#: Arrays stored as a SHA-256 digest only (compared bitwise, never within a tolerance).
+DIGEST_KEYS = ("obs", "reset_obs")
 PATH = Path(__file__).with_name("episodes_v0.npz")
+
+
+def digest(a: np.ndarray) -> str:
+    """SHA-256 of an array's dtype, shape and C-order bytes."""
+    a = np.ascontiguousarray(a)
+    return hashlib.sha256(f"{a.dtype.str}{a.shape}".encode() + a.tobytes()).hexdigest()
+
+
+def pack(episodes: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The file layout: episode lengths, concatenated values, digests (see the module doc)."""
+    out: dict[str, np.ndarray] = {"steps": np.array([len(e["reward"]) for e in episodes])}
+    for k in STEP_KEYS:
+        out[k] = np.concatenate([e[k] for e in episodes])
+    for k in EPISODE_KEYS:
+        out[k] = np.concatenate([e[k] for e in episodes])
+        out[k + "_len"] = np.array([len(e[k]) for e in episodes])
+    for k in DIGEST_KEYS:
+        out[k + "_sha256"] = np.array([digest(e[k]) for e in episodes])
+    return out
+
+
+def unpack(z: dict[str, np.ndarray]) -> list[dict[str, object]]:
+    """Inverse of :func:`pack`: per episode, values by key and ``<key>_sha256`` digests."""
+    def split(a: np.ndarray, lengths: np.ndarray) -> list[np.ndarray]:
+        return np.split(a, np.cumsum(lengths)[:-1])
+
+    steps = z["steps"]
+    episodes: list[dict[str, object]] = [{} for _ in steps]
+    for k in STEP_KEYS:
+        for e, v in zip(episodes, split(z[k], steps), strict=True):
+            e[k] = v
+    for k in EPISODE_KEYS:
+        for e, v in zip(episodes, split(z[k], z[k + "_len"]), strict=True):
+            e[k] = v
+    for k in DIGEST_KEYS:
+        for e, v in zip(episodes, z[k + "_sha256"], strict=True):
+            e[k + "_sha256"] = str(v)
+    return episodes
 
 
 def episode_plan() -> list[tuple[str, str, int]]:
@@ -107,17 +156,12 @@ def run_episode(env: gym.Env, policy: str, seed: int,
 
 
 def record() -> dict[str, np.ndarray]:
-    arrays: dict[str, np.ndarray] = {}
     envs = {env_id: gym.make(env_id) for env_id in ENV_IDS}
-    for n, (env_id, policy, seed) in enumerate(episode_plan()):
-        ep = run_episode(envs[env_id], policy, seed)
-        for k, v in ep.items():
-            if k == "agent_action":
-                continue
-            arrays[f"{n}/{k}"] = v
+    episodes = [run_episode(envs[env_id], policy, seed)
+                for env_id, policy, seed in episode_plan()]
     for env in envs.values():
         env.close()
-    return arrays
+    return pack(episodes)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,9 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     arrays = record()
     np.savez_compressed(args.out, **arrays)
-    n = len(episode_plan())
-    steps = sum(arrays[f"{i}/reward"].size for i in range(n))
-    print(f"wrote {args.out} ({n} episodes, {steps} steps, "
+    print(f"wrote {args.out} ({arrays['steps'].size} episodes, {arrays['steps'].sum()} steps, "
           f"{args.out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
