@@ -95,6 +95,12 @@ class ObjectShape(ABC):
     def half_extent(self) -> float:
         """Largest half-dimension about the axis or along it, m (a torque length scale)."""
 
+    @property
+    @abstractmethod
+    def side_face_tilt(self) -> float:
+        """Tilt (rad) of the side faces a grip holds from vertical, positive where their
+        inward normals point up (a wedge the squeeze lifts), negative where they point down."""
+
     @abstractmethod
     def inertia(self, mass: float) -> np.ndarray:
         """Principal moments (kg m^2) of the solid shape about its com, axis along z."""
@@ -142,6 +148,10 @@ class Cylinder(ObjectShape):
     @property
     def half_extent(self) -> float:
         return max(self.radius, 0.5 * self.height)
+
+    @property
+    def side_face_tilt(self) -> float:
+        return 0.0  # a vertical wall
 
     def inertia(self, mass: float) -> np.ndarray:
         ixx = mass * (3.0 * self.radius**2 + self.height**2) / 12.0
@@ -212,6 +222,11 @@ class Pyramid(ObjectShape):
     @property
     def half_extent(self) -> float:
         return max(self.base * math.sqrt(0.5), 0.5 * self.height)
+
+    @property
+    def side_face_tilt(self) -> float:
+        tilt = math.atan2(self.half_width, self.height)  # apex down: inward normals point up
+        return -tilt if self.apex_up else tilt
 
     def inertia(self, mass: float) -> np.ndarray:
         ixx = mass * (self.base**2 / 20.0 + 3.0 * self.height**2 / 80.0)

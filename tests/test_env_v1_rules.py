@@ -23,7 +23,6 @@ from grasp_env.envs.fragility import (
     FragilitySpec,
     crush_limit,
     minimum_grip,
-    side_face_tilt,
 )
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.rewards import REWARD_TERMS
@@ -110,11 +109,11 @@ def test_minimum_grip_and_limit_formulas():
     assert crush_limit(FragilitySpec(), "metal", 2.0, 0.5, 0.0) == math.inf
     assert crush_limit(FragilitySpec(scale=2.0), "metal", 2.0, 0.5, 0.0) == pytest.approx(
         2.0 * CRUSH_MULTIPLES["metal"] * 4.0)
-    assert side_face_tilt(Cylinder()) == 0.0
+    assert Cylinder().side_face_tilt == 0.0
     p = Pyramid(base=0.06, height=0.08, apex_up=False)
-    assert side_face_tilt(p) == pytest.approx(math.atan2(0.03, 0.08))
+    assert p.side_face_tilt == pytest.approx(math.atan2(0.03, 0.08))
     with pytest.raises(ValueError, match="no friction grip"):
-        minimum_grip(1.0, 0.1, side_face_tilt(Pyramid(base=0.06, height=0.08, apex_up=True)))
+        minimum_grip(1.0, 0.1, Pyramid(base=0.06, height=0.08, apex_up=True).side_face_tilt)
 
 
 def test_crush_monitor_averages_over_its_window():

@@ -8,7 +8,7 @@ fresh contact must not break a glass).
 
 Limit: ``scale x CRUSH_MULTIPLES[material] x G_min`` with ``G_min = m g / (sin a + mu cos a)``
 the analytic minimum total normal force of a friction grip on side faces tilted by ``a`` from
-vertical (the cylinder's wall: a = 0, G_min = m g / mu; the apex-down pyramid's faces:
+vertical (``ObjectShape.side_face_tilt``) (the cylinder's wall: a = 0, G_min = m g / mu; the apex-down pyramid's faces:
 a = atan(half base / height), their normals point up, so the squeeze itself carries part of
 the weight like a wedge). So the limit reads "this many times the least squeeze that could
 hold it": a grip of a few times the minimum fits under it, max squeeze (~190 N on objects of
@@ -24,10 +24,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from grasp_env.shapes import ObjectShape, Pyramid
-
-__all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit", "minimum_grip",
-           "side_face_tilt"]
+__all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit", "minimum_grip"]
 
 #: Crush limit per material, in multiples of the object's analytic minimum grip
 #: (:func:`minimum_grip`): metal (a can) takes the most, thin plastic cups and rubber less.
@@ -50,17 +47,6 @@ class FragilitySpec:
     @property
     def active(self) -> bool:
         return self.scale is not None
-
-
-def side_face_tilt(shape: ObjectShape) -> float:
-    """Tilt (rad) of the gripped side faces from vertical, positive where their inward normals
-    point up (the apex-down pyramid), negative where down (apex up), 0 for the cylinder."""
-    if shape.kind == "cylinder":
-        return 0.0
-    if isinstance(shape, Pyramid):
-        tilt = math.atan2(shape.half_width, shape.height)
-        return -tilt if shape.apex_up else tilt
-    raise ValueError(f"no side-face tilt defined for shape kind {shape.kind!r}")
 
 
 def minimum_grip(weight: float, mu: float, tilt: float) -> float:

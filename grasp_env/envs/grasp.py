@@ -23,7 +23,7 @@ from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
 from grasp_env.envs.disturbance import NO_PULSES, draw_schedule
-from grasp_env.envs.fragility import CrushMonitor, crush_limit, side_face_tilt
+from grasp_env.envs.fragility import CrushMonitor, crush_limit
 from grasp_env.envs.grasp_mechanics import (
     NO_CONTACT_FORCES,
     AppliedMetrics,
@@ -150,7 +150,7 @@ class GraspEnv(gym.Env):
         self._pulses = draw_schedule(cfg.disturbance, self.np_random,
                                      self._tracker.hold_step + 1, self._horizon, self.dt,
                                      weight, self._length)
-        limit = crush_limit(cfg.fragility, obj.material, weight, obj.mu, side_face_tilt(shape))
+        limit = crush_limit(cfg.fragility, obj.material, weight, obj.mu, shape.side_face_tilt)
         self._crush.start(limit)
         obs = self._observation()
         info = {"object": obj.info(), "sim_unstable": False, "is_success": False,
