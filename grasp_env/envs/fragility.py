@@ -9,14 +9,13 @@ fresh contact must not break a glass).
 Limit: ``scale x CRUSH_MULTIPLES[material] x G_min`` with ``G_min = m g / (sin a + mu cos a)``
 the analytic minimum total normal force of a friction grip on side faces tilted by ``a`` from
 vertical (``ObjectShape.side_face_tilt``; the cylinder's wall: a = 0, G_min = m g / mu; the
-apex-down pyramid's faces: a = atan(half base / height), their normals point up, so the
-squeeze itself carries part of the weight like a wedge). So the limit reads "this many times the least squeeze that could
-hold it": a grip of a few times the minimum fits under it, max squeeze (~190 N on objects of
-1-10 N) does not. Because the limit follows the object's own weight and friction, and those
-span a wide range, one constant command cannot both hold the heavy, slippery objects and
-spare the light, grippy ones. Exceeding the limit crushes the object: the episode fails and
-terminates with ``info["crushed"] = True``.
-"""
+apex-down pyramid's faces: a = atan(half base / height), their normals point up, so the squeeze
+itself carries part of the weight like a wedge). So the limit reads "this many times the least
+squeeze that could hold it": a grip of a few times the minimum fits under it, max squeeze (~190
+N on objects of 1-10 N) does not. Because the limit follows the object's own weight and
+friction, and those span a wide range, one constant command cannot both hold the heavy,
+slippery objects and spare the light, grippy ones. Exceeding the limit crushes the object: the
+episode fails and terminates with ``info["crushed"] = True``. """
 
 from __future__ import annotations
 
