@@ -13,9 +13,11 @@ apex-down pyramid's faces: a = atan(half base / height), their normals point up,
 itself carries part of the weight like a wedge). So the limit reads "this many times the least
 squeeze that could hold it": a grip of a few times the minimum fits under it, max squeeze (~190
 N on objects of 1-10 N) does not. Because the limit follows the object's own weight and
-friction, and those span a wide range, one constant command cannot both hold the heavy,
-slippery objects and spare the light, grippy ones. Exceeding the limit crushes the object: the
-episode fails and terminates with ``info["crushed"] = True``. """
+friction, it is meant to keep one constant command from both holding the heavy, slippery
+objects and sparing the light, grippy ones; measured, it does not do that yet (the best
+constants still hold 56 % / 82 %: docs/environments.md, "Candidate v1 rules"). Exceeding the
+limit crushes the object: the episode fails and terminates with ``info["crushed"] = True``.
+"""
 
 from __future__ import annotations
 
