@@ -13,6 +13,10 @@ reset time, per env and policy::
 
     .venv/bin/python benchmarks/bench_env.py --episodes 20
     .venv/bin/python benchmarks/bench_env.py --episodes 20 --policies random
+    .venv/bin/python benchmarks/bench_env.py --physics v1   # 5 ms x 8 on every id
+
+Env ids: every registered ``grasp_env/`` id (``--envs`` to pick); ``--physics v1`` writes the
+5 ms x 8 physics of the ``-v1`` ids into each env (``benchmarks/physics_choice.py``).
 """
 
 from __future__ import annotations
@@ -32,18 +36,24 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402,F401
 from agents.scripted import MechanicsGripAgent  # noqa: E402
+from benchmarks.physics_choice import (  # noqa: E402
+    PHYSICS,
+    add_physics_option,
+    make_env,
+    registered_env_ids,
+)
 
 POLICIES = ("scripted", "random")
 
 
-def record_actions(env_id: str, episodes: int, policy: str = "scripted"
-                   ) -> list[list[np.ndarray]]:
+def record_actions(env_id: str, episodes: int, policy: str = "scripted",
+                   physics: str = "v0") -> list[list[np.ndarray]]:
     """Action sequences of ``policy`` (``scripted`` or seeded uniform ``random``), recorded
     first so that no agent computation runs between the timed steps (it would evict the
     caches and bill the env for it)."""
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
-    env = gym.make(env_id)
+    env = make_env(env_id, physics, wrapped=True)
     agent = MechanicsGripAgent(env) if policy == "scripted" else None
     out = []
     for ep in range(episodes):
@@ -64,11 +74,11 @@ def record_actions(env_id: str, episodes: int, policy: str = "scripted"
 
 
 def bench(env_id: str, episodes: list[list[np.ndarray]], wrapped: bool,
-          repeats: int = 3) -> dict[str, float]:
+          repeats: int = 3, physics: str = "v0") -> dict[str, float]:
     """Per-step times (s) of env.step and of the same physics, each the minimum over
     ``repeats`` replays (as ``timeit`` does: the minimum filters out interference from
     other processes on a shared machine; it does not favour either column)."""
-    made = gym.make(env_id)
+    made = make_env(env_id, physics, wrapped=True)
     env = made if wrapped else made.unwrapped
     base = made.unwrapped
     shadow = mujoco.MjData(base.model)
@@ -117,21 +127,32 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--policies", nargs="+", choices=POLICIES, default=list(POLICIES))
+    parser.add_argument("--envs", nargs="+", default=None,
+                        help="env ids (default: every registered grasp_env/ id)")
+    parser.add_argument("--wrappers", nargs="+", choices=("none", "make"),
+                        default=["none", "make"],
+                        help="time the unwrapped env, gymnasium.make's wrapped env, or both")
+    add_physics_option(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    env_ids = registered_env_ids() if args.envs is None else tuple(args.envs)
+    unknown = [e for e in env_ids if e not in gym.registry]
+    if unknown:
+        parser.error(f"--envs: not registered: {unknown}")
+    setting = PHYSICS[args.physics]
+    print(f"physics: {args.physics} ({'as registered' if setting is None else setting.name})")
     print(f"{'env':<20}{'policy':<10}{'wrappers':<10}{'steps':>6}{'env.step ms':>13}"
           f"{'physics ms':>12}{'ratio(mean)':>13}{'ratio(med)':>12}{'reset ms':>10}")
-    for env_id in grasp_env._ENVS:
+    for env_id in env_ids:
         for policy in args.policies:
-            episodes = record_actions(env_id, args.episodes, policy)
-            for wrapped in (False, True):
-                r = bench(env_id, episodes, wrapped)
-                print(f"{env_id.split('/')[-1]:<20}{policy:<10}"
-                      f"{'make' if wrapped else 'none':<10}"
+            episodes = record_actions(env_id, args.episodes, policy, args.physics)
+            for wrappers in args.wrappers:
+                r = bench(env_id, episodes, wrappers == "make", physics=args.physics)
+                print(f"{env_id.split('/')[-1]:<20}{policy:<10}{wrappers:<10}"
                       f"{r['steps']:>6d}{r['env_ms_mean']:>13.3f}{r['phys_ms_mean']:>12.3f}"
                       f"{r['ratio_mean']:>13.3f}{r['ratio_median']:>12.3f}"
-                      f"{r['reset_ms_median']:>10.2f}")
+                      f"{r['reset_ms_median']:>10.2f}", flush=True)
     return 0
 
 

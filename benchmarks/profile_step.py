@@ -19,7 +19,8 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
 * our parts (us per env step, wall clock): ``tens`` (action -> tensions -> ctrl),
   ``phys`` (``mj_step`` wall time, the part MuJoCo's ``step`` timer covers),
   ``unst`` (instability check), ``cont`` (contact extraction), ``summ`` (contact metrics),
-  ``mech`` (mechanics: epsilon, LP, statics, with the cache), ``rew`` (outcome + reward
+  ``mech`` (mechanics: epsilon, LP, statics, with the cache), ``appl`` (applied-force
+  margins), ``rew`` (outcome, crush + reward
   terms), ``info``, ``obs``; ``over`` = (sum of our parts + phys) / phys; ``recomp`` = the
   fraction of steps on which the mechanics cache missed.
 
@@ -49,10 +50,14 @@ import grasp_env  # noqa: E402
 from agents.scripted import ConstantTensionAgent, MechanicsGripAgent  # noqa: E402
 from grasp_env.envs import features as F  # noqa: E402
 from grasp_env.envs import rewards as R  # noqa: E402
+from grasp_env.envs.disturbance import NO_PULSES  # noqa: E402
+from grasp_env.envs.grasp import _NO_PUSH  # noqa: E402
+from grasp_env.envs.success import Outcome  # noqa: E402
+from benchmarks.physics_choice import add_physics_option, make_env, registered_env_ids  # noqa: E402
 
-ENV_IDS = tuple(grasp_env._ENVS)
+ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
-PARTS = ("tens", "phys", "unst", "cont", "summ", "mech", "rew", "info", "obs")
+PARTS = ("tens", "phys", "unst", "cont", "summ", "mech", "appl", "rew", "info", "obs")
 _T = mujoco.mjtTimer
 TIMERS = {"step": _T.mjTIMER_STEP, "pos": _T.mjTIMER_POSITION, "broad": _T.mjTIMER_COL_BROAD,
           "narrow": _T.mjTIMER_COL_NARROW, "make": _T.mjTIMER_POS_MAKE,
@@ -74,6 +79,10 @@ def profiled_step(env, action, stats: dict[str, list]):
         env._release()
     env.scene.command(tension)
     env._tension = tension
+    push = _NO_PUSH
+    if env._pulses is not NO_PULSES:
+        push = env._pulses.at(env._step + 1)
+        env.scene.push_object(push)
     before = F.warning_counts(d)
     t1 = ns()
     ncon, niter = [], []
@@ -91,35 +100,43 @@ def profiled_step(env, action, stats: dict[str, list]):
     summary = F.contact_summary(d, ids, contacts, obj.mass, env._gravity, env._length,
                                 env._half_width, 0.5 * obj.shape.height)
     t5 = ns()
-    key_before = env._mechanics._key, env._mechanics.metrics
-    grasp = env._mechanics.evaluate(d, contacts, F.object_com(d, ids), summary.p_local,
-                                    summary.n_local, env._weight_force, env._length)
+    key_before = env._mechanics.metrics
+    com = F.object_com(d, ids)
+    grasp = env._mechanics.evaluate(d, contacts, com, summary.p_local, summary.n_local,
+                                    env._weight_force, env._length)
     t6 = ns()
+    forces = env._mechanics.applied(contacts, com, env._weight_force)
+    t7 = ns()
     pos, quat = F.object_pose(d, ids)
     outcome = env._tracker.update(env._step, env._released, pos, quat)
+    grip_force, crushed = env._crush.update(float(contacts.normal_forces.sum()))
+    if crushed:
+        env._tracker.fail()
+        outcome = Outcome(held_now=False, dropped=outcome.dropped, success=False)
+    failed = outcome.dropped or crushed
     applied = float(tension.sum())
     terms = R.reward_terms(
         tip_gaps=summary.tip_gaps, fingers_in_contact=summary.fingers_in_contact,
         n_fingers=ids.n_fingers, epsilon=grasp.epsilon, force_closure=grasp.force_closure,
         residual=summary.residual, released=env._released, held_now=outcome.held_now,
-        dropped=outcome.dropped, applied_tension=applied,
+        dropped=failed, applied_tension=applied,
         tension_needed=grasp.tension_needed, max_tension=env._t_max_sum)
     scaled = R.scale_terms(terms, env.weights)
     reward = float(sum(scaled.values()))
-    t7 = ns()
-    info = env._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
-                          grasp, outcome, applied, scaled)
     t8 = ns()
-    obs = env._observation()
+    info = env._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
+                          grasp, forces, outcome, applied, scaled, push, grip_force, crushed)
     t9 = ns()
-    for name, a, b in zip(PARTS, (t0, t1, t2, t3, t4, t5, t6, t7, t8),
-                          (t1, t2, t3, t4, t5, t6, t7, t8, t9), strict=True):
+    obs = env._observation()
+    t10 = ns()
+    stamps = (t0, t1, t2, t3, t4, t5, t6, t7, t8, t9, t10)
+    for name, a, b in zip(PARTS, stamps[:-1], stamps[1:], strict=True):
         stats[name].append((b - a) * 1e-3)
     stats["ncon"].extend(ncon)
     stats["iter"].extend(niter)
     stats["hand"].append(contacts.count)
-    stats["recomp"].append(float(env._mechanics.metrics is not key_before[1]))
-    return obs, reward, outcome.dropped, False, info
+    stats["recomp"].append(float(env._mechanics.metrics is not key_before))
+    return obs, reward, failed, False, info
 
 
 def _policy(name: str, env):
@@ -136,10 +153,10 @@ def _same(a, b) -> bool:
     return np.array_equal(np.asarray(a), np.asarray(b))
 
 
-def profile(env_id: str, policy: str, episodes: int) -> dict[str, float]:
+def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dict[str, float]:
     """Means per env step over ``episodes`` seeded episodes (see the module docstring)."""
-    env = gym.make(env_id).unwrapped
-    ref = gym.make(env_id).unwrapped  # stepped with the real env.step: the equality check
+    env = make_env(env_id, physics)
+    ref = make_env(env_id, physics)  # stepped with the real env.step: the equality check
     stats: dict[str, list] = {k: [] for k in (*PARTS, "ncon", "iter", "hand", "recomp")}
     timers = {k: 0.0 for k in TIMERS}
     steps = 0
@@ -184,10 +201,12 @@ def profile(env_id: str, policy: str, episodes: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5, help="per env and policy")
+    add_physics_option(parser)
     args = parser.parse_args(argv)
     for env_id in ENV_IDS:  # warm-up: numba kernels and caches, not timed
-        profile(env_id, "scripted", 1)
-    rows = [(e, p, profile(e, p, args.episodes)) for e in ENV_IDS for p in POLICIES]
+        profile(env_id, "scripted", 1, args.physics)
+    rows = [(e, p, profile(e, p, args.episodes, args.physics))
+            for e in ENV_IDS for p in POLICIES]
     mj_cols = list(TIMERS)
     print("MuJoCo timers, us per env step (frame_skip MuJoCo steps); contacts and solver "
           "iterations per MuJoCo step")

@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 
 from grasp_env.envs.features import ContactSet
-from grasp_env.mechanics import applied_kernels, applied_margins, assess
+from grasp_env.mechanics import applied_kernels, applied_margins
+from grasp_env.mechanics.assess import assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "NO_CONTACT_FORCES", "AppliedMetrics",
@@ -75,7 +76,7 @@ class GraspMechanics:
             raise ValueError(f"hand_qpos {hand_qpos} are not the qpos of hand_dof {hand_dof}")
         if self._statics.compiled_unsupported is not None:  # the env needs the fast route
             raise ValueError(self._statics.compiled_unsupported)
-        self._geom_body = model.geom_bodyid.copy()
+        self._geom_body = model.geom_bodyid.astype(np.int64)  # the kernels' index type
         self.reset()
 
     def reset(self) -> GraspMetrics:
@@ -101,11 +102,13 @@ class GraspMechanics:
                     and np.abs(n_local - n0).max(initial=0.0) <= CACHE_NORMAL_TOL):
                 return self.metrics
         self._key, self._local = key, (p_local, n_local)
-        grasp = cs.as_grasp(com, torque_scale)
         load = np.zeros(6)
         load[:3] = weight_force
-        quality = assess(grasp, load, num_edges=CONE_EDGES, statics=self._statics, data=data,
-                         bodies=self._geom_body[cs.hand_geoms])
+        # = assess(cs.as_grasp(com, torque_scale), load, ...), in one compiled pass
+        quality = assess_contacts(cs.positions, cs.normals, cs.mu, cs.torsion, com, load,
+                                  model=cs.contact_model, torque_scale=torque_scale,
+                                  statics=self._statics, data=data,
+                                  bodies=self._geom_body[cs.hand_geoms], num_edges=CONE_EDGES)
         self.metrics = GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,

@@ -31,17 +31,25 @@ Contract (what a caller may rely on):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from grasp_env.mechanics import closure, fast_hull
 from grasp_env.mechanics.applied import friction_margin, load_margin
-from grasp_env.mechanics.backend import check_backend
-from grasp_env.mechanics.checks import as_point
+from grasp_env.mechanics.backend import check_backend, compiled_kernels
+from grasp_env.mechanics.checks import as_point, check_num_edges
 from grasp_env.mechanics.closure import ferrari_canny
-from grasp_env.mechanics.grasp import Grasp
-from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residual
+from grasp_env.mechanics.contacts import edge_trig
+from grasp_env.mechanics.grasp import MODELS, Grasp
+from grasp_env.mechanics.grip import (
+    GripResult,
+    compiled_grip_result,
+    min_grip_forces,
+    wrench_residual,
+)
 
 #: fewest contacts whose primitive wrenches can have rank 6 (below: epsilon 0 exactly).
 MIN_CONTACTS_FOR_CLOSURE = {"frictionless": 7, "point": 3, "soft": 2}
@@ -125,4 +133,81 @@ def assess(
     return GraspQuality(epsilon, closure, grip, tensions, residual, margin, spare)
 
 
-__all__ = ["MIN_CONTACTS_FOR_CLOSURE", "GraspQuality", "assess"]
+_F64 = np.dtype(np.float64)
+
+
+def assess_contacts(
+    positions: np.ndarray,
+    normals: np.ndarray,
+    mu: np.ndarray,
+    torsion: np.ndarray,
+    center: np.ndarray,
+    load: np.ndarray,
+    *,
+    model: str,
+    torque_scale: float,
+    statics: Any,
+    data: Any,
+    bodies: np.ndarray,
+    num_edges: int = 8,
+) -> GraspQuality:
+    """``assess(Grasp(positions, normals, mu, center, model, torsion, torque_scale), load,
+    num_edges=num_edges, statics=statics, data=data, bodies=bodies)``, compiled backend, the
+    same figures bit for bit (tested), from the raw contact arrays.
+
+    Why: on a per-step grasp the Python between the compiled kernels (building the Grasp,
+    the wrenches, the epsilon, grip and statics calls) costs about as much as the kernels;
+    here one compiled call (``kernels.assess_pass``) runs them all, and only the answers'
+    post-processing (``closure.certified_epsilon``, the NNLS of ``statics.solve_tensions``)
+    is Python. Anything off the common case (k = 0, other dtypes or layouts, a value the
+    checks doubt, a kernel that cannot certify or needs a larger workspace) goes to
+    :func:`assess`, which raises the documented errors.
+    """
+    kernels = compiled_kernels()
+    k = positions.shape[0] if type(positions) is np.ndarray and positions.ndim == 2 else 0
+    if (kernels is None or k == 0 or closure._hull_kernel is not fast_hull
+            or statics is None or statics.compiled_unsupported is not None
+            or type(model) is not str or model not in MODELS or model == "frictionless"
+            or not _plain(positions, (k, 3)) or not _plain(normals, (k, 3))
+            or not _plain(mu, (k,)) or not _plain(torsion, (k,)) or not _plain(center, (3,))
+            or not _plain(load, (6,)) or type(bodies) is not np.ndarray
+            or bodies.dtype != np.int64 or bodies.shape != (k,)
+            or not bodies.flags.c_contiguous
+            or type(torque_scale) is not float or not torque_scale > 0.0
+            or not math.isfinite(torque_scale)):
+        return _slow(positions, normals, mu, torsion, center, load, model, torque_scale,
+                     statics, data, bodies, num_edges)
+    m = check_num_edges(num_edges)
+    ca, sa = edge_trig(m)
+    need_eps = k >= MIN_CONTACTS_FOR_CLOSURE[model]
+    per = m if model == "point" else m + 2
+    status, w, eps_status, grip_status, lam, normal, forces, b = kernels.assess_pass(
+        positions, normals, center, mu, torsion, kernels.MODEL_CODES[model], torque_scale,
+        ca, sa, need_eps, load, *fast_hull.workspace_args(k * per), bodies,
+        *statics.kernel_inputs(data))
+    if status != kernels.ASSESS_OK:
+        return _slow(positions, normals, mu, torsion, center, load, model, torque_scale,
+                     statics, data, bodies, num_edges)
+    epsilon = 0.0
+    if eps_status == kernels.EPA_POSITIVE:
+        epsilon = float(closure.certified_epsilon(fast_hull.kernel_epsilon(), w))
+    elif eps_status == kernels.EPA_UNCERTAIN:
+        epsilon = float(closure.uncertified_epsilon(w))
+    grip = compiled_grip_result(grip_status, lam, normal, forces, m)
+    tensions = statics.solve_tensions(b)
+    return GraspQuality(epsilon, epsilon > 0.0, grip, tensions, None)
+
+
+def _plain(a: object, shape: tuple[int, ...]) -> bool:
+    return (type(a) is np.ndarray and a.dtype == _F64 and a.shape == shape
+            and a.flags.c_contiguous)
+
+
+def _slow(positions, normals, mu, torsion, center, load, model, torque_scale, statics, data,
+          bodies, num_edges) -> GraspQuality:
+    grasp = Grasp(positions, normals, mu, center, model=model, torsion=torsion,
+                  torque_scale=torque_scale)
+    return assess(grasp, load, num_edges=num_edges, statics=statics, data=data, bodies=bodies)
+
+
+__all__ = ["MIN_CONTACTS_FOR_CLOSURE", "GraspQuality", "assess", "assess_contacts"]

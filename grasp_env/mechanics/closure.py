@@ -166,17 +166,27 @@ def _epsilon(w: np.ndarray, method: str) -> float:
     if method != "qhull" and d == 6:
         out = _call_kernel("epsilon_fast", w)
         if out is not None and out[1]:
-            eps = out[0]
-            if not eps > 0.0:
-                return 0.0  # rank < 6 or not: 0.0 either way
-            sq = np.einsum("ij,ij->i", w, w)
-            if not eps > ORIGIN_TOL * math.sqrt(float(sq.max())):
-                return 0.0  # = _clip(eps, w)
-            # rank test only when eps is too small to imply rank 6 (see _rank_is_full)
-            if eps > _RANK_SAFETY * RANK_TOL * math.sqrt(float(sq.sum())) or rank(w) == d:
-                return float(eps)
-            return 0.0
-    if rank(w) < d:
+            return certified_epsilon(out[0], w)
+    return uncertified_epsilon(w)
+
+
+def certified_epsilon(eps: float, w: np.ndarray) -> float:
+    """The answer for the fast kernel's certified ``eps`` on the 6-D set ``w`` (0.0 when the
+    kernel proved the origin is not strictly inside): the ORIGIN_TOL cut, then the rank test
+    where ``eps`` is too small to imply rank 6 (see ``_rank_is_full``)."""
+    if not eps > 0.0:
+        return 0.0  # rank < 6 or not: 0.0 either way
+    sq = np.einsum("ij,ij->i", w, w)
+    if not eps > ORIGIN_TOL * math.sqrt(float(sq.max())):
+        return 0.0  # = _clip(eps, w)
+    if eps > _RANK_SAFETY * RANK_TOL * math.sqrt(float(sq.sum())) or rank(w) == w.shape[1]:
+        return float(eps)
+    return 0.0
+
+
+def uncertified_epsilon(w: np.ndarray) -> float:
+    """The reference answer (rank test, then qhull) for a set the kernel could not certify."""
+    if rank(w) < w.shape[1]:
         return 0.0
     return _qhull_epsilon(w)
 
@@ -326,6 +336,7 @@ __all__ = [
     "LP_TOL",
     "ORIGIN_TOL",
     "RANK_TOL",
+    "certified_epsilon",
     "epsilon_from_wrenches",
     "ferrari_canny",
     "ferrari_canny_linf",
@@ -333,4 +344,5 @@ __all__ = [
     "is_force_closure",
     "planar_primitive_wrenches",
     "rank",
+    "uncertified_epsilon",
 ]

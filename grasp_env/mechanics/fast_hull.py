@@ -44,7 +44,7 @@ import threading
 import numpy as np
 
 __all__ = ["epsilon_fast", "is_force_closure_fast", "force_closure_depth", "EpaStats",
-           "epsilon_fast_stats", "warmup"]
+           "epsilon_fast_stats", "kernel_epsilon", "warmup", "workspace_args"]
 
 _kernel_mod = None
 _local = threading.local()
@@ -131,12 +131,26 @@ def _validate(wrenches) -> np.ndarray:
     return w
 
 
-def _run(w: np.ndarray, mode: int) -> tuple[int, _Workspace]:
-    kernel = (_kernel_mod or _kernel()).epa_kernel
-    n = w.shape[0]
+def workspace_args(n: int) -> tuple:
+    """This thread's kernel workspace for ``n`` points (the arguments after ``mode``), for
+    callers that run the kernel inside their own compiled code (``kernels.assess_pass``)."""
     ws = getattr(_local, "ws", None)
     if ws is None or ws.n < n:
         ws = _workspace(n, max(_MIN_CAP, 32 * n))
+    return ws.args
+
+
+def kernel_epsilon() -> float:
+    """The epsilon of this thread's last kernel run (``out_f[0]``; valid after status
+    POSITIVE), for callers that ran it through :func:`workspace_args`."""
+    return float(_local.ws.out_f[0])
+
+
+def _run(w: np.ndarray, mode: int) -> tuple[int, _Workspace]:
+    kernel = (_kernel_mod or _kernel()).epa_kernel
+    n = w.shape[0]
+    workspace_args(n)
+    ws = _local.ws
     while True:
         kernel(w, mode, *ws.args)
         status = int(ws.out_i[0])

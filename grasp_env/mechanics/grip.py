@@ -107,8 +107,16 @@ def _compiled_grip(grasp: Grasp, ext: np.ndarray, m: int) -> GripResult:
                                                    grasp.mu, ext, ca, sa)
     if status == kernels.GRIP_OVERFLOW:
         raise ValueError(_OVERFLOW)
+    return compiled_grip_result(status, lam, normal, forces, m)
+
+
+def compiled_grip_result(status: int, lam: np.ndarray, normal: np.ndarray, forces: np.ndarray,
+                         num_edges: int) -> GripResult:
+    """The GripResult of ``kernels.min_grip``'s outputs (status feasible or infeasible)."""
+    kernels = require_kernels()
     if status != kernels.GRIP_FEASIBLE:
-        return _infeasible(grasp.count, m, int(status), "infeasible (compiled simplex)")
+        return _infeasible(normal.shape[0], num_edges, int(status),
+                           "infeasible (compiled simplex)")
     return GripResult(True, forces, normal, float(normal.sum()), lam, 0,
                       "optimal (compiled simplex)")
 

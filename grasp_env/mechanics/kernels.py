@@ -11,6 +11,8 @@ kernel                         numpy reference                                 e
 ``primitive_wrenches``         ``contacts.primitive_wrenches``                 bitwise
 ``min_grip``                   ``grip.min_grip_forces`` (HiGHS)                objective 1e-6
 ``hinge_contact_torques``      ``statics.contacts_joint_torques`` (mj_jac)     1e-12
+``assess_pass``                ``assess.assess`` (compiled backend): the       bitwise
+                               kernels above + the EPA search in one call
 =============================  ==============================================  ==============
 
 Bitwise: the arithmetic is numpy's, operation for operation (rows scaled by a power of two
@@ -29,6 +31,11 @@ import math
 
 import numpy as np
 from numba import njit
+
+from grasp_env.mechanics._fast_epa import ST_POSITIVE as EPA_POSITIVE
+from grasp_env.mechanics._fast_epa import ST_UNCERTAIN as EPA_UNCERTAIN
+from grasp_env.mechanics._fast_epa import ST_ZERO as EPA_ZERO
+from grasp_env.mechanics._fast_epa import epa_kernel
 
 OK = 0
 FAILED = 1
@@ -332,3 +339,61 @@ def hinge_contact_torques(bodies, points, forces, chain_adr, chain_num, chain_jn
             my = rz * fx - rx * fz
             mz = rx * fy - ry * fx
             out[chain_row[s]] += xaxis[j, 0] * mx + xaxis[j, 1] * my + xaxis[j, 2] * mz
+
+
+# --------------------------------------------------------------------------- one assessment
+ASSESS_OK, ASSESS_FALLBACK = 0, 1
+"""``assess_pass`` status: done, or a case for the Python route (which raises or retries)."""
+EPS_SKIPPED = -1
+"""``assess_pass``'s epsilon status when epsilon was not asked for (too few contacts)."""
+
+
+@njit(cache=True, nogil=True)
+def assess_pass(p, n, c, mu_a, tor_a, model, rho_in, ca, sa, need_eps, ext,
+                fi, ff, fmark, hk, hv, lists, tkey, tval, tstamp, resid, isvert, out_f, out_i,
+                bodies, chain_adr, chain_num, chain_jnt, chain_row, xaxis, xanchor, qpos,
+                qpos_ids, stiffness, spring_ref, tau):
+    """The compiled steps of ``assess.assess`` on raw contact arrays, in one call.
+
+    The same kernels in the same order as the Python route (``checked_grasp`` for the Grasp,
+    ``primitive_wrenches`` + the EPA search of ``_fast_epa`` for epsilon, ``min_grip``,
+    ``hinge_contact_torques`` minus the spring torques for the tendon statics' right-hand
+    side); only the Python between them is gone. Returns ``(status, wrenches, eps status,
+    grip status, edge weights, normal forces, grip forces, statics torques)``; ``status``
+    ASSESS_FALLBACK when the grasp fails its checks, a wrench overflows or the EPA
+    workspace is too small: the caller then takes the Python route, which raises the
+    documented error or grows the workspace. k >= 1; the EPA workspace is ``fast_hull``'s.
+    """
+    k = p.shape[0]
+    m = ca.shape[0]
+    nw = bodies.shape[0]  # = k (typed placeholders below)
+    w = np.empty((0, 6))
+    lam = np.empty((0, m))
+    normal = np.empty(0)
+    forces = np.empty((0, 3))
+    b = np.empty(0)
+    status, un, mu, tor, rho = checked_grasp(p, n, c, 0.0, mu_a, 0.0, tor_a, rho_in)
+    if status != OK or nw != k:
+        return ASSESS_FALLBACK, w, EPS_SKIPPED, 0, lam, normal, forces, b
+    eps_status = EPS_SKIPPED
+    if need_eps:
+        status, w = primitive_wrenches(p, un, c, mu, tor, ca, sa, model, rho)
+        if status != OK or w.shape[0] > resid.shape[0]:
+            return ASSESS_FALLBACK, w, EPS_SKIPPED, 0, lam, normal, forces, b
+        if w.shape[0] >= 7:
+            epa_kernel(w, 0, fi, ff, fmark, hk, hv, lists, tkey, tval, tstamp, resid, isvert,
+                       out_f, out_i)
+            eps_status = out_i[0]
+            if eps_status != EPA_POSITIVE and eps_status != EPA_ZERO \
+                    and eps_status != EPA_UNCERTAIN:
+                return ASSESS_FALLBACK, w, EPS_SKIPPED, 0, lam, normal, forces, b
+    grip_status, lam, normal, forces = min_grip(p, un, c, mu, ext, ca, sa)
+    if grip_status == GRIP_OVERFLOW:
+        return ASSESS_FALLBACK, w, eps_status, grip_status, lam, normal, forces, b
+    applied = forces if grip_status == GRIP_FEASIBLE else np.zeros((k, 3))
+    hinge_contact_torques(bodies, p, applied, chain_adr, chain_num, chain_jnt, chain_row,
+                          xaxis, xanchor, tau)
+    b = np.empty(tau.shape[0])
+    for r in range(tau.shape[0]):
+        b[r] = tau[r] - (-stiffness[r]) * (qpos[qpos_ids[r]] - spring_ref[r])
+    return ASSESS_OK, w, eps_status, grip_status, lam, normal, forces, b

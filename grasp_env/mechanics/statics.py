@@ -608,7 +608,22 @@ class TendonStatics:
                 dof_ids=self.dof_ids, max_tension=max_tension).tensions
         b = self.contact_torques(data, bodies, points, forces_on_object)
         b -= self.spring_torques(data)
-        return _nonnegative_tensions(self._arms, b, max_tension, self.tendon_ids.size)
+        return self.solve_tensions(b, max_tension)
+
+    def solve_tensions(self, torques: np.ndarray, max_tension: object = None) -> np.ndarray:
+        """T >= 0 (<= ``max_tension``) with ``-J_t^T T`` closest to ``torques`` (hand dofs, N m:
+        the contact torques minus the spring torques), compiled backend's constant ``J_t``."""
+        self._compiled()
+        return _nonnegative_tensions(self._arms, torques, max_tension, self.tendon_ids.size)
+
+    def kernel_inputs(self, data: mujoco.MjData) -> tuple:
+        """What ``kernels.assess_pass`` needs of this hand at ``data`` (compiled backend):
+        the hinge chains, ``xaxis``/``xanchor``, ``qpos`` with the hand's qpos ids, spring
+        stiffness and reference, and the torque buffer."""
+        self._compiled()
+        adr, num, jnt, row = self._chain
+        return (adr, num, jnt, row, data.xaxis, data.xanchor, data.qpos, self.qpos_ids,
+                self._stiffness, self._spring_ref, self._tau)
 
 
 # ------------------------------------------------------------------------ the seed's case
