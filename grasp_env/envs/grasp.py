@@ -31,6 +31,7 @@ from grasp_env.envs.grasp_mechanics import (
     GraspMetrics,
 )
 from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.envs.kernels import action_tensions
 from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.placement import start_pose
 from grasp_env.envs.rendering import SceneRenderer
@@ -238,12 +239,11 @@ class GraspEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        finite = np.isfinite(a)
-        if not finite.all():
+        bad, tension = action_tensions(a, self._t_max)  # 0.5 * (clip(a, -1, 1) + 1) * T_max
+        if bad:
             raise ValueError(f"action has non-finite entries at indices "
-                             f"{np.flatnonzero(~finite).tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        return 0.5 * (a + 1.0) * self._t_max
+                             f"{np.flatnonzero(~np.isfinite(a)).tolist()}")
+        return tension
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
                    grasp: GraspMetrics, forces: AppliedMetrics, outcome: Outcome,

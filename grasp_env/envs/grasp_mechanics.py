@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from grasp_env.envs.features import ContactSet
+from grasp_env.envs.kernels import within
 from grasp_env.mechanics import applied_kernels, applied_margins
 from grasp_env.mechanics.assess import assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
@@ -98,8 +99,8 @@ class GraspMechanics:
         key = cs.signature() + (cs.count,)
         if key == self._key and self._local is not None:
             p0, n0 = self._local
-            if (np.abs(p_local - p0).max(initial=0.0) <= CACHE_POS_TOL
-                    and np.abs(n_local - n0).max(initial=0.0) <= CACHE_NORMAL_TOL):
+            # max|p_local - p0| <= CACHE_POS_TOL and max|n_local - n0| <= CACHE_NORMAL_TOL
+            if within(p_local, p0, CACHE_POS_TOL, n_local, n0, CACHE_NORMAL_TOL):
                 return self.metrics
         self._key, self._local = key, (p_local, n_local)
         load = np.zeros(6)

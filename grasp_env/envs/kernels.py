@@ -12,7 +12,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["contact_metrics", "fill_observation"]
+__all__ = ["action_tensions", "clipped_float32", "contact_metrics", "fill_observation", "within"]
 
 
 @numba.njit(cache=True)
@@ -137,3 +137,56 @@ def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, 
     buf[j + 2] = dims[0]
     buf[j + 3] = dims[1]
     return j + 4
+
+
+@numba.njit(cache=True)
+def action_tensions(action, t_max):
+    """(non-finite count, tensions): ``0.5 * (clip(action, -1, 1) + 1) * t_max`` element by
+    element, as numpy evaluates it (the env's ``_tensions``); the count > 0 means the caller
+    must raise (the tensions are then meaningless)."""
+    n = action.shape[0]
+    out = np.empty(n)
+    bad = 0
+    for i in range(n):
+        a = action[i]
+        if not math.isfinite(a):
+            bad += 1
+            continue
+        if a < -1.0:
+            a = -1.0
+        elif a > 1.0:
+            a = 1.0
+        out[i] = 0.5 * (a + 1.0) * t_max[i]
+    return bad, out
+
+
+@numba.njit(cache=True)
+def clipped_float32(buf, bound):
+    """``np.clip(nan_to_num(buf), -bound, bound).astype(float32)`` (NaN -> 0, +-inf -> +-bound),
+    a new array; the observation's last step."""
+    out = np.empty(buf.shape[0], np.float32)
+    for i in range(buf.shape[0]):
+        x = buf[i]
+        if x != x:
+            x = 0.0
+        elif x < -bound:
+            x = -bound
+        elif x > bound:
+            x = bound
+        out[i] = x
+    return out
+
+
+@numba.njit(cache=True)
+def within(a, b, tol_a, c, d, tol_c):
+    """``max|a - b| <= tol_a and max|c - d| <= tol_c`` over same-shape 2-D arrays (False on
+    NaN, True when empty): the mechanics cache test in one pass."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not abs(a[i, j] - b[i, j]) <= tol_a:
+                return False
+    for i in range(c.shape[0]):
+        for j in range(c.shape[1]):
+            if not abs(c[i, j] - d[i, j]) <= tol_c:
+                return False
+    return True

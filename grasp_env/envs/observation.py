@@ -7,7 +7,6 @@ table is rendered from; :class:`ObservationBuilder` fills the vector from MuJoCo
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 
 import mujoco
@@ -16,6 +15,7 @@ from gymnasium import spaces
 
 from grasp_env import constants as C
 from grasp_env.envs import features as F
+from grasp_env.envs.kernels import clipped_float32
 
 __all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "observation_layout"]
 
@@ -74,6 +74,5 @@ class ObservationBuilder:
         """A new float32 observation (never sharing memory), finite and within the bounds."""
         buf = self._buf
         F.observation_into(buf, data, ids, tension_fraction, phase, time, dims)
-        if not math.isfinite(float(buf @ buf)):
-            np.nan_to_num(buf, copy=False, nan=0.0)
-        return np.clip(buf, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+        # = np.clip(np.nan_to_num(buf), -OBS_CLIP, OBS_CLIP).astype(np.float32), one pass
+        return clipped_float32(buf, OBS_CLIP)
