@@ -82,3 +82,58 @@ def test_kernels_match_numpy_references(env_id):
         if term or trunc:
             break
     assert checked > 3
+
+
+def test_action_tensions_is_numpy_bit_for_bit():
+    from grasp_env.envs.kernels import action_tensions
+
+    rng = np.random.default_rng(3)
+    t_max = rng.uniform(5.0, 60.0, 16)
+    cases = [rng.uniform(-1.5, 1.5, 16), np.array([-0.0, 0.0, -1.0, 1.0, -2.0, 2.0, 1e-300,
+                                                   -1e-300, 0.5, -0.5, 1e300, -1e300,
+                                                   np.nextafter(1.0, 2.0), -0.999, 0.3, 0.7])]
+    cases.append(rng.uniform(-1, 1, 16).astype(np.float32).astype(np.float64))
+    for a in cases:
+        bad, got = action_tensions(a, t_max)
+        want = 0.5 * (np.clip(a, -1.0, 1.0) + 1.0) * t_max
+        assert bad == 0 and got.dtype == want.dtype
+        assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+    a = cases[0].copy()
+    a[[2, 9]] = [np.nan, -np.inf]
+    assert action_tensions(a, t_max)[0] == 2
+
+
+def test_clipped_float32_is_the_numpy_clip_and_cast():
+    from grasp_env.envs.kernels import clipped_float32
+
+    rng = np.random.default_rng(4)
+    buf = np.concatenate([rng.normal(0, 1e3, 40), rng.normal(0, 1e7, 20),
+                          [np.nan, np.inf, -np.inf, 1e6, -1e6, -0.0, 1e300, 3.4e38, 1e-46]])
+    ref = buf.copy()
+    np.nan_to_num(ref, copy=False, nan=0.0)
+    want = np.clip(ref, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+    got = clipped_float32(buf, OBS_CLIP)
+    assert got.dtype == np.float32 and np.array_equal(got, want)
+    assert np.array_equal(np.signbit(got), np.signbit(want))
+    finite = rng.normal(0, 1.0, 30)
+    assert np.array_equal(clipped_float32(finite, OBS_CLIP),
+                          np.clip(finite, -OBS_CLIP, OBS_CLIP).astype(np.float32))
+
+
+def test_within_is_the_max_abs_difference_test():
+    from grasp_env.envs.kernels import within
+
+    rng = np.random.default_rng(5)
+
+    def ref(a, b, ta, c, d, tc):
+        return bool(np.abs(a - b).max(initial=0.0) <= ta and np.abs(c - d).max(initial=0.0) <= tc)
+
+    for _ in range(200):
+        k = int(rng.integers(0, 6))
+        a, c = rng.normal(size=(k, 3)), rng.normal(size=(k, 3))
+        b = a + rng.uniform(-2e-3, 2e-3, (k, 3))
+        d = c + rng.uniform(-0.03, 0.03, (k, 3))
+        if k and rng.random() < 0.1:
+            b[rng.integers(k), rng.integers(3)] = np.nan
+        for ta, tc in ((1e-3, 0.02), (-1.0, 0.02), (1e-3, -1.0), (0.0, 0.0), (np.inf, np.inf)):
+            assert within(a, b, ta, c, d, tc) == ref(a, b, ta, c, d, tc)

@@ -179,8 +179,11 @@ def clipped_float32(buf, bound):
 
 @numba.njit(cache=True)
 def within(a, b, tol_a, c, d, tol_c):
-    """``max|a - b| <= tol_a and max|c - d| <= tol_c`` over same-shape 2-D arrays (False on
-    NaN, True when empty): the mechanics cache test in one pass."""
+    """``np.abs(a - b).max(initial=0.0) <= tol_a and np.abs(c - d).max(initial=0.0) <= tol_c``
+    over same-shape 2-D arrays (False on NaN; empty arrays compare 0.0): the mechanics cache
+    test in one pass."""
+    if not (0.0 <= tol_a and 0.0 <= tol_c):  # the initial 0.0 of the max
+        return False
     for i in range(a.shape[0]):
         for j in range(a.shape[1]):
             if not abs(a[i, j] - b[i, j]) <= tol_a:
