@@ -132,10 +132,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--wrappers", nargs="+", choices=("none", "make"),
                         default=["none", "make"],
                         help="time the unwrapped env, gymnasium.make's wrapped env, or both")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="timed replays per episode; each step's time is their minimum")
     add_physics_option(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
     env_ids = registered_env_ids() if args.envs is None else tuple(args.envs)
     unknown = [e for e in env_ids if e not in gym.registry]
     if unknown:
@@ -148,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         for policy in args.policies:
             episodes = record_actions(env_id, args.episodes, policy, args.physics)
             for wrappers in args.wrappers:
-                r = bench(env_id, episodes, wrappers == "make", physics=args.physics)
+                r = bench(env_id, episodes, wrappers == "make", args.repeats, args.physics)
                 print(f"{env_id.split('/')[-1]:<20}{policy:<10}{wrappers:<10}"
                       f"{r['steps']:>6d}{r['env_ms_mean']:>13.3f}{r['phys_ms_mean']:>12.3f}"
                       f"{r['ratio_mean']:>13.3f}{r['ratio_median']:>12.3f}"

@@ -45,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import grasp_env  # noqa: E402
+import grasp_env  # noqa: E402,F401
+from benchmarks.physics_choice import registered_env_ids  # noqa: E402
 from cli_toolbox.runtime import set_torch_threads  # noqa: E402
 
 GR_ID = "HandManipulateBlock-v1"
@@ -181,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("rounds", "env_steps", "ppo_steps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    ids = list(grasp_env._ENVS)
+    ids = list(registered_env_ids())  # every grasp_env/ id (v1 rows once registered)
     have_gr = load_gymnasium_robotics(args.gr_path)
     if have_gr:
         ids.append(GR_ID)

@@ -422,11 +422,11 @@ def contact_summary(data: mujoco.MjData, ids: SceneIds, contacts: ContactSet, ma
     about the com, torques / ``length``), distinct fingers in contact, each fingertip's gap
     (m) to the object's bounding cylinder (``half_width`` x ``half_height``) and the contact
     points (about the com) and normals in the object frame."""
-    cs, body = contacts, ids.object_body
+    cs, d = contacts, data
     return ContactMetrics(*contact_metrics(
-        cs.positions, cs.forces, cs.normals, cs.fingers, ids.n_fingers, data.xipos[body],
-        data.xmat[body].reshape(3, 3), mass, gravity, length, data.site_xpos[ids.tip_sites],
-        data.xpos[body], half_width, half_height))
+        cs.positions, cs.forces, cs.normals, cs.fingers, ids.n_fingers, d.xipos, d.xmat, d.xpos,
+        ids.object_body, mass, gravity, length, d.site_xpos, ids.tip_sites, half_width,
+        half_height))
 
 
 def observation_into(buf: np.ndarray, data: mujoco.MjData, ids: SceneIds,

@@ -16,16 +16,20 @@ __all__ = ["action_tensions", "clipped_float32", "contact_metrics", "fill_observ
 
 
 @numba.njit(cache=True)
-def contact_metrics(positions, forces, normals, fingers, n_fingers, com, rot, mass, gravity,
-                    length, tips, body_pos, half_width, half_height):
+def contact_metrics(positions, forces, normals, fingers, n_fingers, xipos, xmat, xpos, body,
+                    mass, gravity, length, site_xpos, tip_sites, half_width, half_height):
     """Per-step contact quantities in one pass.
 
     Returns (residual, fingers_in_contact, approach_gap (n_tips,), p_loc (k, 3),
     n_loc (k, 3)): the equilibrium residual of ``features.equilibrium_residual`` for the
-    hand forces + gravity about ``com``; the number of distinct fingers (< n_fingers);
-    each fingertip's distance (m) to the object's bounding cylinder (axis = ``rot[:, 2]``
-    through ``body_pos``); contact points/normals in the object frame (for the cache).
+    hand forces + gravity about the object ``body``'s com (``xipos``); the number of distinct
+    fingers (< n_fingers); each fingertip's (``site_xpos[tip_sites]``) distance (m) to the
+    object's bounding cylinder (axis = the body's z axis through its ``xpos``); contact
+    points/normals in the object frame (for the cache).
     """
+    com = xipos[body]
+    rot = xmat[body].reshape(3, 3)
+    body_pos = xpos[body]
     k = positions.shape[0]
     fx, fy, fz = mass * gravity[0], mass * gravity[1], mass * gravity[2]
     mx = my = mz = 0.0
@@ -55,13 +59,14 @@ def contact_metrics(positions, forces, normals, fingers, n_fingers, com, rot, ma
     g = math.sqrt(gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2)
     residual = math.sqrt(fx * fx + fy * fy + fz * fz
                          + (mx * mx + my * my + mz * mz) / (length * length)) / (mass * g)
-    nt = tips.shape[0]
+    nt = tip_sites.shape[0]
     gap = np.empty(nt)
     ax, ay, az = rot[0, 2], rot[1, 2], rot[2, 2]
     for t in range(nt):
-        dx = tips[t, 0] - body_pos[0]
-        dy = tips[t, 1] - body_pos[1]
-        dz = tips[t, 2] - body_pos[2]
+        s = tip_sites[t]
+        dx = site_xpos[s, 0] - body_pos[0]
+        dy = site_xpos[s, 1] - body_pos[1]
+        dz = site_xpos[s, 2] - body_pos[2]
         along = dx * ax + dy * ay + dz * az
         ex, ey, ez = dx - along * ax, dy - along * ay, dz - along * az
         radial = math.sqrt(ex * ex + ey * ey + ez * ez)
