@@ -6,17 +6,20 @@ deterministic):
 for each step the state before it is copied into a second MjData; ``env.step`` (reward
 computed, as on every step) is timed on the env and ``mj_step(nstep=frame_skip)`` with the
 same ctrl and mocap is timed on the copy (MuJoCo alone), so both columns cover exactly the
-same physics, interleaved in one run. Every episode is replayed 3 times and each step's
-time is the minimum over the replays, for both columns (noise filter, as in ``timeit``).
+same physics, interleaved in one run. Every episode is replayed ``--repeats`` times (3) and
+each step's time is the minimum over the replays, for both columns (noise filter, as in
+``timeit``).
 Reported per env step: mean times, the ratio of the means and of the medians, and the
 reset time, per env and policy::
 
     .venv/bin/python benchmarks/bench_env.py --episodes 20
     .venv/bin/python benchmarks/bench_env.py --episodes 20 --policies random
     .venv/bin/python benchmarks/bench_env.py --physics v1   # 5 ms x 8 on every id
+    .venv/bin/python benchmarks/bench_env.py --physics v1-soft   # and condim 4
 
 Env ids: every registered ``grasp_env/`` id (``--envs`` to pick); ``--physics v1`` writes the
-5 ms x 8 physics of the ``-v1`` ids into each env (``benchmarks/physics_choice.py``).
+5 ms x 8 physics of the ``-v1`` ids into each env, ``v1-soft`` also soft-finger contacts
+(``benchmarks/physics_choice.py``).
 """
 
 from __future__ import annotations
@@ -37,8 +40,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import grasp_env  # noqa: E402,F401
 from agents.scripted import MechanicsGripAgent  # noqa: E402
 from benchmarks.physics_choice import (  # noqa: E402
-    PHYSICS,
     add_physics_option,
+    describe,
     make_env,
     registered_env_ids,
 )
@@ -144,8 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [e for e in env_ids if e not in gym.registry]
     if unknown:
         parser.error(f"--envs: not registered: {unknown}")
-    setting = PHYSICS[args.physics]
-    print(f"physics: {args.physics} ({'as registered' if setting is None else setting.name})")
+    print(f"physics: {describe(args.physics)}")
     print(f"{'env':<20}{'policy':<10}{'wrappers':<10}{'steps':>6}{'env.step ms':>13}"
           f"{'physics ms':>12}{'ratio(mean)':>13}{'ratio(med)':>12}{'reset ms':>10}")
     for env_id in env_ids:

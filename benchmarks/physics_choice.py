@@ -1,7 +1,9 @@
 """Which envs and which physics the speed benchmarks run: every registered ``grasp_env/`` id,
-and ``--physics v0`` (each id as registered) or ``v1`` (the 5 ms x 8 physics the ``-v1`` ids
-take, written into a v0 env by ``physics_probes.apply_physics``, so it can be measured before
-those ids exist; on an id that already runs 5 ms x 8 it changes nothing).
+and ``--physics``: ``v0`` (each id as registered), ``v1`` (the 5 ms x 8 physics the ``-v1``
+ids take, written into the env by ``physics_probes.apply_physics``, so it can be measured
+before those ids exist; on an id that already runs 5 ms x 8 it changes nothing) or
+``v1-soft`` (the same with soft-finger contacts, ``object_condim=4``, the v1 candidate's
+contact model: MuJoCo's torsional rows and 10 instead of 8 primitive wrenches per contact).
 """
 
 from __future__ import annotations
@@ -13,11 +15,20 @@ import gymnasium as gym
 import grasp_env  # noqa: F401  (registers the ids)
 from benchmarks.physics_probes import PhysicsSetting, apply_physics
 
-#: ``--physics`` choices: None = the id's own physics.
-PHYSICS: dict[str, PhysicsSetting | None] = {
-    "v0": None,
-    "v1": PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8),
+_V1 = PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8)
+#: ``--physics`` choices: (setting written into the env or None, ``gym.make`` kwargs).
+PHYSICS: dict[str, tuple[PhysicsSetting | None, dict]] = {
+    "v0": (None, {}),
+    "v1": (_V1, {}),
+    "v1-soft": (_V1, {"object_condim": 4}),
 }
+
+
+def describe(physics: str) -> str:
+    """One line for a report's header."""
+    setting, kwargs = PHYSICS[physics]
+    what = "as registered" if setting is None else setting.name
+    return f"{physics} ({what}{''.join(f', {k}={v}' for k, v in kwargs.items())})"
 
 
 def registered_env_ids() -> tuple[str, ...]:
@@ -27,15 +38,16 @@ def registered_env_ids() -> tuple[str, ...]:
 
 def add_physics_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--physics", choices=tuple(PHYSICS), default="v0",
-                        help="v0: each id's own physics; v1: 5 ms x 8 written into the env")
+                        help="v0: each id's own physics; v1: 5 ms x 8 written into the env; "
+                        "v1-soft: 5 ms x 8 with object_condim=4")
 
 
 def make_env(env_id: str, physics: str = "v0", wrapped: bool = False) -> gym.Env:
     """``gym.make(env_id)`` (unwrapped unless ``wrapped``) with ``physics`` applied."""
     if physics not in PHYSICS:
         raise ValueError(f"physics must be one of {tuple(PHYSICS)}, got {physics!r}")
-    made = gym.make(env_id)
-    setting = PHYSICS[physics]
+    setting, kwargs = PHYSICS[physics]
+    made = gym.make(env_id, **kwargs)
     if setting is not None:
         apply_physics(made.unwrapped, setting)
     return made if wrapped else made.unwrapped

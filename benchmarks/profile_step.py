@@ -39,7 +39,6 @@ import sys
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 
@@ -48,12 +47,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402
 from agents.scripted import ConstantTensionAgent, MechanicsGripAgent  # noqa: E402
+from benchmarks.physics_choice import add_physics_option, make_env, registered_env_ids  # noqa: E402
 from grasp_env.envs import features as F  # noqa: E402
 from grasp_env.envs import rewards as R  # noqa: E402
 from grasp_env.envs.disturbance import NO_PULSES  # noqa: E402
 from grasp_env.envs.grasp import _NO_PUSH  # noqa: E402
 from grasp_env.envs.success import Outcome  # noqa: E402
-from benchmarks.physics_choice import add_physics_option, make_env, registered_env_ids  # noqa: E402
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
