@@ -25,6 +25,12 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
   fraction of steps on which the mechanics cache missed.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5
+    MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5 --physics v1
+    MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --warm   # our part alone
+
+``--warm`` times ``env.step`` with ``mj_step`` stubbed out on a held grasp, with the mechanics
+cached or recomputed, after 0/1/8/20 MuJoCo steps of another MjData (how much of our part's
+in-place cost is the caches a real step leaves behind).
 
 Physics runs one MuJoCo step at a time here (``mj_step(nstep=1)`` x frame_skip, bitwise
 the same as ``nstep=frame_skip``) to read the contacts and solver iterations of every
@@ -197,11 +203,57 @@ def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dic
     return out
 
 
+def warm_overhead(env_id: str, pollute: int, recompute: bool, physics: str = "v0",
+                  n: int = 300) -> float:
+    """Median wall time (us) of ``env.step`` with MuJoCo's step stubbed out: our part alone,
+    on a held grasp (12 steps at action 0.2, seed 1). ``pollute``: MuJoCo steps of a second
+    MjData before each timed step (what a real step leaves in the caches; 0: warm caches);
+    ``recompute``: the mechanics cache is cleared first (the random-action case)."""
+    env = make_env(env_id, physics)
+    env.reset(seed=1)
+    action = np.full(env.action_space.shape, 0.2, np.float32)
+    for _ in range(12):
+        env.step(action)
+    env.set_time_horizon(10**9)  # the stubbed steps never end the episode
+    other = mujoco.MjData(env.model)
+    mujoco.mj_forward(env.model, other)
+    real = mujoco.mj_step
+    times = []
+    try:
+        for _ in range(n):
+            if pollute:
+                real(env.model, other, nstep=pollute)
+            if recompute:
+                env._mechanics.reset()
+            mujoco.mj_step = lambda m, d, nstep=1: None
+            t0 = time.perf_counter_ns()
+            env.step(action)
+            times.append(time.perf_counter_ns() - t0)
+            mujoco.mj_step = real
+    finally:
+        mujoco.mj_step = real
+    return float(np.median(times)) * 1e-3
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5, help="per env and policy")
+    parser.add_argument("--warm", action="store_true",
+                        help="only env.step with mj_step stubbed (see warm_overhead)")
     add_physics_option(parser)
     args = parser.parse_args(argv)
+    if args.warm:
+        print("env.step with mj_step stubbed, median us (held grasp); pollute = MuJoCo steps "
+              "of another MjData before each step")
+        print("| env | mechanics | pollute 0 | 1 | 8 | 20 |")
+        print("|---|---|---|---|---|---|")
+        for env_id in ENV_IDS:
+            for recompute in (False, True):
+                cells = [warm_overhead(env_id, p, recompute, args.physics)
+                         for p in (0, 1, 8, 20)]
+                print(f"| {env_id.split('/')[-1]} | {'recomputed' if recompute else 'cached'} | "
+                      + " | ".join(f"{c:.0f}" for c in cells) + " |")
+        return 0
     for env_id in ENV_IDS:  # warm-up: numba kernels and caches, not timed
         profile(env_id, "scripted", 1, args.physics)
     rows = [(e, p, profile(e, p, args.episodes, args.physics))

@@ -5,7 +5,9 @@ The step's :class:`~grasp_env.envs.features.ContactSet` becomes a
 :func:`grasp_env.mechanics.assess` gives the Ferrari-Canny epsilon (force closure = epsilon > 0),
 the minimum-grip LP for the object's weight and the tendon tensions that LP's contact forces
 need (:class:`~grasp_env.mechanics.statics.TendonStatics`, springs included; with no feasible
-grip, the tension that holds the current posture). Everything is recomputed only
+grip, the tension that holds the current posture), all through
+:func:`~grasp_env.mechanics.assess.assess_contacts` (``assess`` on the raw contact arrays in
+one compiled pass, the same figures bit for bit). Everything is recomputed only
 when the set of touching hand geoms (or the contact count) changes or a contact moved more
 than :data:`CACHE_POS_TOL` (normal more than :data:`CACHE_NORMAL_TOL`) in the object frame
 since the last evaluation; otherwise the cached values are returned.

@@ -2,7 +2,8 @@
 
 A :class:`Grasp` (contacts, model, centre, torque scale; validated once) is what every grasp
 function takes; :func:`assess` gives the figures an env or agent needs in one call
-(:class:`GraspQuality`); ``load_margin`` and ``friction_margin`` grade the contact forces
+(:class:`GraspQuality`; ``assess_contacts``: the same from raw contact arrays in one compiled
+pass, for per-step callers); ``load_margin`` and ``friction_margin`` grade the contact forces
 actually applied (``applied``; both at once, compiled: ``applied_margins``).
 ``backend="compiled" | "reference"`` selects the compiled twins or the numpy references
 (``grasp_env.mechanics.backend``). SI units; conventions in ``grasp``, ``contacts`` and
@@ -14,7 +15,7 @@ MuJoCo).
 """
 
 from grasp_env.mechanics.applied import applied_margins, friction_margin, load_margin
-from grasp_env.mechanics.assess import GraspQuality, assess
+from grasp_env.mechanics.assess import GraspQuality, assess, assess_contacts
 from grasp_env.mechanics.backend import BACKENDS
 from grasp_env.mechanics.closure import (
     epsilon_from_wrenches,
@@ -40,6 +41,7 @@ __all__ = [
     "GraspQuality",
     "GripResult",
     "assess",
+    "assess_contacts",
     "epsilon_from_wrenches",
     "ferrari_canny",
     "ferrari_canny_linf",

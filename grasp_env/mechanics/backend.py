@@ -15,7 +15,8 @@ The hull route of ``ferrari_canny``/``is_force_closure``/``epsilon_from_wrenches
 ``method`` ("qhull"/"lp" reference, "auto" the certified kernel of ``fast_hull``, which agrees
 with qhull to ~1e-14 and defers to it when it cannot certify); ``assess`` sets it from
 ``backend`` ("auto" for compiled, "qhull" for reference), so one argument switches a whole
-assessment.
+assessment; ``assess.assess_contacts`` runs the compiled assessment as one kernel call
+(``kernels.assess_pass``), bitwise the same.
 
 Defaults: ``"compiled"`` wherever the answer is the reference's (wrenches, epsilon, force
 closure, ``assess``, ``TendonStatics``); ``"reference"`` for ``min_grip_forces``, whose HiGHS
