@@ -7,6 +7,7 @@ table is rendered from; :class:`ObservationBuilder` fills the vector from MuJoCo
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 
 import mujoco
@@ -74,5 +75,6 @@ class ObservationBuilder:
         """A new float32 observation (never sharing memory), finite and within the bounds."""
         buf = self._buf
         F.observation_into(buf, data, ids, tension_fraction, phase, time, dims)
-        # = np.clip(np.nan_to_num(buf), -OBS_CLIP, OBS_CLIP).astype(np.float32), one pass
-        return clipped_float32(buf, OBS_CLIP)
+        if not math.isfinite(float(buf @ buf)):
+            np.nan_to_num(buf, copy=False, nan=0.0)
+        return clipped_float32(buf, OBS_CLIP)  # = np.clip(buf, -OBS_CLIP, OBS_CLIP) as float32
