@@ -139,3 +139,6 @@ def test_assess_contacts_raises_what_grasp_raises(held):
     with pytest.raises(ValueError, match="model"):
         assess_contacts(cs.positions, cs.normals, cs.mu, cs.torsion, com, load, model="hard",
                         torque_scale=rho, statics=statics, data=u.data, bodies=bodies)
+    with pytest.raises(ValueError, match="data"):
+        assess_contacts(cs.positions, cs.normals, cs.mu, cs.torsion, com, load, model="point",
+                        torque_scale=rho, statics=statics, data=None, bodies=bodies)

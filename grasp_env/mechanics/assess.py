@@ -166,7 +166,7 @@ def assess_contacts(
     kernels = compiled_kernels()
     k = positions.shape[0] if type(positions) is np.ndarray and positions.ndim == 2 else 0
     if (kernels is None or k == 0 or closure._hull_kernel is not fast_hull
-            or statics is None or statics.compiled_unsupported is not None
+            or statics is None or data is None or statics.compiled_unsupported is not None
             or type(model) is not str or model not in MODELS or model == "frictionless"
             or not _plain(positions, (k, 3)) or not _plain(normals, (k, 3))
             or not _plain(mu, (k,)) or not _plain(torsion, (k,)) or not _plain(center, (3,))
