@@ -69,6 +69,13 @@ PROFILES: dict[str, dict[str, float]] = {
 #: Fraction of the crush limit the agent keeps its grip force under.
 CRUSH_CAP = 0.6
 
+#: With an upright bound (v1), the ring finger's tendons at this fraction of what the
+#: closing profile and the statics ask: its contacts are the lowest on the object (~25 mm
+#: below the com), and at full tension they tip a low-friction cylinder onto the palm the
+#: moment its weight comes on (metal and glass: 30-45 degrees from upright; at 0.5 the
+#: median tilt is ~11 degrees; 48 seeds, docs/environments.md "v1 tasks").
+UPRIGHT_TENDON_SCALE: dict[str, float] = {"ring_flexor": 0.5, "ring_arch": 0.5}
+
 
 class MechanicsGripAgent:
     """Tendon tensions from the minimum-grip LP + tendon statics (see module docstring).
@@ -105,19 +112,28 @@ class MechanicsGripAgent:
         t_max = view.t_max
         self.t_max = t_max
         self.statics = TendonStatics(view.model, ids.tendons, ids.hand_dof)
+        upright = rules.upright_angle is not None and view.shape.kind == "cylinder"
+        #: per-tendon factor on the closing and statics tensions (all 1 without an upright
+        #: bound, so v0's actions are unchanged bit for bit).
+        self.tendon_scale = np.array([UPRIGHT_TENDON_SCALE.get(n, 1.0) if upright else 1.0
+                                      for n in C.ALL_TENDONS])
         self.closing = np.zeros(len(ids.actuators))
         for i, name in enumerate(C.ALL_TENDONS):
             frac = closing_scale * CLOSING.get(name, 0.0) + cocontraction
-            self.closing[i] = min(frac, 1.0) * t_max[i]
+            self.closing[i] = min(frac, 1.0) * t_max[i] * self.tendon_scale[i]
         self.safety = float(safety)
         self.min_fingers = int(min_fingers)
         self.floor = float(floor)
+        #: latch from the first step (never below the closing tensions) under the upright
+        #: profile: the LP's first grip may relax a closing finger for one step, enough to
+        #: let a heavy cylinder start to tip (v0: the latch starts with the first LP grip).
+        self.latch_from_start = upright
         self.last_tension = self.closing.copy()
-        self.latched = False
+        self.latched = upright
 
     def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
         self.last_tension = self.closing.copy()
-        self.latched = False
+        self.latched = self.latch_from_start
 
     def tensions(self) -> np.ndarray:
         """Tendon tensions (N) for the current MuJoCo state."""
@@ -135,7 +151,8 @@ class MechanicsGripAgent:
                          bodies=m.geom_bodyid[cs.hand_geoms], max_tension=self.t_max)
         if not quality.grip_feasible:
             return self.closing.copy()
-        return np.clip(np.maximum(quality.tensions, self.floor * self.closing), 0.0, self.t_max)
+        return np.clip(np.maximum(quality.tensions * self.tendon_scale,
+                                  self.floor * self.closing), 0.0, self.t_max)
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         # Latch: never relax a tendon within an episode, so the grip does not creep as the

@@ -7,9 +7,11 @@ interval) and crush / drop rates of:
 * every constant command on all tendons at each level in {-1.0, -0.9, ..., 1.0}
   (level 1.0 is max squeeze, ``agents.scripted.ConstantTensionAgent(fraction=1)``),
 * ``random``: uniform actions (seeded per episode),
-* the best per-tendon constant of a small random search: ``--search`` candidate 16-vectors
-  (uniform in [-1, 1], plus every all-tendon level), each scored on ``--search-episodes``
-  seeds *disjoint from the held-out ones*, the best re-scored on the held-out seeds,
+* the best per-tendon constant of a small search: ``--search`` candidate 16-vectors
+  (uniform in [-1, 1]), every all-tendon level and the scripted agent's mean hold action,
+  then ``--refine`` rounds of hill climbing around the best, each scored on
+  ``--search-episodes`` seeds *disjoint from the held-out ones*; the best is re-scored on the
+  held-out seeds,
 * ``scripted``: the privileged ``MechanicsGripAgent`` adapted to the rules.
 
     python benchmarks/trivial_policies.py                      # 100 / 200 episodes per env
@@ -97,18 +99,47 @@ def scripted(env, **agent_kwargs) -> Callable[[int], Policy]:
     return make
 
 
+def scripted_mean_action(env, seeds: range, horizon: int) -> np.ndarray:
+    """The scripted agent's mean action over the hold steps of ``seeds``: the constant that
+    copies the reference's average grip (the strongest single guess for a constant)."""
+    actions = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        agent = MechanicsGripAgent(env)
+        for t in range(horizon):
+            a = agent.predict(obs)
+            if t >= horizon // 2:
+                actions.append(a)
+            obs, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                break
+    return np.mean(actions, axis=0) if actions else np.zeros(16)
+
+
 def search_per_tendon(env, candidates: int, episodes: int, horizon: int,
-                      rng: np.random.Generator) -> tuple[np.ndarray, float]:
-    """Best per-tendon constant (and its search success rate) among the all-tendon levels
-    and ``candidates`` uniform random 16-vectors, on the search seeds."""
+                      rng: np.random.Generator, refine: int = 2,
+                      perturbations: int = 12) -> tuple[np.ndarray, float]:
+    """Best per-tendon constant (and its search success rate) on the search seeds: among
+    the all-tendon levels, ``candidates`` uniform random 16-vectors and the scripted agent's
+    mean action, then ``refine`` rounds of hill climbing (``perturbations`` Gaussian steps of
+    0.2 around the best so far, clipped to [-1, 1])."""
+    seeds = range(SEARCH_SEED_BASE, SEARCH_SEED_BASE + episodes)
     pool = [np.full(16, lv) for lv in LEVELS]
     pool += [rng.uniform(-1.0, 1.0, 16) for _ in range(candidates)]
-    seeds = range(SEARCH_SEED_BASE, SEARCH_SEED_BASE + episodes)
+    pool.append(scripted_mean_action(env, seeds, horizon))
     best, best_rate = pool[0], -1.0
-    for a in pool:
-        rate = run(env, constant(a), seeds, horizon)["success"] / episodes
-        if rate > best_rate:
-            best, best_rate = a, rate
+
+    def score(pool_: list[np.ndarray]) -> None:
+        nonlocal best, best_rate
+        for a in pool_:
+            rate = run(env, constant(a), seeds, horizon)["success"] / episodes
+            if rate > best_rate:
+                best, best_rate = a, rate
+
+    score(pool)
+    for _ in range(refine):
+        score([np.clip(best + rng.normal(0.0, 0.2, 16), -1.0, 1.0)
+               for _ in range(perturbations)])
     return best, best_rate
 
 
@@ -126,6 +157,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--scripted-episodes", type=int, default=200)
     ap.add_argument("--search", type=int, default=24, help="random per-tendon candidates")
     ap.add_argument("--search-episodes", type=int, default=10)
+    ap.add_argument("--refine", type=int, default=2, help="hill-climbing rounds of the search")
     ap.add_argument("--horizon", type=int, default=40, help="steps per episode (v0 TimeLimit)")
     ap.add_argument("--probe", type=str, default=None,
                     help="JSON kwargs over the candidate; runs only the scripted agent")
@@ -134,6 +166,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     for kind in args.env:
         kwargs = dict(V1_CANDIDATE_KWARGS[kind])
+        kwargs.pop("observe_object", None)  # the trivial policies ignore the observation
         if args.probe:
             kwargs.update(json.loads(args.probe))
         env = ENVS[kind](max_episode_steps_hint=args.horizon, **kwargs)
@@ -148,7 +181,8 @@ def main(argv: list[str] | None = None) -> None:
                       flush=True)
             print(row("random", run(env, random_policy(env), held_out, args.horizon)))
             best, rate = search_per_tendon(env, args.search, args.search_episodes,
-                                           args.horizon, np.random.default_rng(0))
+                                           args.horizon, np.random.default_rng(0),
+                                           refine=args.refine)
             print(row("best per-tendon constant", run(env, constant(best), held_out,
                                                       args.horizon)))
             print(f"    (search success {rate:.0%}; action {np.round(best, 2).tolist()})")

@@ -16,7 +16,8 @@ import grasp_env  # noqa: F401  (registers the ids)
 from grasp_env.envs.observation import observation_layout
 from grasp_env.envs.rewards import REWARD_TERMS
 
-IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
+#: every registered hold task (v0 and v1)
+IDS = tuple(i for i in gym.registry if i.startswith("grasp_env/Grasp"))
 
 
 def _closing_action(env: gym.Env) -> np.ndarray:

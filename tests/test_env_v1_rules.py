@@ -203,6 +203,9 @@ BAD = [
     ("crush_window", 0), ("crush_window", 2.0), ("crush_window", True), ("crush_window", 51),
     ("upright_angle", 0.0), ("upright_angle", -0.1), ("upright_angle", 4.0),
     ("upright_angle", math.nan), ("upright_angle", True), ("upright_angle", "0.3"),
+    ("timestep", 0.0), ("timestep", -0.001), ("timestep", 0.02), ("timestep", math.nan),
+    ("timestep", math.inf), ("timestep", True), ("timestep", "0.005"),
+    ("observe_object", 1), ("observe_object", "yes"), ("observe_object", None),
 ]
 
 
@@ -224,3 +227,40 @@ def test_reset_info_has_the_documented_reset_keys():
     _, info = gym.make(PYR, crush_scale=1.0).reset(seed=0)
     assert set(RESET_INFO) <= set(info)
     assert 0.0 < info["crush_limit"] < math.inf
+
+
+# v1 physics and the observed object --------------------------------------------------------
+def test_timestep_sets_the_physics_step_and_the_env_step():
+    env = gym.make(CYL, timestep=0.005, frame_skip=8).unwrapped
+    assert env.model.opt.timestep == 0.005 and env.dt == pytest.approx(0.04, abs=1e-15)
+    assert env.metadata["render_fps"] == 25
+
+
+def test_timestep_times_frame_skip_longer_than_a_second_is_refused():
+    with pytest.raises(ValueError, match="timestep x frame_skip"):
+        gym.make(CYL, timestep=0.01, frame_skip=101)
+
+
+@pytest.mark.parametrize("env_id", [CYL, PYR])
+def test_observed_object_block_holds_weight_friction_and_crush_limit(env_id):
+    plain = gym.make(env_id, crush_scale=1.0)
+    seen = gym.make(env_id, crush_scale=1.0, observe_object=True)
+    layout = seen.unwrapped.obs_layout
+    assert list(layout)[-1] == "object_props" and layout["object_props"] == 3
+    assert seen.observation_space.shape[0] == plain.observation_space.shape[0] + 3
+    o0, _ = plain.reset(seed=4)
+    o1, info = seen.reset(seed=4)
+    obj = info["object"]
+    weight = obj["mass"] * 9.81
+    np.testing.assert_allclose(o1[-3:], [weight, obj["mu"], info["crush_limit"]], rtol=1e-6)
+    np.testing.assert_array_equal(o1[:-3], o0)  # the rest of the layout is unchanged
+    a = np.zeros(16, np.float32)
+    p0, *_ = plain.step(a)
+    p1, *_ = seen.step(a)
+    np.testing.assert_array_equal(p1[:-3], p0)
+    np.testing.assert_array_equal(p1[-3:], o1[-3:])
+
+
+def test_observed_crush_limit_is_zero_when_objects_never_crush():
+    obs, info = gym.make(CYL, observe_object=True).reset(seed=1)
+    assert info["crush_limit"] == math.inf and obs[-1] == 0.0

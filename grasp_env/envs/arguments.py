@@ -12,7 +12,9 @@ import math
 import numbers
 from collections.abc import Iterable, Mapping, Sequence
 
-__all__ = ["real", "integer", "real_pair", "choice", "unknown_argument"]
+import numpy as np
+
+__all__ = ["boolean", "real", "integer", "real_pair", "choice", "unknown_argument"]
 
 
 def real(value: object, name: str, low: float = -math.inf, high: float = math.inf,
@@ -52,6 +54,13 @@ def real_pair(value: object, name: str, low: float, high: float = math.inf,
     if lo > hi:
         raise ValueError(f"{name} must have low <= high, got {value!r}")
     return lo, hi
+
+
+def boolean(value: object, name: str) -> bool:
+    """``value`` if it is a bool (numpy bools included), else a ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} must be a bool (True or False), got {value!r}")
 
 
 def choice(value: object, name: str, options: Iterable[object]) -> object:

@@ -20,11 +20,12 @@ from grasp_env.envs import rewards as R
 from grasp_env.envs.disturbance import LOW_FRACTION, DisturbanceSpec
 from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
 from grasp_env.envs.objects import MATERIALS, ObjectRanges
+from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
 
 __all__ = ["ARGUMENTS", "DEFAULT_RANGES", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
-           "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS", "TaskConfig",
+           "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS", "V1_PHYSICS", "TaskConfig",
            "argument_names"]
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
@@ -51,28 +52,49 @@ DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
 HAND_LENGTH_RANGE = (0.15, 0.22)
 HAND_BREADTH_RANGE = (0.065, 0.10)
 
-#: The candidate v1 rules (issue 10; not registered yet): the v1 ids will be these kwargs on
-#: top of the physics chosen for v1. Heavier objects and glass (mu 0.15-0.25) widen the
-#: ranges where the scripted agent still holds; the table of ``benchmarks/trivial_policies.py``
-#: is measured with them (probes and table: docs/environments.md, "Candidate v1 rules").
-#: Not in it yet, because the scripted reference cannot meet them (measured there):
-#: ``upright_angle`` ~0.35 (it tilts the cylinder 36 degrees median from upright) and, on
-#: the pyramid, disturbance pulses (even 0.5 weights unseat the apex-down wedge: 30 %).
-_V1_RULES: dict[str, Any] = {
-    "materials": ("plastic", "metal", "rubber", "glass"),
-    "crush_scale": 1.0,
-}
+#: The v1 physics (issue 9's probes, docs/environments.md "Candidate v1 physics"): 5 ms x 8
+#: substeps per 40 ms env step, ~0.5x the physics cost of v0's 2 ms x 20, scripted success and
+#: slip within the adoption bar.
+V1_PHYSICS: dict[str, Any] = {"timestep": 0.005, "frame_skip": 8}
+
+#: The candidate v1 rules (issue 10; not registered yet): the v1 ids will be the v1 physics
+#: plus these kwargs once the scripted reference holds >= 85 % and no trivial policy > 20 %
+#: (``benchmarks/trivial_policies.py``; table and probes: docs/environments.md, "Candidate v1
+#: rules"). Soft-finger contacts (condim 4, the paper's soft-finger model: with point contacts
+#: the scripted grip tips heavy, slippery cylinders ~40 degrees onto the palm), heavier objects
+#: and glass, a crush limit, the object's weight, friction and crush limit observed. Cylinder:
+#: two pulses of up to one weight and a 20-degree upright bound (every constant <= 18 %, the
+#: searched per-tendon constant 24 %, scripted 66 %: short on both). Pyramid: no pulses and no
+#: upright bound yet (the apex-down wedge locks itself into any gentle grip; pulses lift it
+#: out; the scripted reference tilts it ~20 degrees median).
 V1_CANDIDATE_KWARGS: dict[str, dict[str, Any]] = {
-    "cylinder": {**_V1_RULES, "mass_range": (0.15, 0.6), "disturbance_pulses": 2,
-                 "disturbance_force": 1.0, "disturbance_torque": 0.25},
-    "pyramid": {**_V1_RULES, "mass_range": (0.05, 0.3)},
+    "cylinder": {
+        **V1_PHYSICS,
+        "object_condim": 4,
+        "materials": ("plastic", "metal", "rubber", "glass"),
+        "mass_range": (0.15, 0.6),
+        "crush_scale": 1.0,
+        "disturbance_pulses": 2,
+        "disturbance_force": 1.0,
+        "disturbance_torque": 0.25,
+        "upright_angle": 0.35,
+        "observe_object": True,
+    },
+    "pyramid": {**V1_PHYSICS, "object_condim": 4,
+                "materials": ("plastic", "metal", "rubber", "glass"),
+                "mass_range": (0.05, 0.3), "crush_scale": 1.0, "observe_object": True},
 }
 
 RENDER_MODES: tuple[str, ...] = ("human", "rgb_array")
 #: Largest frame side (pixels); the offscreen buffer is sized to the frame asked for.
 MAX_FRAME_SIDE = 8192
-#: Longest env step (physics substeps of 2 ms): 1 s per step.
+#: Most physics substeps per env step.
 MAX_FRAME_SKIP = 500
+#: Longest physics step, s: beyond it the finger joints' limit and contact time constants
+#: (4 ms, raised by MuJoCo to 2 timesteps) stop resolving a closing finger.
+MAX_TIMESTEP = 0.01
+#: Longest env step (timestep x frame_skip), s.
+MAX_ENV_STEP = 1.0
 #: Largest phase length (settle_time, hold_delay), s.
 MAX_PHASE_TIME = 60.0
 #: Largest |reward weight|: the reward stays finite and no term drowns the others in float32.
@@ -114,7 +136,9 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("hand_breadth", HandParams().hand_breadth,
              f"HB, m, in [{HAND_BREADTH_RANGE[0]:g}, {HAND_BREADTH_RANGE[1]:g}]"),
     Argument("allow_any_hand_size", False, "True: skip the plausible hand-size range"),
-    Argument("frame_skip", 20, f"2 ms physics steps per env step, 1-{MAX_FRAME_SKIP}"),
+    Argument("frame_skip", 20, f"physics steps per env step, 1-{MAX_FRAME_SKIP}"),
+    Argument("timestep", TIMESTEP, f"physics step, s, in (0, {MAX_TIMESTEP:g}]; the env step "
+             "is timestep x frame_skip"),
     Argument("settle_time", 0.2, "s before the support is released"),
     Argument("position_jitter", 0.003, f"+- m per axis at reset, <= {MAX_JITTER_HL:g} HL"),
     Argument("yaw_jitter", 0.2, "+- rad about the vertical at reset, <= pi"),
@@ -123,8 +147,7 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("hold_delay", 0.32, "s after release before the hold pose is taken"),
     Argument("drop_distance", 0.05, "m from the start: the object left the grasp region"),
     Argument("upright_angle", None,
-             "rad of axis tilt from the pose at reset allowed on every hold step (planned for "
-             "v1, ~0.3)", "None: no bound (v0)"),
+             "rad of axis tilt from the pose at reset allowed on every hold step (v1: 0.35)", "None: no bound (v0)"),
     Argument("disturbance_pulses", 0,
              f"wrench pulses on the object per episode during the hold, 0-{MAX_PULSES} "
              "(0 = none, v0; see Disturbances)"),
@@ -138,6 +161,9 @@ ARGUMENTS: tuple[Argument, ...] = (
              "(see Disturbances)", "None: objects never crush (v0)"),
     Argument("crush_window", 3, f"env steps the crush measure averages over, 1-"
              f"{MAX_CRUSH_WINDOW}"),
+    Argument("observe_object", False,
+             "True: append the object's weight, friction and crush limit to the observation "
+             "(``object_props``, v1)"),
     Argument("max_episode_steps_hint", MAX_EPISODE_STEPS,
              "horizon of the ``time`` observation when no TimeLimit is known (see Episode "
              "End)"),
@@ -174,6 +200,7 @@ class TaskConfig:
     object_condim: int
     torsion: float
     frame_skip: int
+    timestep: float
     settle_time: float
     position_jitter: float
     yaw_jitter: float
@@ -182,6 +209,7 @@ class TaskConfig:
     hold_delay: float
     drop_distance: float
     max_episode_steps_hint: int
+    observe_object: bool
     render_mode: str | None
     camera: str
     width: int
@@ -219,6 +247,7 @@ class TaskConfig:
             torsion=A.real(args["torsion"], "torsion", 0.0, MAX_TORSION_HL * hl,
                            why=" m for this hand"),
             frame_skip=A.integer(args["frame_skip"], "frame_skip", 1, MAX_FRAME_SKIP),
+            timestep=_timestep(args),
             settle_time=A.real(args["settle_time"], "settle_time", 0.0, MAX_PHASE_TIME),
             position_jitter=A.real(args["position_jitter"], "position_jitter", 0.0,
                                    MAX_JITTER_HL * hl, why=" m for this hand"),
@@ -232,6 +261,7 @@ class TaskConfig:
                                  low_open=True),
             max_episode_steps_hint=A.integer(args["max_episode_steps_hint"],
                                              "max_episode_steps_hint", 1, 10**9),
+            observe_object=A.boolean(args["observe_object"], "observe_object"),
             render_mode=render_mode,
             camera=A.choice(args["camera"], "camera", C.CAMERAS),  # type: ignore[arg-type]
             width=A.integer(args["width"], "width", 1, MAX_FRAME_SIDE),
@@ -243,6 +273,15 @@ class TaskConfig:
                 scale=_optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
                 window=A.integer(args["crush_window"], "crush_window", 1, MAX_CRUSH_WINDOW)),
         )
+
+
+def _timestep(args: Mapping[str, Any]) -> float:
+    step = A.real(args["timestep"], "timestep", 0.0, MAX_TIMESTEP, low_open=True)
+    frame_skip = args["frame_skip"]
+    if isinstance(frame_skip, int) and step * frame_skip > MAX_ENV_STEP:
+        raise ValueError(f"timestep x frame_skip must be <= {MAX_ENV_STEP:g} s, got timestep="
+                         f"{step!r} x frame_skip={frame_skip!r}")
+    return step
 
 
 def _optional_real(value: object, name: str, low: float, high: float) -> float | None:
@@ -263,9 +302,7 @@ def _disturbance(args: Mapping[str, Any]) -> DisturbanceSpec:
 
 
 def _hand(args: Mapping[str, Any]) -> HandParams:
-    allow = args["allow_any_hand_size"]
-    if not isinstance(allow, bool):
-        raise ValueError(f"allow_any_hand_size must be a bool, got {allow!r}")
+    allow = A.boolean(args["allow_any_hand_size"], "allow_any_hand_size")
     lo_l, hi_l = (0.0, math.inf) if allow else HAND_LENGTH_RANGE
     lo_b, hi_b = (0.0, math.inf) if allow else HAND_BREADTH_RANGE
     why = "" if allow else " (plausible adult hands; allow_any_hand_size=True to go outside)"

@@ -67,6 +67,7 @@ class GraspEnv(gym.Env):
         m, ids = self.model, self.ids
         self._t_max = self.scene.t_max
         self._t_max_sum = float(self._t_max.sum())
+        m.opt.timestep = cfg.timestep
         self._gravity = m.opt.gravity.copy()
         self._mechanics = GraspMechanics(m, ids.tendons, ids.hand_dof, ids.hand_qpos)
         self.dt = float(m.opt.timestep) * self.frame_skip
@@ -78,7 +79,8 @@ class GraspEnv(gym.Env):
         self._crush = CrushMonitor(cfg.fragility.window)
         self._pulses = NO_PULSES
         self._horizon = cfg.max_episode_steps_hint
-        self._obs = ObservationBuilder(ids)
+        self._obs = ObservationBuilder(ids, cfg.observe_object)
+        self._props = np.zeros(3)
         self.obs_layout = self._obs.layout
         self.observation_space = self._obs.space
         self.action_space = gym.spaces.Box(-1.0, 1.0, (len(ids.actuators),), np.float32)
@@ -152,6 +154,7 @@ class GraspEnv(gym.Env):
                                      weight, self._length)
         limit = crush_limit(cfg.fragility, obj.material, weight, obj.mu, shape.side_face_tilt)
         self._crush.start(limit)
+        self._props = np.array([weight, obj.mu, limit if np.isfinite(limit) else 0.0])
         obs = self._observation()
         info = {"object": obj.info(), "sim_unstable": False, "is_success": False,
                 "crush_limit": limit}
@@ -286,7 +289,7 @@ class GraspEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         return self._obs.build(self.data, self.ids, self._tension / self._t_max,
                                1.0 if self._released else 0.0, self._step / self._horizon,
-                               self._obj_dims)
+                               self._obj_dims, self._props)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:

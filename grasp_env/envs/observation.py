@@ -24,9 +24,11 @@ OBS_CLIP = 1e6
 
 
 def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_TENDONS),
-                       n_fingers: int = len(C.FINGERS)) -> OrderedDict[str, int]:
-    """Ordered ``name -> size`` of the observation vector (the documented layout)."""
-    return OrderedDict(
+                       n_fingers: int = len(C.FINGERS),
+                       object_props: bool = False) -> OrderedDict[str, int]:
+    """Ordered ``name -> size`` of the observation vector (the documented layout);
+    ``object_props`` appends the known object's weight, friction and crush limit (v1)."""
+    layout = OrderedDict(
         joint_pos=n_joints,
         joint_vel=n_joints,
         tendon_length=n_tendons,
@@ -41,6 +43,9 @@ def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_
         time=1,
         object_dims=2,
     )
+    if object_props:
+        layout["object_props"] = 3
+    return layout
 
 
 OBSERVATION_DOC: dict[str, str] = {
@@ -57,23 +62,31 @@ OBSERVATION_DOC: dict[str, str] = {
     "phase": "0 before the support is released, 1 after",
     "time": "elapsed steps / the episode's step limit (see Episode End), in [0, 1]",
     "object_dims": "known shape: (radius or base side, height), m",
+    "object_props": "known object (``observe_object=True``, v1): weight m g (N), friction "
+                    "mu, crush limit (N of grip force, 0 when objects never crush)",
 }
 
 
 class ObservationBuilder:
     """The observation space of one scene and a reusable buffer to assemble it in."""
 
-    def __init__(self, ids: F.SceneIds) -> None:
-        self.layout = observation_layout(len(ids.hand_qpos), len(ids.tendons), ids.n_fingers)
+    def __init__(self, ids: F.SceneIds, object_props: bool = False) -> None:
+        self.layout = observation_layout(len(ids.hand_qpos), len(ids.tendons), ids.n_fingers,
+                                         object_props)
         self.size = sum(self.layout.values())
+        self._props_at = self.size - 3 if object_props else None
         self.space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.size,), np.float32)
         self._buf = np.zeros(self.size)
 
     def build(self, data: mujoco.MjData, ids: F.SceneIds, tension_fraction: np.ndarray,
-              phase: float, time: float, dims: np.ndarray) -> np.ndarray:
-        """A new float32 observation (never sharing memory), finite and within the bounds."""
+              phase: float, time: float, dims: np.ndarray,
+              props: np.ndarray | None = None) -> np.ndarray:
+        """A new float32 observation (never sharing memory), finite and within the bounds;
+        ``props`` (weight N, mu, crush limit N) fills the ``object_props`` block if any."""
         buf = self._buf
         F.observation_into(buf, data, ids, tension_fraction, phase, time, dims)
+        if self._props_at is not None:
+            buf[self._props_at:] = props
         if not math.isfinite(float(buf @ buf)):
             np.nan_to_num(buf, copy=False, nan=0.0)
         return np.clip(buf, -OBS_CLIP, OBS_CLIP).astype(np.float32)

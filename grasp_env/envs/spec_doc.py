@@ -138,8 +138,11 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
 
 {obs_table}
 
-    Known object parameters: only the shape's dimensions (what a camera gives a robot);
-    mass and friction are not observed, they must be inferred from touch and slip.
+    Known object parameters: by default only the shape's dimensions (what a camera gives a
+    robot); mass and friction must then be inferred from touch and slip. With
+    ``observe_object=True`` (v1) the ``object_props`` block ({props_size} values) is
+    appended: the object's weight (N), friction mu and crush limit (N; 0 when objects never
+    crush), what a person reads from the object's look and heft.
     Kinematic quantities (sites, object pose, contacts) are those of MuJoCo's last
     substep, one timestep ({dt_ms:g} ms) behind ``qpos``.
 
@@ -202,7 +205,7 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     contacts, finger springs): with the scripted agent the object tilts up to ~0.75 rad in
     the first 0.3 s after release, then stays put.
 
-    ## Disturbances, fragile objects, upright (planned for v1; all off by default = v0)
+    ## Disturbances, fragile objects, upright (v1; all off by default = v0)
     ``disturbance_pulses`` > 0: that many rectangular wrench pulses act on the object's com
     (``data.xfrc_applied``) per episode, each starting at a uniformly drawn step after the
     hold pose is taken and lasting U``disturbance_duration`` s (whole steps, at least one); its
@@ -233,11 +236,18 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     renders every declared mode, ``human`` included, which needs a display.
 
     ## Version History
-    - v0: initial version.
-    - v1 (planned, not registered yet): the v0 task with disturbance pulses, a crush limit,
-      an upright bound and wider object ranges (heavier objects, glass), the kwargs
-      ``envs.config.V1_CANDIDATE_KWARGS``, on the physics chosen for v1.
+    - v0: initial version (2 ms x 20 physics, point contacts, no disturbances, no crush
+      limit, no upright bound).
+{v1_history}
     """
+
+
+_V1_PLANNED = ("    - v1 (planned, not registered yet): the v0 task on 5 ms x 8 physics with "
+               "soft-finger contacts, disturbance pulses, a crush limit, an upright bound, "
+               "wider object ranges and the object's properties in the observation "
+               "(``envs.config.V1_CANDIDATE_KWARGS``); registered once the scripted reference "
+               "holds >= 85 % and no trivial policy > 20 % (docs/environments.md, \"Candidate "
+               "v1 rules\").")
 
 
 def render_doc(shape: ObjectShape, env_id: str) -> str:
@@ -260,4 +270,6 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         sa=_DEFAULT["success_angle"], env_id=env_id,
         argument_list=_argument_list(shape), low=LOW_FRACTION,
         multiples=", ".join(f"{k} {v:g}" for k, v in CRUSH_MULTIPLES.items()),
+        props_size=observation_layout(object_props=True)["object_props"],
+        v1_history=_V1_PLANNED,
     ))
