@@ -75,6 +75,10 @@ CRUSH_CAP = 0.6
 #: moment its weight comes on (metal and glass: 30-45 degrees from upright; at 0.5 the
 #: median tilt is ~11 degrees; 48 seeds, docs/environments.md "v1 tasks").
 UPRIGHT_TENDON_SCALE: dict[str, float] = {"ring_flexor": 0.5, "ring_arch": 0.5}
+#: ... and no tendon below its closing tension (``floor`` 1; v0's cylinder profile 0.5): the
+#: statics' grip for a heavy cylinder may unload a finger whose contact keeps it upright
+#: (100 tuning seeds: floor 0.5 holds 81 %, 0.8 87 %, 1.0 91 %).
+UPRIGHT_FLOOR = 1.0
 
 
 class MechanicsGripAgent:
@@ -101,8 +105,9 @@ class MechanicsGripAgent:
         #: the largest pulse force, in weights, the grip must carry on top of the weight.
         self.pulse = rules.disturbance.force_scale if rules.disturbance.active else 0.0
         prof = PROFILES[self.env.agent_view.shape.kind]
+        upright = rules.upright_angle is not None and self.env.agent_view.shape.kind == "cylinder"
         safety = prof["safety"] if safety is None else safety
-        floor = prof["floor"] if floor is None else floor
+        floor = (UPRIGHT_FLOOR if upright else prof["floor"]) if floor is None else floor
         closing_scale = prof["closing_scale"] if closing_scale is None else closing_scale
         cocontraction = prof["cocontraction"] if cocontraction is None else cocontraction
         if not safety >= 1.0:
@@ -112,7 +117,6 @@ class MechanicsGripAgent:
         t_max = view.t_max
         self.t_max = t_max
         self.statics = TendonStatics(view.model, ids.tendons, ids.hand_dof)
-        upright = rules.upright_angle is not None and view.shape.kind == "cylinder"
         #: per-tendon factor on the closing and statics tensions (all 1 without an upright
         #: bound, so v0's actions are unchanged bit for bit).
         self.tendon_scale = np.array([UPRIGHT_TENDON_SCALE.get(n, 1.0) if upright else 1.0

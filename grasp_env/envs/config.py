@@ -72,7 +72,7 @@ V1_CANDIDATE_KWARGS: dict[str, dict[str, Any]] = {
         **V1_PHYSICS,
         "object_condim": 4,
         "materials": ("plastic", "metal", "rubber", "glass"),
-        "mass_range": (0.15, 0.6),
+        "mass_range": (0.15, 0.45),
         "crush_scale": 1.0,
         "disturbance_pulses": 2,
         "disturbance_force": 1.0,

@@ -32,7 +32,7 @@ __all__ = ["CRUSH_MULTIPLES", "CrushMonitor", "FragilitySpec", "crush_limit", "m
 CRUSH_MULTIPLES: dict[str, float] = {
     "plastic": 6.0,
     "metal": 8.0,
-    "rubber": 6.0,
+    "rubber": 12.0,
     "glass": 5.0,
 }
 
