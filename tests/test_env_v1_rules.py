@@ -264,3 +264,24 @@ def test_observed_object_block_holds_weight_friction_and_crush_limit(env_id):
 def test_observed_crush_limit_is_zero_when_objects_never_crush():
     obs, info = gym.make(CYL, observe_object=True).reset(seed=1)
     assert info["crush_limit"] == math.inf and obs[-1] == 0.0
+
+
+# the sparse success term (issue 12's ablation) -----------------------------------------------
+@pytest.mark.parametrize("policy", ["scripted", "max_squeeze"])
+def test_success_term_pays_once_on_the_last_step_of_a_successful_episode(policy):
+    env = gym.make(PYR, success_weight=3.0)
+    _, rewards, infos, terminated = _episode(env, policy=policy, seed=5)
+    paid = [i["reward_success"] for i in infos[1:]]
+    if infos[-1]["is_success"] and not terminated:
+        assert paid[:-1] == [0.0] * (len(paid) - 1) and paid[-1] == 3.0
+    else:
+        assert paid == [0.0] * len(paid)
+
+
+def test_success_term_is_off_by_default_and_follows_the_horizon():
+    _, _, infos, _ = _episode(gym.make(PYR), seed=5)
+    assert all(i["reward_success"] == 0.0 for i in infos[1:]) and infos[-1]["is_success"]
+    # with a 30-step limit the bonus comes on step 30, when the episode ends
+    _, _, infos, _ = _episode(gym.make(PYR, success_weight=1.0, max_episode_steps=30), seed=5,
+                              steps=30)
+    assert [i["reward_success"] for i in infos[1:]] == [0.0] * 29 + [1.0]

@@ -221,7 +221,8 @@ class GraspEnv(gym.Env):
             n_fingers=ids.n_fingers, epsilon=grasp.epsilon, force_closure=grasp.force_closure,
             residual=summary.residual, released=self._released, held_now=outcome.held_now,
             dropped=failed, applied_tension=applied,
-            tension_needed=grasp.tension_needed, max_tension=self._t_max_sum)
+            tension_needed=grasp.tension_needed, max_tension=self._t_max_sum,
+            succeeded_at_end=outcome.success and self._step >= self._horizon)
         scaled = R.scale_terms(terms, self.weights)
         reward = float(sum(scaled.values()))
         info = self._step_info(contacts.count, summary.residual, summary.fingers_in_contact,

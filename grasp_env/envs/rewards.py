@@ -34,6 +34,8 @@ _TERMS: dict[str, tuple[float, str]] = {
     "hold": (2.0, "after release: 1 while held (within the success tolerance of the hold pose)"),
     "effort": (0.5, "-min(max(sum T - T_needed, 0) / sum T_max, 1): excess tendon tension"),
     "drop": (10.0, "-1 on the step the object leaves the grasp region (terminates)"),
+    "success": (0.0, "1 on the episode's last step (the time horizon) if it succeeded, else 0: "
+                     "the sparse reward (off by default; issue 12's reward ablation)"),
 }
 
 REWARD_TERMS: tuple[str, ...] = tuple(_TERMS)
@@ -44,12 +46,14 @@ DEFINITIONS: dict[str, str] = {k: v[1] for k, v in _TERMS.items()}
 def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: int,
                  epsilon: float, force_closure: bool, residual: float, released: bool,
                  held_now: bool, dropped: bool, applied_tension: float,
-                 tension_needed: float, max_tension: float) -> dict[str, float]:
+                 tension_needed: float, max_tension: float,
+                 succeeded_at_end: bool = False) -> dict[str, float]:
     """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
     ``tip_gaps``: each fingertip's distance (m) to the object's bounding cylinder;
     ``held_now``: within the success tolerance of the hold pose on this step;
-    ``max_tension``: sum of the tendons' T_max (N).
+    ``max_tension``: sum of the tendons' T_max (N); ``succeeded_at_end``: this is the
+    episode's last step and the episode succeeded.
     """
     dist = float(np.minimum(tip_gaps, APPROACH_SCALE).sum()) / (APPROACH_SCALE * tip_gaps.size)
     excess = max(applied_tension - tension_needed, 0.0) / max_tension
@@ -62,6 +66,7 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
         "hold": 1.0 if (released and held_now and not dropped) else 0.0,
         "effort": -min(excess, 1.0),
         "drop": -1.0 if dropped else 0.0,
+        "success": 1.0 if succeeded_at_end else 0.0,
     }
 
 

@@ -1,0 +1,67 @@
+"""benchmarks/reward_ablation.py: the arms' weights, the curve reading, and a tiny real run."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import reward_ablation as RA  # noqa: E402
+
+from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
+
+
+def test_arms_switch_off_exactly_what_they_say():
+    assert RA.weights_of("default") == DEFAULT_WEIGHTS and DEFAULT_WEIGHTS["success"] == 0.0
+    sparse = RA.weights_of("sparse")
+    assert [t for t in REWARD_TERMS if sparse[t] != 0.0] == ["success"]
+    hold = RA.weights_of("hold_only")
+    assert {t for t in REWARD_TERMS if hold[t] != 0.0} == set(RA.HOLD_TERMS)
+    for t in RA.ANALYTIC_TERMS:
+        w = RA.weights_of(f"no_{t}")
+        assert w[t] == 0.0 and all(w[u] == DEFAULT_WEIGHTS[u] for u in REWARD_TERMS if u != t)
+    with pytest.raises(KeyError, match="nope"):
+        RA.weights_of("nope")
+
+
+def test_steps_to_a_level_is_the_first_validation_point_reaching_it():
+    steps = np.array([10, 20, 30, 40])
+    rates = np.array([0.1, 0.55, 0.45, 0.85])
+    assert RA.steps_to(steps, rates, 0.5) == 20
+    assert RA.steps_to(steps, rates, 0.8) == 40
+    assert RA.steps_to(steps, rates, 0.9) is None
+
+
+def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    script = str(ROOT / "benchmarks" / "reward_ablation.py")
+    common = ["--env", "grasp_env/GraspPyramid-v0", "--arms", "sparse", "--seeds", "0",
+              "--root", str(tmp_path)]
+    tiny = ["--eval-freq", "64", "--n-envs", "1", "--hp", "n_steps=64", "--hp",
+            "batch_size=32"]
+    run = [sys.executable, script, "run", *common, "--timesteps", "128", *tiny]
+    out = subprocess.run(run, env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    folder = tmp_path / "GraspPyramid-v0" / "sparse" / "s0"
+    assert RA.finished(folder, 128)
+    steps, rates = RA.validation_curve(folder)
+    assert list(steps) == [64, 128] and np.all((0 <= rates) & (rates <= 1))
+    # a second call skips the finished run; a larger budget resumes it
+    again = subprocess.run(run, env=env, capture_output=True, text=True, timeout=600)
+    assert "done     sparse s0" in again.stdout
+    more = subprocess.run([sys.executable, script, "run", *common, "--timesteps", "192", *tiny],
+                          env=env, capture_output=True, text=True, timeout=600)
+    assert more.returncode == 0 and RA.finished(folder, 192), more.stdout + more.stderr
+    assert list(RA.validation_curve(folder)[0]) == [64, 128, 192]
+    rep = subprocess.run([sys.executable, script, "report", *common, "--timesteps", "192",
+                          "--episodes", "2", "--plot", str(tmp_path / "c.png")], env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert rep.returncode == 0, rep.stdout + rep.stderr
+    assert "| sparse | 1/1 |" in rep.stdout and (tmp_path / "c.png").stat().st_size > 0
