@@ -20,7 +20,8 @@ evaluates each finished run's final model once on ``--episodes`` held-out episod
 (``python -m eval``, cached in the run folder) and prints, per arm: runs done, steps to reach
 50 % and 80 % validation success (median over seeds, and how many seeds got there), final
 held-out success (mean over seeds, each seed's Wilson interval), applied tendon tension and
-its ratio to the statics' need, and the crush rate once `python -m eval` reports one (not yet: "n/a"); plus a plot of
+its ratio to the statics' need, the crush rate once ``python -m eval`` reports one (not yet:
+"n/a") and the PPO trust-region statistics (``eval.trust_region``); plus a plot of
 the validation curves with the seeds' band.
 
     python benchmarks/reward_ablation.py run --env grasp_env/GraspPyramid-v0 --seeds 0 1 2
@@ -33,7 +34,6 @@ Results and conclusions: docs/reward_ablation.md.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import os
@@ -48,6 +48,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from eval.plots import read_progress, series  # noqa: E402
+from eval.trust_region import trust_region  # noqa: E402
 from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
 
 #: The reward terms computed from the grasp analytics (epsilon, force closure, wrench
@@ -144,16 +146,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def validation_curve(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     """(timesteps, validation success rate) of one run, over all its sessions."""
-    steps, rates = [], []
-    for path in sorted((folder / "logs").glob("session_*/progress.csv")):
-        with open(path, newline="") as fh:
-            for row in csv.DictReader(fh):
-                rate = row.get("eval/success_rate", "")
-                if rate not in ("", None):
-                    steps.append(int(float(row["time/total_timesteps"])))
-                    rates.append(float(rate))
-    order = np.argsort(steps, kind="stable")
-    return np.asarray(steps)[order], np.asarray(rates)[order]
+    steps, rates = series(read_progress(folder), "eval/success_rate")
+    return steps.astype(np.int64), rates
 
 
 def steps_to(steps: np.ndarray, rates: np.ndarray, level: float) -> int | None:
@@ -189,7 +183,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     root = Path(args.root)
     rows, curves = [], {}
     for arm in args.arms:
-        done, s50, s80, final, tension, ratio, crush = 0, [], [], [], [], [], []
+        done, s50, s80, final, tension, ratio, crush, kl = 0, [], [], [], [], [], [], []
         for seed in args.seeds:
             spec = RunSpec(args.env, arm, seed)
             folder = spec.folder(root)
@@ -199,6 +193,9 @@ def cmd_report(args: argparse.Namespace) -> int:
             curves.setdefault(arm, []).append((steps, rates))
             s50.append(steps_to(steps, rates, 0.5))
             s80.append(steps_to(steps, rates, 0.8))
+            if steps.size:
+                t = trust_region(folder)
+                kl.append((t.kl_median, t.clip_median))
             if not finished(folder, args.timesteps):
                 continue
             done += 1
@@ -218,12 +215,15 @@ def cmd_report(args: argparse.Namespace) -> int:
                     + (f"{np.nanmean(tension):.0f} N, {np.nanmean(ratio):.2f}x" if tension
                        else "-") + " | "
                     + ("n/a" if not crush or all(math.isnan(c) for c in crush)
-                       else f"{100 * np.nanmean(crush):.1f} %") + " |")
+                       else f"{100 * np.nanmean(crush):.1f} %") + " | "
+                    + (f"{max(k for k, _ in kl):.3f} / {max(c for _, c in kl):.2f}" if kl
+                       else "-") + " |")
     print(f"## {args.env}: {args.timesteps:,} steps per run, seeds {args.seeds}, held-out "
           f"{args.episodes} episodes per finished run")
     print("| arm | runs done | steps to 50 % (median, seeds) | steps to 80 % | final held-out "
-          "success (mean; per seed 95 % CI) | applied tension, / needed | crushed |")
-    print("|---|---|---|---|---|---|---|")
+          "success (mean; per seed 95 % CI) | applied tension, / needed | crushed | "
+          "median approx_kl / clip fraction (worst seed) |")
+    print("|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     if args.plot and curves:
         _plot(curves, args.env, Path(args.plot))

@@ -44,7 +44,8 @@ def _num(s: str | None) -> float:
         return math.nan
 
 
-def _series(cols: dict[str, np.ndarray], key: str) -> tuple[np.ndarray, np.ndarray]:
+def series(cols: dict[str, np.ndarray], key: str) -> tuple[np.ndarray, np.ndarray]:
+    """(timesteps, values) of column ``key`` of :func:`read_progress`, finite rows only."""
     x, y = cols["time/total_timesteps"], cols.get(key)
     if y is None:
         return np.array([]), np.array([])
@@ -69,7 +70,7 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
     ax = axes[0][0]
     for (_, cols), label in zip(runs, labels, strict=False):
         for key, style in (("rollout/ep_rew_mean", "-"), ("eval/mean_reward", "o--")):
-            x, y = _series(cols, key)
+            x, y = series(cols, key)
             if x.size:
                 ax.plot(x, y, style, ms=3, label=f"{label}: {key.split('/')[0]}")
     ax.set(xlabel="timesteps", ylabel="episode return", title="Return")
@@ -80,7 +81,7 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
         i += 1
         for (_, cols), label in zip(runs, labels, strict=False):
             for key, style in (("rollout/success_rate", "-"), ("eval/success_rate", "o--")):
-                x, y = _series(cols, key)
+                x, y = series(cols, key)
                 if x.size:
                     ax.plot(x, 100 * y, style, ms=3, label=f"{label}: {key.split('/')[0]}")
         ax.set(xlabel="timesteps", ylabel="success (%)", title="Success rate", ylim=(-2, 102))
@@ -89,7 +90,7 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
         ax = axes[0][i]
         i += 1
         for key in sorted(k for k in cols if k.startswith("reward/")):
-            x, y = _series(cols, key)
+            x, y = series(cols, key)
             if x.size:
                 ax.plot(x, y, label=key)
         ax.set(xlabel="timesteps", ylabel="mean per step", title=f"Reward terms ({label})")
