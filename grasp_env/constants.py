@@ -79,3 +79,5 @@ GRASP_SITE = "grasp_site"  # grasp-region centre (world-fixed site)
 FLOOR_GEOM = "floor"
 CAMERAS: tuple[str, ...] = ("front", "side", "top", "closeup")
 LIGHTS: tuple[str, ...] = ("key_light", "fill_light")
+# Table scene (build_table_scene): the lift tasks' table top, a collision plane
+TABLE_GEOM = "table"

@@ -312,3 +312,8 @@ def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str,
         materials=mats,
         mu_range=None if mu is None else A.real_pair(mu, "mu_range", 0.0),
     )
+
+
+#: The hand-size and object-range checks, shared with the lift tasks (``envs.lift_config``).
+hand_from_args = _hand
+ranges_from_args = _ranges

@@ -21,6 +21,7 @@ import numpy as np
 
 from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
+from grasp_env.envs.actions import checked_action, command_to_tension
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
 from grasp_env.envs.disturbance import NO_PULSES, draw_schedule
 from grasp_env.envs.fragility import CrushMonitor, crush_limit
@@ -232,18 +233,8 @@ class GraspEnv(gym.Env):
 
     def _tensions(self, action: np.ndarray) -> np.ndarray:
         """Action in [-1, 1]^16 (clipped) -> tendon tensions in [0, T_max] (N)."""
-        if np.iscomplexobj(action):
-            raise TypeError("action must be real; got a complex array (its imaginary part "
-                            "would be dropped)")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        finite = np.isfinite(a)
-        if not finite.all():
-            raise ValueError(f"action has non-finite entries at indices "
-                             f"{np.flatnonzero(~finite).tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        return 0.5 * (a + 1.0) * self._t_max
+        return command_to_tension(checked_action(action, self.action_space.shape),
+                                  self._t_max)
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
                    grasp: GraspMetrics, forces: AppliedMetrics, outcome: Outcome,

@@ -65,6 +65,7 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
     }
 
 
-def scale_terms(terms: Mapping[str, float], weights: Mapping[str, float]) -> dict[str, float]:
-    """``{term: weight * value}`` over the same keys (a missing key is a KeyError)."""
-    return {k: weights[k] * float(terms[k]) for k in REWARD_TERMS}
+def scale_terms(terms: Mapping[str, float], weights: Mapping[str, float],
+                names: tuple[str, ...] = REWARD_TERMS) -> dict[str, float]:
+    """``{term: weight * value}`` over ``names`` (a missing key is a KeyError)."""
+    return {k: weights[k] * float(terms[k]) for k in names}

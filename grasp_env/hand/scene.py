@@ -28,6 +28,7 @@ from grasp_env import constants as C
 from grasp_env.hand.model import (
     ENV_CONAFFINITY,
     ENV_CONTYPE,
+    HAND_CONTYPE,
     OBJECT_CONAFFINITY,
     OBJECT_CONTYPE,
     PALM_HALF_THICK_HB,
@@ -36,6 +37,7 @@ from grasp_env.hand.model import (
     rest_qpos,
 )
 from grasp_env.hand.params import HandParams
+from grasp_env.hand.wrist import WristLimits, add_wrist
 from grasp_env.shapes import Cylinder, ObjectShape, SceneObject, refresh_body_bvh
 
 #: Palm frame -> world: rotation of -90 deg about x (x_palm=+x, y_palm=-z, z_palm=+y).
@@ -101,12 +103,7 @@ def build_scene(
         contype=ENV_CONTYPE,
         conaffinity=ENV_CONAFFINITY,
     )
-    world.add_light(
-        name="key_light", pos=[0.3, 0.6, 0.9], dir=[-0.3, -0.6, -0.9], diffuse=[0.8, 0.8, 0.8]
-    )
-    world.add_light(
-        name="fill_light", pos=[-0.4, -0.3, 0.8], dir=[0.4, 0.3, -0.8], diffuse=[0.35, 0.35, 0.35]
-    )
+    _add_lights(world)
 
     # Grasp-region centre (world-fixed)
     world.add_site(
@@ -156,6 +153,15 @@ def build_scene(
     _add_camera(world, "top", centre, centre + np.array([0.0, 0.05, 0.45]))
     _add_camera(world, "closeup", centre, centre + np.array([0.16, 0.16, 0.10]))
     return spec
+
+
+def _add_lights(world: mujoco.MjsBody) -> None:
+    world.add_light(
+        name="key_light", pos=[0.3, 0.6, 0.9], dir=[-0.3, -0.6, -0.9], diffuse=[0.8, 0.8, 0.8]
+    )
+    world.add_light(
+        name="fill_light", pos=[-0.4, -0.3, 0.8], dir=[0.4, 0.3, -0.8], diffuse=[0.35, 0.35, 0.35]
+    )
 
 
 def _add_camera(world: mujoco.MjsBody, name: str, target: np.ndarray, eye: np.ndarray) -> None:
@@ -300,3 +306,81 @@ def _set_mass_statistics(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     mujoco.mj_crb(model, data)
     diag = model.M_rowadr + model.M_rownnz - 1
     model.stat.meaninertia = float(np.mean(data.M[diag]))
+
+
+# ---------------------------------------------------------------- table scene (lift tasks)
+#: The table top is the plane z = 0 (world); it is drawn as a square of this half side (m).
+TABLE_HALF_SIDE = 0.35
+#: Wrist mounting pose (wrist joints at 0) of the table scene: palm orientation as in the
+#: hold scene, palm-frame origin at (-GRASP_X_HL * HL, TABLE_HAND_Y, TABLE_HAND_Z) (m), so
+#: the grasp-region centre is above and to the side (-y) of the table centre.
+TABLE_HAND_Y = -0.15
+TABLE_HAND_Z = 0.13
+#: Where the table scene's cameras look (world, m): just above the table centre.
+TABLE_VIEW_TARGET = (0.0, 0.0, 0.06)
+
+
+def table_hand_pos(params: HandParams) -> np.ndarray:
+    """Palm-frame origin (world, m) of the table scene's hand at wrist zero."""
+    return np.array([-GRASP_X_HL * params.hand_length, TABLE_HAND_Y, TABLE_HAND_Z])
+
+
+def build_table_scene(
+    params: HandParams | None = None,
+    obj: SceneObject | None = None,
+    wrist: WristLimits | None = None,
+) -> mujoco.MjSpec:
+    """The hand on a 6-dof wrist (``hand.wrist``) above a table, a free object resting on it
+    at the table centre, lights and named cameras (the hold scene's names).
+
+    The table top is a collision plane at z = 0 (plane contacts give a resting object several
+    contact points, so a pyramid's base sits flat). It collides with the object and, unlike
+    the hold scene's floor, with the hand, so the hand cannot pass through it; table contacts
+    are not hand-object contacts (the grasp metrics never see them). Keyframe ``rest``:
+    wrist at zero, hand at its spring rest pose, object upright on the table.
+    """
+    params = HandParams() if params is None else params
+    obj = SceneObject(Cylinder()) if obj is None else obj
+    if not isinstance(obj, SceneObject):
+        raise ValueError(f"obj must be a SceneObject (e.g. CylinderSpec(...)), "
+                         f"got {type(obj).__name__}")
+    spec = build_hand(params, pos=table_hand_pos(params).tolist(), quat=HAND_QUAT,
+                      add_rest_key=False)
+    add_wrist(spec, wrist)
+    spec.modelname = "grasp_env_table_scene"
+    world = spec.worldbody
+    mat = spec.add_material(name="table", reflectance=0.05, rgba=[0.55, 0.42, 0.30, 1.0])
+    world.add_geom(
+        name=C.TABLE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[TABLE_HALF_SIDE, TABLE_HALF_SIDE, 0.05],
+        material=mat.name,
+        contype=ENV_CONTYPE,
+        conaffinity=ENV_CONAFFINITY | HAND_CONTYPE,
+    )
+    _add_lights(world)
+    centre = np.array([0.0, 0.0, 0.5 * obj.shape.height])
+    body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
+    body.add_freejoint(name=C.OBJECT_JOINT)
+    obj.shape.add_geom(
+        spec,
+        body,
+        mesh_name=C.OBJECT_MESH,
+        name=C.OBJECT_GEOM,
+        mass=obj.mass,
+        friction=[obj.mu, 0.005, 0.0001],
+        priority=1,  # hand-object and table-object contacts take the object's friction
+        contype=OBJECT_CONTYPE,
+        conaffinity=OBJECT_CONAFFINITY,
+        condim=3,
+        rgba=[0.25, 0.55, 0.85, 1.0],
+    )
+    spec.add_key(name=REST_KEY,
+                 qpos=[*np.zeros(6).tolist(), *rest_qpos().tolist(), *centre.tolist(),
+                       1.0, 0.0, 0.0, 0.0])
+    target = np.asarray(TABLE_VIEW_TARGET)
+    _add_camera(world, "front", target, target + np.array([0.10, -0.45, 0.20]))
+    _add_camera(world, "side", target, target + np.array([0.50, 0.02, 0.12]))
+    _add_camera(world, "top", target, target + np.array([0.0, 0.05, 0.55]))
+    _add_camera(world, "closeup", target, target + np.array([0.22, -0.22, 0.14]))
+    return spec
