@@ -43,3 +43,14 @@ for _id, _entry in _ENVS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS,
                            additional_wrappers=(_HORIZON,))
+
+# Lift tasks (issue 11): grasp an object from a table with the hand on an actuated wrist.
+LIFT_EPISODE_STEPS = 125
+_LIFT_ENVS = {
+    "grasp_env/LiftCylinder-v0": "grasp_env.envs.lift:LiftCylinderEnv",
+    "grasp_env/LiftPyramid-v0": "grasp_env.envs.lift:LiftPyramidEnv",
+}
+for _id, _entry in _LIFT_ENVS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=LIFT_EPISODE_STEPS,
+                           additional_wrappers=(_HORIZON,))

@@ -39,6 +39,7 @@ __all__ = [
     "SceneIds",
     "contact_summary",
     "deepest_hand_contact",
+    "geom_object_contacts",
     "hand_object_contacts",
     "object_com",
     "object_pose",
@@ -454,3 +455,16 @@ def deepest_hand_contact(data: mujoco.MjData,
     i = min(hand, key=lambda j: con.dist[j])
     normal = con.frame[i, :3] * (1.0 if mask[g[i, 1]] else -1.0)
     return float(con.dist[i]), normal
+
+
+def geom_object_contacts(data: mujoco.MjData, geom: int, object_geom_mask: np.ndarray) -> int:
+    """Number of active contacts between ``geom`` (e.g. the table) and the object's geoms."""
+    con = data.contact
+    n = data.ncon
+    if n == 0:
+        return 0
+    g = con.geom[:n]
+    active = (con.exclude[:n] == 0) & (con.efc_address[:n] >= 0)
+    pair = ((g[:, 0] == geom) & object_geom_mask[g[:, 1]]) | (
+        (g[:, 1] == geom) & object_geom_mask[g[:, 0]])
+    return int(np.count_nonzero(pair & active))

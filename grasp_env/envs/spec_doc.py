@@ -30,12 +30,13 @@ __all__ = ["render_doc"]
 _DEFAULT = {a.name: a.default for a in K.ARGUMENTS}
 
 
-def _layout_table(layout: OrderedDict[str, int]) -> str:
+def _layout_table(layout: OrderedDict[str, int],
+                  docs: dict[str, str] = OBSERVATION_DOC) -> str:
     rule = "    ====  ==============  ====  ======================================"
     lines = [rule, "    idx   name            size  meaning", rule]
     start = 0
     for name, size in layout.items():
-        lines.append(f"    {start:<4d}  {name:<14s}  {size:<4d}  {OBSERVATION_DOC[name]}")
+        lines.append(f"    {start:<4d}  {name:<14s}  {size:<4d}  {docs[name]}")
         start += size
     lines += [rule, f"    total size {start}"]
     return "\n".join(lines)

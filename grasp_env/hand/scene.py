@@ -314,8 +314,8 @@ TABLE_HALF_SIDE = 0.35
 #: Wrist mounting pose (wrist joints at 0) of the table scene: palm orientation as in the
 #: hold scene, palm-frame origin at (-GRASP_X_HL * HL, TABLE_HAND_Y, TABLE_HAND_Z) (m), so
 #: the grasp-region centre is above and to the side (-y) of the table centre.
-TABLE_HAND_Y = -0.15
-TABLE_HAND_Z = 0.13
+TABLE_HAND_Y = -0.20
+TABLE_HAND_Z = 0.16
 #: Where the table scene's cameras look (world, m): just above the table centre.
 TABLE_VIEW_TARGET = (0.0, 0.0, 0.06)
 

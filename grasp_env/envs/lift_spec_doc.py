@@ -1,0 +1,176 @@
+"""The lift env classes' docstrings (the specification), rendered from the code's definitions.
+
+Numbers come from where they are defined: the observation layout (``envs.lift_observation``),
+the reward terms (``envs.lift_rewards``), the arguments and their defaults
+(``envs.lift_config``), the wrist's gains, limits and speeds (``hand.wrist``), the table
+scene (``hand.scene``), the hand's timestep. ``tests/test_lift_env.py`` checks the rendered
+text against the spaces and these definitions.
+"""
+
+from __future__ import annotations
+
+from grasp_env.envs import config as K
+from grasp_env.envs import lift_config as LC
+from grasp_env.envs import lift_rewards as LR
+from grasp_env.envs.lift_observation import LIFT_OBSERVATION_DOC, lift_observation_layout
+from grasp_env.envs.observation import OBS_CLIP, observation_layout
+from grasp_env.envs.spec_doc import _layout_table, _refill
+from grasp_env.hand import wrist as W
+from grasp_env.hand.model import TIMESTEP
+from grasp_env.hand.scene import GRASP_X_HL, TABLE_HAND_Y, TABLE_HAND_Z
+from grasp_env.shapes import ObjectShape
+
+__all__ = ["render_lift_doc"]
+
+_DEFAULT = {a.name: a.default for a in LC.LIFT_ARGUMENTS}
+
+_SHAPE_TEXT = {
+    "cylinder": "upright (axis vertical), standing on its base",
+    "pyramid": ("apex UP, standing on its base (a pinch on faces tilted a from vertical whose "
+                "inward normals point down needs mu > tan a: 0.25-0.58 over these sizes, above "
+                "metal and most plastic, so most drawn pyramids are rubber; see Starting "
+                "State)"),
+}
+
+
+def _argument_list(shape: ObjectShape) -> str:
+    lines = [f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
+             f"object {shape.size_name}, m; outside the hold tasks' limits raises"]
+    for a in LC.LIFT_ARGUMENTS:
+        default = f": {a.default_doc}" if a.default_doc else f" {a.default!r}"
+        lines.append(f"    - ``{a.name}`` (default{default}): {a.doc}")
+    lines.append("    - ``<term>_weight`` for every reward term (see Rewards), |w| <= "
+                 f"{int(K.MAX_WEIGHT):,}")
+    return "\n".join(lines)
+
+
+def _ranges_text(shape: ObjectShape) -> str:
+    r = K.DEFAULT_RANGES[shape.kind]
+    return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
+            f"``hand_length / 0.19``), mass U{r['mass']} kg")
+
+
+def _wrist_ranges() -> str:
+    lim = W.WristLimits().ranges()
+    parts = []
+    for name, (lo, hi) in zip(W.WRIST_JOINTS, lim):
+        unit = "m" if name in W.WRIST_JOINTS[:3] else "rad"
+        parts.append(f"{name} [{lo:+.3g}, {hi:+.3g}] {unit}")
+    return ", ".join(parts)
+
+
+_DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} from a table (MuJoCo, Gymnasium).
+
+    ## Description
+    The hand of the hold tasks (``grasp_env.hand``: 4 fingers, 19 hinges, 16 tendon motors)
+    is mounted on an actuated wrist (``grasp_env.hand.wrist``): 3 slides along the world axes
+    and 3 hinges (yaw about the vertical, pitch about the palm normal, roll about the finger
+    axis), each a position servo, the hand's own weight gravity-compensated. A {kind} rests
+    on a table; the hand starts open above and to the side of it. The agent must reach it,
+    close the fingers on it, lift it at least ``lift_height`` and hold it there. Every step:
+    wrist targets and tendon commands -> MuJoCo -> hand-object contacts (``envs.features``;
+    object-table contacts are never part of them) -> grasp mechanics (``envs.
+    grasp_mechanics``: Ferrari-Canny epsilon, force closure, minimum grip forces, tendon
+    statics) and the wrench residual of the hand's forces -> reward terms (``envs.
+    lift_rewards``) -> ``info`` (``envs.lift_info``).
+
+    ## Action Space
+    ``Box(-1, 1, ({n_act},), float32)``, entries clipped to [-1, 1]. Entries 0-5 move the
+    wrist servo targets, in joint space: ``target += a * v_max * dt`` with v_max
+    {v_lin:g} m/s for the slides (x, y, z: deltas along the WORLD axes, not the palm's) and
+    {v_ang:g} rad/s for the hinges (yaw, pitch, roll: deltas of the joint angles of the
+    chain yaw-pitch-roll, i.e. about the world vertical, then the palm normal, then the
+    finger axis), dt = {dt_s:g} s; targets are clipped to the joint ranges ({wrist_ranges},
+    about the mounting pose). Servo gains kp, kv: slides {kp_s:g} N/m, {kv_s:g} N s/m (force
+    limit {f_s:g} N), hinges {kp_h:g} N m/rad, {kv_h:g} N m s/rad (limit {f_h:g} N m).
+    Entries 6-21: one per tendon motor (``ALL_ACTUATORS`` order), mapped to the cable
+    tension ``T_i = (a_i + 1) / 2 * T_max_i`` as in the hold tasks. A NaN/inf entry raises
+    ``ValueError`` naming its indices, a complex one ``TypeError``.
+
+    ## Observation Space
+    ``Box(-{clip}, {clip}, ({obs_size},), float32)``, layout (``env.unwrapped.obs_layout``):
+    the hold tasks' {hold_size} entries (palm frame, which now moves with the wrist), then
+    the wrist and the table::
+
+{obs_table}
+
+    Mass and friction are not observed. Kinematic quantities are those of MuJoCo's last
+    substep.
+
+    ## Rewards
+    ``reward = sum_t info["reward_<t>"]`` with ``info["reward_<t>"] = <t>_weight * term``:
+
+{reward_list}
+
+    The grasp terms are the hold tasks' (``envs.rewards``) on the hand-object contacts only:
+    the table's support is not part of the grasp, so before lift-off ``wrench_residual``
+    says what the hand alone would carry (1: nothing, 0: the hand alone balances the
+    weight) and the grip LP and tendon statics are those of the weight on the hand's
+    contacts. The wrist's effort is not in ``effort`` (tendon tensions only).
+
+    ## Starting State
+    Object drawn per reset (seeded by ``reset(seed=...)``): {ranges}, material uniformly
+    from ``materials`` (mu uniform in its range: plastic 0.3-0.4, metal 0.2-0.3, rubber
+    0.8-1.0); a draw is kept only if the minimum-grip LP on four side-face contacts
+    (``envs.liftability``) can lift it with at most ``max_grip_weights`` ({mgw:g}) weights
+    of total squeeze, otherwise it is drawn again. The object is {orientation}, its centre
+    uniform in +-``position_range`` ({pr:g} m) about the table centre per horizontal axis,
+    its yaw uniform in +-``yaw_range``. The hand: open (joint springs' rest pose), the wrist
+    mounting pose has the palm vertical (thumb up, palm facing +y), the palm-frame origin
+    at (-{gx:g} HL, {hy:g}, {hand_z:g}) m (world frame: table-top centre at the origin, z up); the wrist starts at that pose plus uniform
+    +-``hand_position_jitter`` ({hj:g} m) per slide and +-``hand_yaw_jitter`` ({hyj:g} rad)
+    of yaw, at rest. ``info["object"]`` (reset) = dict(kind, {size_name}, height, mass, mu,
+    material); ``info["object_pose"]``: the resting pose.
+
+    ## Episode End
+    Truncated by the TimeLimit (``max_episode_steps``, default {max_steps} steps,
+    {episode_s:g} s at {hz:g} Hz; ``gymnasium.make(..., max_episode_steps=n)`` sets it and
+    the ``time`` observation follows it) or when the physics becomes unstable (then
+    ``truncated=True``, ``info["sim_unstable"] = True``, all reward terms 0, a finite
+    observation). Terminated when the object is dropped: after lift-off (rise >=
+    ``lift_off_height``, {lo:g} m) it moved more than ``drop_distance`` ({dd:g} m) in the
+    palm frame from where it was at lift-off; or crushed (``crush_scale`` set, as in the
+    hold tasks). ``info["is_success"]``: not dropped nor crushed, and the object's rise
+    above its resting pose has been at least ``lift_height`` ({lh:g} m) on each of the last
+    ``hold_time`` ({ht:g} s = {hold_steps} steps); the flag at the last step is the
+    episode's outcome.
+
+    ## Arguments
+    ``gymnasium.make("grasp_env/{env_id}", **kwargs)``; every argument is checked at make
+    (a bool, string or complex number where a number is expected raises, naming it; an
+    unknown name lists the valid ones and suggests the nearest):
+
+{argument_list}
+
+    Headless, ``gymnasium.utils.env_checker.check_env`` needs ``skip_render_check=True``.
+
+    ## Version History
+    - v0: initial version.
+    """
+
+
+def render_lift_doc(shape: ObjectShape, env_id: str) -> str:
+    """The docstring of the lift task on ``shape`` registered as ``env_id``."""
+    hold = observation_layout()
+    layout = lift_observation_layout(hold)
+    dt = TIMESTEP * _DEFAULT["frame_skip"]
+    return _refill(_DOC.format(
+        article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind,
+        n_act=len(W.WRIST_JOINTS) + hold["tendon_tension"],
+        v_lin=W.MAX_LINEAR_SPEED, v_ang=W.MAX_ANGULAR_SPEED, dt_s=dt,
+        wrist_ranges=_wrist_ranges(), kp_s=W.SLIDE_GAINS[0], kv_s=W.SLIDE_GAINS[1],
+        f_s=W.SLIDE_FORCE, kp_h=W.HINGE_GAINS[0], kv_h=W.HINGE_GAINS[1], f_h=W.HINGE_TORQUE,
+        clip=f"{OBS_CLIP:.0e}".replace("e+0", "e"), obs_size=sum(layout.values()),
+        hold_size=sum(hold.values()), obs_table=_layout_table(layout, LIFT_OBSERVATION_DOC),
+        reward_list="\n".join(f"    - ``{t}`` (default weight {LR.DEFAULT_WEIGHTS[t]:g}): "
+                              f"{LR.DEFINITIONS[t]}" for t in LR.LIFT_TERMS),
+        ranges=_ranges_text(shape), mgw=_DEFAULT["max_grip_weights"],
+        orientation=_SHAPE_TEXT[shape.kind], pr=_DEFAULT["position_range"],
+        hy=TABLE_HAND_Y, gx=GRASP_X_HL, hand_z=TABLE_HAND_Z, hj=_DEFAULT["hand_position_jitter"],
+        hyj=_DEFAULT["hand_yaw_jitter"], size_name=shape.size_name,
+        max_steps=LC.LIFT_EPISODE_STEPS, episode_s=LC.LIFT_EPISODE_STEPS * dt, hz=1.0 / dt,
+        lo=_DEFAULT["lift_off_height"], dd=_DEFAULT["drop_distance"],
+        lh=_DEFAULT["lift_height"], ht=_DEFAULT["hold_time"],
+        hold_steps=round(_DEFAULT["hold_time"] / dt), env_id=env_id,
+        argument_list=_argument_list(shape),
+    ))
