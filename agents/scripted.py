@@ -50,8 +50,10 @@ CLOSING: dict[str, float] = {
 
 
 def _grasp_env(env: gym.Env) -> Any:
+    from grasp_env.envs.lift import LiftEnv  # the lift tasks' grip is this agent's too
+
     base = env.unwrapped
-    if not isinstance(base, GraspEnv):
+    if not isinstance(base, (GraspEnv, LiftEnv)):
         raise ValueError(f"the scripted agents need a grasp_env environment, got {base!r}")
     return base
 

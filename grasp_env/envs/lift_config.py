@@ -23,13 +23,14 @@ from grasp_env import constants as C
 from grasp_env.envs import arguments as A
 from grasp_env.envs import config as K
 from grasp_env.envs import lift_rewards as LR
+from grasp_env.envs.disturbance import DisturbanceSpec
 from grasp_env.envs.fragility import FragilitySpec
 from grasp_env.envs.liftability import is_liftable
 from grasp_env.envs.objects import ObjectRanges
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape, SceneObject
 
-__all__ = ["LIFT_ARGUMENTS", "LIFT_EPISODE_STEPS", "LiftConfig", "LiftRanges",
+__all__ = ["LIFT_ARGUMENTS", "LIFT_DEFAULT_RANGES", "LIFT_EPISODE_STEPS", "LiftConfig", "LiftRanges",
            "lift_argument_names"]
 
 #: Object draws tried per reset before giving up (the ranges are checked at make, so this
@@ -42,6 +43,17 @@ CHECK_DRAWS = 256
 MAX_POSITION_RANGE = 0.1
 MAX_HAND_JITTER = 0.05
 
+#: Default object ranges of the lift tasks (m, kg; default 190 mm hand, sizes scale with
+#: ``hand_length / 0.19``): the hold tasks' (``config.DEFAULT_RANGES``), except that the
+#: pyramid is at least 65 mm tall: this hand's side grip puts its lowest finger 6 mm above
+#: the table and its grasp-region centre ~47 mm above that, so on shorter pyramids the
+#: fingers close over the apex (scripted probes: 0 of 4 pyramids of 61-63 mm lifted, 10 of
+#: 12 of 65-100 mm; docs/lift.md).
+LIFT_DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    "cylinder": dict(K.DEFAULT_RANGES["cylinder"]),
+    "pyramid": {**K.DEFAULT_RANGES["pyramid"], "height": (0.065, 0.10)},
+}
+
 LIFT_ARGUMENTS: tuple[K.Argument, ...] = (
     K.Argument("height_range", None, "(low, high) object height, m", "see Starting State"),
     K.Argument("mass_range", None, "(low, high) object mass, kg", "see Starting State"),
@@ -49,7 +61,7 @@ LIFT_ARGUMENTS: tuple[K.Argument, ...] = (
                "``envs.objects.MATERIALS``)"),
     K.Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges",
                "None: the materials' ranges"),
-    K.Argument("max_grip_weights", 10.0,
+    K.Argument("max_grip_weights", 6.0,
                "only objects whose minimum-grip LP (four side-face contacts) needs at most this "
                "total squeeze, in object weights, are drawn (> 1)"),
     K.Argument("hand_length", HandParams().hand_length,
@@ -142,6 +154,9 @@ class LiftConfig:
     height: int
     weights: Mapping[str, float] = field(default_factory=lambda: dict(LR.DEFAULT_WEIGHTS))
     fragility: FragilitySpec = FragilitySpec()
+    #: no disturbance pulses in the lift tasks (the field exists so code reading the hold
+    #: tasks' rules, e.g. the scripted grip, reads "none" here).
+    disturbance: DisturbanceSpec = DisturbanceSpec()
 
     @classmethod
     def from_kwargs(cls, shape: ObjectShape, kwargs: Mapping[str, Any]) -> LiftConfig:
@@ -152,12 +167,18 @@ class LiftConfig:
                 raise A.unknown_argument(name, valid)
         size_name = f"{shape.size_name}_range"
         args = {**_DEFAULTS, size_name: None, **kwargs}
+        hand = K.hand_from_args(args)
+        scale = hand.hand_length / HandParams().hand_length
+        for key, name in (("size", size_name), ("height", "height_range")):
+            if args[name] is None:  # the lift's default, scaled as the hold tasks scale theirs
+                args[name] = tuple(scale * v for v in LIFT_DEFAULT_RANGES[shape.kind][key])
+        if args["mass_range"] is None:
+            args["mass_range"] = LIFT_DEFAULT_RANGES[shape.kind]["mass"]
         weights = dict(LR.DEFAULT_WEIGHTS)
         for term in LR.LIFT_TERMS:
             key = term + "_weight"
             if key in args:
                 weights[term] = A.real(args[key], key, -K.MAX_WEIGHT, K.MAX_WEIGHT)
-        hand = K.hand_from_args(args)
         render_mode = args["render_mode"]
         if render_mode is not None:
             A.choice(render_mode, "render_mode", K.RENDER_MODES)

@@ -45,7 +45,7 @@ def _argument_list(shape: ObjectShape) -> str:
 
 
 def _ranges_text(shape: ObjectShape) -> str:
-    r = K.DEFAULT_RANGES[shape.kind]
+    r = LC.LIFT_DEFAULT_RANGES[shape.kind]
     return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
             f"``hand_length / 0.19``), mass U{r['mass']} kg")
 

@@ -1,0 +1,262 @@
+"""Privileged scripted reference agent for the lift tasks: reach, close, lift, hold.
+
+* The wrist follows a pose chosen from the object's shape and pose (:meth:`ScriptedLiftAgent.
+  grasp_pose`): the palm as in the hold tasks, yawed to face the object (a pyramid: its
+  nearest face) and rolled parallel to that face, the hand's grasp-region centre on the
+  object's axis, as low as the table allows (lowest finger :data:`TABLE_CLEARANCE` above it)
+  or, on a vertical wall, at the object's centre. It
+  moves to a pre-grasp pose :data:`PREGRASP_BACKOFF` behind that pose, then in, then up by
+  ``lift_height + LIFT_MARGIN``. The wrist commands come from MuJoCo's Jacobian of the
+  grasp-region centre on the palm body (``mj_jac``, wrist dofs only): a damped least-squares
+  step toward the pose error, sent as target increments within the speed limits. No per-seed
+  values: every number below is a constant of the agent.
+* The fingers: open during the approach, then the hold tasks' scripted grip
+  (:class:`agents.scripted.MechanicsGripAgent`: closing tensions until 3 fingers touch, then
+  the minimum-grip LP for ``safety`` x the weight on the hand's contacts mapped through the
+  contact Jacobians and tendon statics), with a lift profile (:data:`LIFT_PROFILES`).
+
+Privileged: it reads MuJoCo state, the true object (pose, mass) and the wrist's ids
+(``env.unwrapped.agent_view``, ``env.unwrapped.wrist``). Trivial agents for comparison are
+here too: ``lift_frozen`` (wrist still, one constant tendon command) and ``lift_no_close``
+(this agent's reach and lift with the fingers never closing).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from agents.policies import register_agent
+from agents.scripted import MechanicsGripAgent
+from grasp_env.envs import features as F
+from grasp_env.envs.lift import WRIST_COMMANDS, LiftEnv
+from grasp_env.hand.model import PALM_HALF_THICK_HB
+from grasp_env.hand.scene import GRASP_X_HL, GRASP_Y_HB, PALM_CLEARANCE
+
+__all__ = ["FrozenWristAgent", "LIFT_PROFILES", "ScriptedLiftAgent"]
+
+#: Lowest hand point below the palm-frame origin in a vertical-palm grip, as a fraction of
+#: hand breadth (ring finger side, measured on the default hand: 0.29 HB), plus the clearance
+#: kept between it and the table (m).
+LOWEST_BELOW_PALM_HB = 0.30
+TABLE_CLEARANCE = 0.006
+#: Pre-grasp: this far (m) behind the grasp pose along the palm normal.
+PREGRASP_BACKOFF = 0.06
+#: Pose reached when the grasp-centre error is below this (m) and the angle below this (rad).
+REACHED_POS = 0.004
+REACHED_ANGLE = 0.05
+#: Lift this far (m) above the task's lift height, at this speed (m/s).
+LIFT_MARGIN = 0.05
+LIFT_SPEED = 0.08
+#: Env steps the fingers get to close and settle the grip before the lift starts.
+CLOSE_STEPS = 15
+#: Gains of the resolved-rate step: fraction of the pose error removed per env step, and the
+#: damping of the least-squares inverse.
+POSE_GAIN = 0.5
+DAMPING = 1e-4
+#: Steps after which a phase gives up waiting for its pose and moves on.
+PHASE_TIMEOUT = 40
+#: Tendon profiles of the grip per object kind (see ``MechanicsGripAgent``).
+LIFT_PROFILES: dict[str, dict[str, float]] = {
+    "cylinder": {"safety": 2.0, "floor": 0.5, "closing_scale": 1.0, "cocontraction": 0.0},
+    "pyramid": {"safety": 3.0, "floor": 0.5, "closing_scale": 0.5, "cocontraction": 0.0},
+}
+
+
+def _lift_env(env: gym.Env) -> LiftEnv:
+    base = env.unwrapped
+    if not isinstance(base, LiftEnv):
+        raise ValueError(f"the lift agents need a grasp_env lift environment, got {base!r}")
+    return base
+
+
+def _yaw_quat(yaw: float) -> np.ndarray:
+    return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
+
+
+def _rotation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """Axis-angle vector (world) rotating ``current`` onto ``target`` (3x3 rotations)."""
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, (target @ current.T).reshape(9))
+    v = np.empty(3)
+    mujoco.mju_quat2Vel(v, q, 1.0)
+    return v
+
+
+class ScriptedLiftAgent:
+    """Reach, close with the mechanics grip, lift, hold (see the module docstring).
+
+    Args:
+        env: a lift environment (wrapped or not).
+        close: False gives the trivial ``lift_no_close`` agent (the fingers stay open).
+        grip: overrides of the tendon profile (``safety``, ``floor``, ``closing_scale``,
+            ``cocontraction``); unset ones come from :data:`LIFT_PROFILES`.
+    """
+
+    def __init__(self, env: gym.Env, close: bool = True, **grip: float) -> None:
+        self.env = _lift_env(env)
+        self.close = bool(close)
+        view = self.env.agent_view
+        profile = {**LIFT_PROFILES[view.shape.kind], **grip}
+        self.grip = MechanicsGripAgent(self.env, **profile)
+        self.reset()
+
+    def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
+        self.grip.reset()
+        self.phase = "pregrasp"
+        self.phase_steps = 0
+        self.lift_z = 0.0
+
+    # ------------------------------------------------------------------ the wrist
+    def grasp_pose(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Palm-frame origin (world) and palm rotation (3x3) of the grip, and the horizontal
+        direction from the hand toward the object (the approach direction).
+
+        The palm faces the object (a pyramid: its nearest face), rolled about the finger
+        axis by the faces' tilt so it lies parallel to the face, :data:`PALM_CLEARANCE` off
+        it; the grasp-region centre's distal coordinate on the object's axis; the height as
+        low as the table allows for a tilted face (the widest part), else with the
+        grasp-region centre at the object's centre.
+        """
+        e = self.env
+        view = e.agent_view
+        shape, m, d = view.object.shape, view.model, view.data
+        pos, quat = F.object_pose(d, view.ids)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        rot = rot.reshape(3, 3)
+        obj_yaw = math.atan2(rot[1, 0], rot[0, 0])
+        # a square pyramid repeats every quarter turn, a cylinder every angle: face the nearest
+        if shape.kind == "pyramid":
+            period = math.pi / 2
+            yaw = (obj_yaw + period / 2) % period - period / 2
+        else:
+            yaw = 0.0
+        tilt = shape.side_face_tilt
+        palm_quat = _quat_mul(_yaw_quat(yaw), _quat_mul(_roll_quat(tilt),
+                                                        m.body_quat[view.ids.palm_body]))
+        palm_rot = np.empty(9)
+        mujoco.mju_quat2Mat(palm_rot, palm_quat)
+        palm_rot = palm_rot.reshape(3, 3)
+        hb, hl = e.params.hand_breadth, e.params.hand_length
+        base_z = float(pos[2]) - 0.5 * shape.height
+        lowest = base_z + TABLE_CLEARANCE + LOWEST_BELOW_PALM_HB * hb
+        centre_above = -GRASP_Y_HB * hb  # the grasp-region centre above the palm origin
+        origin_z = lowest if tilt != 0.0 else max(float(pos[2]) - centre_above, lowest)
+        # the face nearest the hand, in the frame yawed like the palm (u distal, v toward
+        # the object): through (v, z) = (-half_width, base), inward normal (cos t, sin t)
+        offset = PALM_HALF_THICK_HB * hb + PALM_CLEARANCE
+        v = -shape.half_width + (math.sin(tilt) * (base_z - origin_z) - offset) / math.cos(tilt)
+        u_axis = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        v_axis = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+        origin = pos + (-GRASP_X_HL * hl) * u_axis + v * v_axis
+        origin[2] = origin_z
+        return origin, palm_rot, v_axis
+
+    def wrist_action(self, target: np.ndarray, palm_rot: np.ndarray) -> tuple[np.ndarray, float,
+                                                                             float]:
+        """Wrist commands moving the palm-frame origin toward ``target`` with the palm at
+        ``palm_rot``: a damped least-squares step through MuJoCo's Jacobian of the palm
+        (wrist dofs), sent as target increments; also the position (m) and angle (rad)
+        errors."""
+        e = self.env
+        view = e.agent_view
+        m, d, ids = view.model, view.data, view.ids
+        palm_pos, rot = F.palm_pose(d, ids)
+        jacp = np.zeros((3, m.nv))
+        jacr = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jacp, jacr, palm_pos, ids.palm_body)
+        dof = e.wrist.dof
+        jac = np.vstack([jacp[:, dof], jacr[:, dof]])
+        err = np.r_[target - palm_pos, _rotation_error(palm_rot, rot)]
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(6), POSE_GAIN * err)
+        desired = d.qpos[e.wrist.qpos] + dq
+        a = np.clip((desired - e.wrist_target) / e.wrist_step, -1.0, 1.0)
+        return a, float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+
+    # ------------------------------------------------------------------ the policy
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        e = self.env
+        target, palm_rot, toward = self.grasp_pose()
+        tendons = -np.ones(len(e.agent_view.ids.actuators), dtype=np.float32)
+        self.phase_steps += 1
+        if self.phase == "pregrasp":
+            goal = target - PREGRASP_BACKOFF * toward
+            a, dp, da = self.wrist_action(goal, palm_rot)
+            if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > PHASE_TIMEOUT:
+                self._next("approach")
+        elif self.phase == "approach":
+            a, dp, da = self.wrist_action(target, palm_rot)
+            if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > PHASE_TIMEOUT:
+                self._next("close")
+                self.hold_target, self.hold_rot = target.copy(), palm_rot
+        else:
+            if self.phase == "close":
+                goal = self.hold_target
+                if self.phase_steps > CLOSE_STEPS:
+                    self._next("lift")
+                    self.lift_z = self.hold_target[2]
+            else:
+                top = self.hold_target[2] + e.config.lift_height + LIFT_MARGIN
+                self.lift_z = min(self.lift_z + LIFT_SPEED * e.dt, top)
+                goal = np.r_[self.hold_target[:2], self.lift_z]
+            # once closing, the object moves with the hand: keep the pose it was grasped at
+            a, _, _ = self.wrist_action(goal, self.hold_rot)
+            if self.close:
+                tendons = self.grip.predict(obs)
+        return np.r_[a, tendons].astype(np.float32)
+
+    def _next(self, phase: str) -> None:
+        self.phase = phase
+        self.phase_steps = 0
+
+
+def _roll_quat(angle: float) -> np.ndarray:
+    """Rotation by ``angle`` about the world x axis (the mounted palm's finger axis)."""
+    return np.array([math.cos(0.5 * angle), math.sin(0.5 * angle), 0.0, 0.0])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    q = np.empty(4)
+    mujoco.mju_mulQuat(q, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return q
+
+
+class FrozenWristAgent:
+    """Wrist still (commands 0) and every tendon at one constant command ``tendon``."""
+
+    def __init__(self, env: gym.Env, tendon: float = 0.0) -> None:
+        if not -1.0 <= tendon <= 1.0:
+            raise ValueError(f"tendon must be in [-1, 1], got {tendon!r}")
+        self.action = np.zeros(env.action_space.shape, dtype=np.float32)
+        self.action[WRIST_COMMANDS:] = tendon
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        return self.action.copy()
+
+
+def make_scripted_lift(env: gym.Env, checkpoint: Any = None, seed: int = 0,
+                       **kwargs: Any) -> ScriptedLiftAgent:
+    return ScriptedLiftAgent(env, **kwargs)
+
+
+def make_no_close(env: gym.Env, checkpoint: Any = None, seed: int = 0,
+                  **kwargs: Any) -> ScriptedLiftAgent:
+    return ScriptedLiftAgent(env, close=False)
+
+
+def make_frozen(env: gym.Env, checkpoint: Any = None, seed: int = 0,
+                tendon: float = 0.0, **kwargs: Any) -> FrozenWristAgent:
+    return FrozenWristAgent(env, tendon=tendon)
+
+
+register_agent("scripted_lift", make_scripted_lift,
+               description="privileged lift: Jacobian reach, mechanics grip, lift, hold")
+register_agent("lift_no_close", make_no_close,
+               description="the scripted lift's reach and lift, fingers never closing")
+register_agent("lift_frozen", make_frozen,
+               description="wrist still, every tendon at one constant command (default 0)")
