@@ -33,6 +33,7 @@ from grasp_env.hand.model import (
     OBJECT_CONTYPE,
     PALM_HALF_THICK_HB,
     REST_KEY,
+    TIMESTEP,
     build_hand,
     rest_qpos,
 )
@@ -316,6 +317,11 @@ TABLE_HALF_SIDE = 0.35
 #: the grasp-region centre is above and to the side (-y) of the table centre.
 TABLE_HAND_Y = -0.20
 TABLE_HAND_Z = 0.16
+#: Hand-table contacts: time constant 2 x timestep (as the joint limits), near-critical
+#: damping, so a hand driven onto the table at the wrist's speed limit sinks < 5 mm
+#: (``tests/test_lift_env.py``); ``solmix`` makes these the contact's parameters.
+TABLE_SOLREF = (2.0 * TIMESTEP, 1.0)
+TABLE_SOLMIX = 1e6
 #: Where the table scene's cameras look (world, m): just above the table centre.
 TABLE_VIEW_TARGET = (0.0, 0.0, 0.06)
 
@@ -357,6 +363,9 @@ def build_table_scene(
         material=mat.name,
         contype=ENV_CONTYPE,
         conaffinity=ENV_CONAFFINITY | HAND_CONTYPE,
+        # hand-table contacts take the table's stiff solref (the weight of the mix)
+        solref=list(TABLE_SOLREF),
+        solmix=TABLE_SOLMIX,
     )
     _add_lights(world)
     centre = np.array([0.0, 0.0, 0.5 * obj.shape.height])

@@ -48,8 +48,8 @@ SLIDE_GAINS = (5000.0, 60.0)
 HINGE_GAINS = (50.0, 1.5)
 #: Servo force limits: enough for the payload (<= 0.25 kg) plus accelerations, small enough
 #: that a hand pressed onto the table does not crush through it.
-SLIDE_FORCE = 60.0  # N
-HINGE_TORQUE = 6.0  # N m
+SLIDE_FORCE = 20.0  # N
+HINGE_TORQUE = 2.0  # N m
 #: Rotor-like inertia added to each wrist dof (kg for slides, kg m^2 for hinges): it keeps
 #: the stiff servo stable at the 2 ms timestep.
 WRIST_ARMATURE = (0.05, 0.005)
