@@ -45,7 +45,10 @@ __all__ = ["FrozenWristAgent", "LIFT_PROFILES", "ScriptedLiftAgent"]
 LOWEST_BELOW_PALM_HB = 0.30
 TABLE_CLEARANCE = 0.006
 #: Pre-grasp: this far (m) behind the grasp pose along the palm normal.
-PREGRASP_BACKOFF = 0.06
+PREGRASP_BACKOFF = 0.09
+#: Largest speed (m/s) of the final approach from the pre-grasp pose: slow enough that the
+#: servo's lag does not push the object away on arrival.
+APPROACH_SPEED = 0.15
 #: Pose reached when the grasp-centre error is below this (m) and the angle below this (rad).
 REACHED_POS = 0.004
 REACHED_ANGLE = 0.05
@@ -157,12 +160,12 @@ class ScriptedLiftAgent:
         origin[2] = origin_z
         return origin, palm_rot, v_axis
 
-    def wrist_action(self, target: np.ndarray, palm_rot: np.ndarray) -> tuple[np.ndarray, float,
-                                                                             float]:
+    def wrist_action(self, target: np.ndarray, palm_rot: np.ndarray,
+                     speed: float = math.inf) -> tuple[np.ndarray, float, float]:
         """Wrist commands moving the palm-frame origin toward ``target`` with the palm at
         ``palm_rot``: a damped least-squares step through MuJoCo's Jacobian of the palm
-        (wrist dofs), sent as target increments; also the position (m) and angle (rad)
-        errors."""
+        (wrist dofs), its translation at most ``speed`` (m/s), sent as target increments;
+        also the position (m) and angle (rad) errors."""
         e = self.env
         view = e.agent_view
         m, d, ids = view.model, view.data, view.ids
@@ -173,7 +176,11 @@ class ScriptedLiftAgent:
         dof = e.wrist.dof
         jac = np.vstack([jacp[:, dof], jacr[:, dof]])
         err = np.r_[target - palm_pos, _rotation_error(palm_rot, rot)]
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(6), POSE_GAIN * err)
+        step = POSE_GAIN * err
+        move = float(np.linalg.norm(step[:3]))
+        if move > speed * e.dt:
+            step[:3] *= speed * e.dt / move
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(6), step)
         desired = d.qpos[e.wrist.qpos] + dq
         a = np.clip((desired - e.wrist_target) / e.wrist_step, -1.0, 1.0)
         return a, float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
@@ -190,7 +197,7 @@ class ScriptedLiftAgent:
             if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > PHASE_TIMEOUT:
                 self._next("approach")
         elif self.phase == "approach":
-            a, dp, da = self.wrist_action(target, palm_rot)
+            a, dp, da = self.wrist_action(target, palm_rot, APPROACH_SPEED)
             if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > PHASE_TIMEOUT:
                 self._next("close")
                 self.hold_target, self.hold_rot = target.copy(), palm_rot
