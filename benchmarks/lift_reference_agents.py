@@ -1,0 +1,100 @@
+"""The lift tasks' reference agents against the trivial ones (issue 11's bar).
+
+For LiftCylinder-v0 and LiftPyramid-v0, over held-out seeds (``--seed-base`` + i, disjoint
+from the seeds the scripted agent was developed on, 1000-1039), the success rate with a 95 %
+Wilson interval, the drop rate and the median highest rise of:
+
+* ``scripted_lift``: the privileged reference (``agents/scripted_lift.py``; target >= 80 %),
+* ``lift_no_close``: its reach and lift with the fingers never closing (target <= 5 %),
+* ``random``: uniform actions, seeded per episode (<= 5 %),
+* ``lift_frozen <c>``: wrist still, every tendon at the constant command c, for
+  c in {-1, -0.5, 0, 0.5, 1} (<= 5 %).
+
+    python benchmarks/lift_reference_agents.py                    # 200 episodes per agent
+    python benchmarks/lift_reference_agents.py --episodes 30 --only scripted_lift
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import gymnasium as gym  # noqa: E402
+
+import grasp_env  # noqa: E402,F401
+from agents.policies import RandomAgent  # noqa: E402
+from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent  # noqa: E402
+from eval.stats import wilson_interval  # noqa: E402
+
+ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
+FROZEN_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+
+
+def agents(env: gym.Env) -> dict[str, object]:
+    made: dict[str, object] = {"scripted_lift": ScriptedLiftAgent(env),
+                               "lift_no_close": ScriptedLiftAgent(env, close=False),
+                               "random": None}
+    for c in FROZEN_LEVELS:
+        made[f"lift_frozen {c:+.1f}"] = FrozenWristAgent(env, tendon=c)
+    return made
+
+
+def run(env: gym.Env, name: str, agent: object, episodes: int, seed_base: int) -> str:
+    wins = drops = 0
+    rises = []
+    t0 = time.perf_counter()
+    for i in range(episodes):
+        seed = seed_base + i
+        obs, info = env.reset(seed=seed)
+        if agent is None:
+            policy = RandomAgent(env.action_space, seed=seed)
+        else:
+            policy = agent
+            policy.reset(obs, info) if hasattr(policy, "reset") else None
+        top = 0.0
+        while True:
+            obs, _, term, trunc, info = env.step(policy.predict(obs))
+            top = max(top, info["object_rise"])
+            if term or trunc:
+                break
+        wins += bool(info["is_success"])
+        drops += bool(info["dropped"])
+        rises.append(top)
+    lo, hi = wilson_interval(wins, episodes)
+    return (f"{name:<20s} {100 * wins / episodes:5.1f}%  [{100 * lo:5.1f}%, {100 * hi:5.1f}%]"
+            f"  dropped {100 * drops / episodes:5.1f}%  median top rise "
+            f"{1000 * float(np.median(rises)):6.1f} mm  n={episodes}  "
+            f"({time.perf_counter() - t0:.0f} s)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--seed-base", type=int, default=3_000_000)
+    p.add_argument("--env", choices=ENV_IDS, action="append")
+    p.add_argument("--only", action="append", help="agent names to run (default: all)")
+    args = p.parse_args(argv)
+    if args.episodes < 1:
+        p.error(f"--episodes must be >= 1, got {args.episodes}")
+    for env_id in args.env or ENV_IDS:
+        env = gym.make(env_id)
+        print(f"## {env_id} (held-out seeds {args.seed_base}..."
+              f"{args.seed_base + args.episodes - 1})", flush=True)
+        for name, agent in agents(env).items():
+            if args.only and name.split()[0] not in args.only:
+                continue
+            print(run(env, name, agent, args.episodes, args.seed_base), flush=True)
+        env.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
