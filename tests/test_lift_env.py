@@ -9,7 +9,6 @@ import re
 import warnings
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
@@ -76,7 +75,7 @@ def test_seeded_resets_and_steps_are_deterministic(env_id, envs):
     a, b = _run(env, actions, 11), _run(env, actions, 11)
     c = _run(env, actions, 12)
     np.testing.assert_array_equal(a[0], b[0])
-    for x, y in zip(a[1:], b[1:]):
+    for x, y in zip(a[1:], b[1:], strict=True):
         np.testing.assert_array_equal(x[0], y[0])
         assert x[1] == y[1] and x[4].keys() == y[4].keys()
     assert not np.array_equal(a[0], c[0])  # another seed, another object and pose

@@ -45,7 +45,7 @@ def test_wrist_joints_come_first_with_their_servos():
     types = [int(model.jnt_type[i]) for i in range(6)]
     assert types == [int(mujoco.mjtJoint.mjJNT_SLIDE)] * 3 + [int(mujoco.mjtJoint.mjJNT_HINGE)] * 3
     np.testing.assert_array_equal(model.jnt_range[:6], WristLimits().ranges())
-    for name, joint in zip(WRIST_ACTUATORS, WRIST_JOINTS):
+    for name, joint in zip(WRIST_ACTUATORS, WRIST_JOINTS, strict=True):
         act = model.actuator(name)
         assert model.actuator_trnid[act.id, 0] == model.joint(joint).id
         np.testing.assert_array_equal(model.actuator_ctrlrange[act.id],

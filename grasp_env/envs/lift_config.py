@@ -30,8 +30,8 @@ from grasp_env.envs.objects import ObjectRanges
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape, SceneObject
 
-__all__ = ["LIFT_ARGUMENTS", "LIFT_DEFAULT_RANGES", "LIFT_EPISODE_STEPS", "LiftConfig", "LiftRanges",
-           "lift_argument_names"]
+__all__ = ["LIFT_ARGUMENTS", "LIFT_DEFAULT_RANGES", "LIFT_EPISODE_STEPS", "LiftConfig",
+           "LiftRanges", "lift_argument_names"]
 
 #: Object draws tried per reset before giving up (the ranges are checked at make, so this
 #: only guards against pathological ranges).

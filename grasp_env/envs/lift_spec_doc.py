@@ -53,13 +53,13 @@ def _ranges_text(shape: ObjectShape) -> str:
 def _wrist_ranges() -> str:
     lim = W.WristLimits().ranges()
     parts = []
-    for name, (lo, hi) in zip(W.WRIST_JOINTS, lim):
+    for name, (lo, hi) in zip(W.WRIST_JOINTS, lim, strict=True):
         unit = "m" if name in W.WRIST_JOINTS[:3] else "rad"
         parts.append(f"{name} [{lo:+.3g}, {hi:+.3g}] {unit}")
     return ", ".join(parts)
 
 
-_DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} from a table (MuJoCo, Gymnasium).
+_DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a table (MuJoCo).
 
     ## Description
     The hand of the hold tasks (``grasp_env.hand``: 4 fingers, 19 hinges, 16 tendon motors)
@@ -117,7 +117,8 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} from a t
     uniform in +-``position_range`` ({pr:g} m) about the table centre per horizontal axis,
     its yaw uniform in +-``yaw_range``. The hand: open (joint springs' rest pose), the wrist
     mounting pose has the palm vertical (thumb up, palm facing +y), the palm-frame origin
-    at (-{gx:g} HL, {hy:g}, {hand_z:g}) m (world frame: table-top centre at the origin, z up); the wrist starts at that pose plus uniform
+    at (-{gx:g} HL, {hy:g}, {hand_z:g}) m (world frame: table-top centre at the origin, z
+    up); the wrist starts at that pose plus uniform
     +-``hand_position_jitter`` ({hj:g} m) per slide and +-``hand_yaw_jitter`` ({hyj:g} rad)
     of yaw, at rest. ``info["object"]`` (reset) = dict(kind, {size_name}, height, mass, mu,
     material); ``info["object_pose"]``: the resting pose.

@@ -97,7 +97,7 @@ def add_wrist(spec: mujoco.MjSpec, limits: WristLimits | None = None) -> mujoco.
             [1.0, 0.0, 0.0]]
     ranges = limits.ranges()
     palm.gravcomp = 1.0
-    for i, (name, axis) in enumerate(zip(WRIST_JOINTS, axes)):
+    for i, (name, axis) in enumerate(zip(WRIST_JOINTS, axes, strict=True)):
         slide = i < 3
         joint = palm.add_joint(
             name=name,
