@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 
 from grasp_env import constants as C
+from grasp_env.hand.model import LIMIT_SOLIMP, LIMIT_SOLREF
 
 __all__ = ["HINGE_GAINS", "HINGE_TORQUE", "MAX_ANGULAR_SPEED", "MAX_LINEAR_SPEED",
            "SLIDE_FORCE", "SLIDE_GAINS", "WRIST_ACTUATORS", "WRIST_ARMATURE", "WRIST_JOINTS",
@@ -108,6 +109,8 @@ def add_wrist(spec: mujoco.MjSpec, limits: WristLimits | None = None) -> mujoco.
             limited=mujoco.mjtLimited.mjLIMITED_TRUE,
             armature=WRIST_ARMATURE[0 if slide else 1],
         )
+        joint.solref_limit = list(LIMIT_SOLREF)  # the hand's stiff limits (< 5 deg overshoot)
+        joint.solimp_limit = list(LIMIT_SOLIMP)
         kp, kv = SLIDE_GAINS if slide else HINGE_GAINS
         act = spec.add_actuator(name=f"act_{name}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
                                 target=joint.name)
