@@ -89,8 +89,8 @@ class LiftEnv(gym.Env):
         self.action_space = gym.spaces.Box(
             -1.0, 1.0, (WRIST_COMMANDS + len(ids.actuators),), np.float32)
         #: largest change of each wrist target per env step (m, rad): the speed limits x dt
-        self.wrist_step = np.r_[np.full(3, MAX_LINEAR_SPEED), np.full(3, MAX_ANGULAR_SPEED)]
-        self.wrist_step = self.wrist_step * self.dt
+        speeds = np.r_[np.full(3, MAX_LINEAR_SPEED), np.full(3, MAX_ANGULAR_SPEED)]
+        self.wrist_step = speeds * self.dt
         self.wrist_step.flags.writeable = False
         self._renderer = None if self.render_mode is None else SceneRenderer(
             m, self.render_mode, cfg.camera, cfg.width, cfg.height, self.scene.writer.mesh)

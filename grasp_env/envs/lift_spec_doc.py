@@ -24,13 +24,15 @@ __all__ = ["render_lift_doc"]
 
 _DEFAULT = {a.name: a.default for a in LC.LIFT_ARGUMENTS}
 
-_SHAPE_TEXT = {
-    "cylinder": "upright (axis vertical), standing on its base",
-    "pyramid": ("apex UP, standing on its base (a pinch on faces tilted a from vertical whose "
-                "inward normals point down needs mu > tan a: 0.25-0.58 over these sizes, above "
-                "metal and most plastic, so most drawn pyramids are rubber; see Starting "
-                "State)"),
-}
+def _orientation(shape: ObjectShape) -> str:
+    if shape.kind == "cylinder":
+        return "upright (axis vertical), standing on its base"
+    r = LC.LIFT_DEFAULT_RANGES[shape.kind]
+    lo = 0.5 * r["size"][0] / r["height"][1]
+    hi = 0.5 * r["size"][1] / r["height"][0]
+    return ("apex UP, standing on its base (a pinch on faces tilted a from vertical whose "
+            f"inward normals point down needs mu > tan a: {lo:.2f}-{hi:.2f} over the default "
+            "sizes, above metal and most plastic, so most drawn pyramids are rubber)")
 
 
 def _argument_list(shape: ObjectShape) -> str:
@@ -69,10 +71,10 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
     on a table; the hand starts open above and to the side of it. The agent must reach it,
     close the fingers on it, lift it at least ``lift_height`` and hold it there. Every step:
     wrist targets and tendon commands -> MuJoCo -> hand-object contacts (``envs.features``;
-    object-table contacts are never part of them) -> grasp mechanics (``envs.
-    grasp_mechanics``: Ferrari-Canny epsilon, force closure, minimum grip forces, tendon
-    statics) and the wrench residual of the hand's forces -> reward terms (``envs.
-    lift_rewards``) -> ``info`` (``envs.lift_info``).
+    object-table contacts are never part of them) -> grasp mechanics
+    (``envs.grasp_mechanics``: Ferrari-Canny epsilon, force closure, minimum grip forces,
+    tendon statics) and the wrench residual of the hand's forces -> reward terms
+    (``envs.lift_rewards``) -> ``info`` (``envs.lift_info``).
 
     ## Action Space
     ``Box(-1, 1, ({n_act},), float32)``, entries clipped to [-1, 1]. Entries 0-5 move the
@@ -166,7 +168,7 @@ def render_lift_doc(shape: ObjectShape, env_id: str) -> str:
         reward_list="\n".join(f"    - ``{t}`` (default weight {LR.DEFAULT_WEIGHTS[t]:g}): "
                               f"{LR.DEFINITIONS[t]}" for t in LR.LIFT_TERMS),
         ranges=_ranges_text(shape), mgw=_DEFAULT["max_grip_weights"],
-        orientation=_SHAPE_TEXT[shape.kind], pr=_DEFAULT["position_range"],
+        orientation=_orientation(shape), pr=_DEFAULT["position_range"],
         hy=TABLE_HAND_Y, gx=GRASP_X_HL, hand_z=TABLE_HAND_Z, hj=_DEFAULT["hand_position_jitter"],
         hyj=_DEFAULT["hand_yaw_jitter"], size_name=shape.size_name,
         max_steps=LC.LIFT_EPISODE_STEPS, episode_s=LC.LIFT_EPISODE_STEPS * dt, hz=1.0 / dt,
