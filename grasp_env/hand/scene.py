@@ -322,8 +322,9 @@ TABLE_HAND_Z = 0.16
 #: (``tests/test_lift_env.py``); ``solmix`` makes these the contact's parameters.
 TABLE_SOLREF = (2.0 * TIMESTEP, 1.0)
 TABLE_SOLMIX = 1e6
-#: Where the table scene's cameras look (world, m): just above the table centre.
-TABLE_VIEW_TARGET = (0.0, 0.0, 0.06)
+#: Where the table scene's cameras look (world, m): above the table centre, between the
+#: resting and the lifted object.
+TABLE_VIEW_TARGET = (0.0, 0.0, 0.10)
 
 
 def table_hand_pos(params: HandParams) -> np.ndarray:
@@ -388,7 +389,7 @@ def build_table_scene(
                  qpos=[*np.zeros(6).tolist(), *rest_qpos().tolist(), *centre.tolist(),
                        1.0, 0.0, 0.0, 0.0])
     target = np.asarray(TABLE_VIEW_TARGET)
-    _add_camera(world, "front", target, target + np.array([0.10, -0.45, 0.20]))
+    _add_camera(world, "front", target, target + np.array([0.15, -0.55, 0.12]))
     _add_camera(world, "side", target, target + np.array([0.50, 0.02, 0.12]))
     _add_camera(world, "top", target, target + np.array([0.0, 0.05, 0.55]))
     _add_camera(world, "closeup", target, target + np.array([0.22, -0.22, 0.14]))
