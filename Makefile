@@ -21,13 +21,15 @@ setup: $(BIN)/.installed
 	$(BIN)/python -m grasp_env.warmup --quiet
 
 # The main job: evaluate the shipped PPO baselines beside the reference agents on held-out
-# seeds (results table, plots, one video per env under outputs/demo/), and render the hand.
+# seeds (results table, plots, one video per env under outputs/demo/), render the hand, and
+# one lift evaluation (the scripted lift, video in outputs/demo/lift_cylinder_scripted/).
 # The README's table is the same manifest at 200 episodes: make results.
 DEMO_EPISODES ?= 50
 demo: setup
 	$(BIN)/python -m grasp_env.hand --summary --render outputs/hand.png
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/demo --episodes $(DEMO_EPISODES)
 	@echo "(table above: outputs/demo/results_table.md; per-run results, plots, videos: outputs/demo/*/)"
+	$(BIN)/python -m eval --env grasp_env/LiftCylinder-v0 --agent scripted_lift --episodes 10 --video 1 --out outputs/demo/lift_cylinder_scripted
 
 results: setup
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/results

@@ -13,6 +13,8 @@ from grasp_env.envs import config as K
 from grasp_env.envs import lift_config as LC
 from grasp_env.envs import lift_rewards as LR
 from grasp_env.envs.lift_observation import LIFT_OBSERVATION_DOC, lift_observation_layout
+from grasp_env.envs.liftability import lift_grip_weights
+from grasp_env.envs.objects import MATERIALS
 from grasp_env.envs.observation import OBS_CLIP, observation_layout
 from grasp_env.envs.spec_doc import _layout_table, _refill
 from grasp_env.hand import wrist as W
@@ -30,9 +32,16 @@ def _orientation(shape: ObjectShape) -> str:
     r = LC.LIFT_DEFAULT_RANGES[shape.kind]
     lo = 0.5 * r["size"][0] / r["height"][1]
     hi = 0.5 * r["size"][1] / r["height"][0]
+    steepest = shape.resized(r["size"][0], r["height"][1])
+    top_mu = {name: MATERIALS[name].mu[1] for name in _DEFAULT["materials"]}
+    need = {name: lift_grip_weights(steepest, mu, "reference") for name, mu in top_mu.items()}
     return ("apex UP, standing on its base (a pinch on faces tilted a from vertical whose "
             f"inward normals point down needs mu > tan a: {lo:.2f}-{hi:.2f} over the default "
-            "sizes, above metal and most plastic, so most drawn pyramids are rubber)")
+            "sizes; at the top of each material's mu range the steepest default pyramid needs "
+            + ", ".join(f"{n} {w:.3g}" for n, w in need.items())
+            + " weights of squeeze, so with the default ``max_grip_weights`` only "
+            + " and ".join(n for n, w in need.items() if w <= _DEFAULT["max_grip_weights"])
+            + " pyramids are drawn)")
 
 
 def _argument_list(shape: ObjectShape) -> str:
