@@ -61,8 +61,10 @@ CLOSE_STEPS = 15
 #: damping of the least-squares inverse.
 POSE_GAIN = 0.5
 DAMPING = 1e-4
-#: Steps after which a phase gives up waiting for its pose and moves on.
+#: Steps after which the pre-grasp phase gives up waiting for its pose and moves on, and the
+#: steps the approach may take beyond its travel time to settle.
 PHASE_TIMEOUT = 40
+SETTLE_STEPS = 5
 #: Tendon profiles of the grip per object kind (see ``MechanicsGripAgent``).
 LIFT_PROFILES: dict[str, dict[str, float]] = {
     "cylinder": {"safety": 2.0, "floor": 0.5, "closing_scale": 1.0, "cocontraction": 0.0},
@@ -198,7 +200,10 @@ class ScriptedLiftAgent:
                 self._next("approach")
         elif self.phase == "approach":
             a, dp, da = self.wrist_action(target, palm_rot, APPROACH_SPEED)
-            if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > PHASE_TIMEOUT:
+            # the approach takes backoff / speed; past that (+ settling) a finger or the palm
+            # has met the object before the pose: close from there
+            due = PREGRASP_BACKOFF / (APPROACH_SPEED * e.dt) + SETTLE_STEPS
+            if (dp < REACHED_POS and da < REACHED_ANGLE) or self.phase_steps > due:
                 self._next("close")
                 self.hold_target, self.hold_rot = target.copy(), palm_rot
         else:

@@ -45,13 +45,13 @@ MAX_HAND_JITTER = 0.05
 
 #: Default object ranges of the lift tasks (m, kg; default 190 mm hand, sizes scale with
 #: ``hand_length / 0.19``): the hold tasks' (``config.DEFAULT_RANGES``), except that the
-#: pyramid is at least 65 mm tall: this hand's side grip puts its lowest finger 6 mm above
-#: the table and its grasp-region centre ~47 mm above that, so on shorter pyramids the
-#: fingers close over the apex (scripted probes: 0 of 4 pyramids of 61-63 mm lifted, 10 of
-#: 12 of 65-100 mm; docs/lift.md).
+#: pyramid is at least 80 mm tall (v0: 60 mm). Shorter ones are liftable by the LP, but the
+#: side grip of this hand (lowest finger 6 mm above the table, grasp-region centre ~47 mm
+#: above that) closes over or near the apex: scripted-reference probes, 12 held-out seeds
+#: each, 60-65 mm 1/12, 65-80 mm 5/12, 80-100 mm 12/12 (docs/lift.md).
 LIFT_DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
     "cylinder": dict(K.DEFAULT_RANGES["cylinder"]),
-    "pyramid": {**K.DEFAULT_RANGES["pyramid"], "height": (0.065, 0.10)},
+    "pyramid": {**K.DEFAULT_RANGES["pyramid"], "height": (0.08, 0.10)},
 }
 
 LIFT_ARGUMENTS: tuple[K.Argument, ...] = (
