@@ -30,6 +30,7 @@ from grasp_env.hand.params import (
 )
 from grasp_env.hand.scene import (
     build_scene,
+    build_table_scene,
     grasp_centre_palm,
     object_qpos_slice,
     place_object,
@@ -49,6 +50,7 @@ from grasp_env.hand.tendons import (
     tendon_coefficients,
     tension_to_ctrl,
 )
+from grasp_env.hand.wrist import WRIST_JOINTS, WristLimits, add_wrist
 from grasp_env.shapes import (
     Cylinder,
     CylinderSpec,
@@ -68,6 +70,7 @@ __all__ = [
     "JOINTS",
     "REST_KEY",
     "TENDONS",
+    "WRIST_JOINTS",
     "Cylinder",
     "CylinderSpec",
     "DHTable",
@@ -79,10 +82,13 @@ __all__ = [
     "PyramidSpec",
     "SceneObject",
     "TendonSpec",
+    "WristLimits",
     "actuator_name",
+    "add_wrist",
     "base_transform",
     "build_hand",
     "build_scene",
+    "build_table_scene",
     "ctrl_to_tension",
     "dh_matrix",
     "dh_table",
