@@ -4,12 +4,12 @@
   grasp_pose`): the palm as in the hold tasks, yawed to face the object (a pyramid: its
   nearest face) and rolled parallel to that face, the hand's grasp-region centre on the
   object's axis, as low as the table allows (lowest finger :data:`TABLE_CLEARANCE` above it)
-  or, on a vertical wall, at the object's centre. It
-  moves to a pre-grasp pose :data:`PREGRASP_BACKOFF` behind that pose, then in, then up by
-  ``lift_height + LIFT_MARGIN``. The wrist commands come from MuJoCo's Jacobian of the
-  grasp-region centre on the palm body (``mj_jac``, wrist dofs only): a damped least-squares
-  step toward the pose error, sent as target increments within the speed limits. No per-seed
-  values: every number below is a constant of the agent.
+  or, on a vertical wall, at the object's centre. It moves to a pre-grasp pose
+  :data:`PREGRASP_BACKOFF` behind that pose, then in at most :data:`APPROACH_SPEED`, closes,
+  then rises by ``lift_height + LIFT_MARGIN`` at :data:`LIFT_SPEED`. The wrist commands come
+  from MuJoCo's Jacobian of the palm-frame origin (``mj_jac`` on the palm body, wrist dofs
+  only): a damped least-squares step toward the pose error, sent as target increments within
+  the speed limits. No per-seed values: every number below is a constant of the agent.
 * The fingers: open during the approach, then the hold tasks' scripted grip
   (:class:`agents.scripted.MechanicsGripAgent`: closing tensions until 3 fingers touch, then
   the minimum-grip LP for ``safety`` x the weight on the hand's contacts mapped through the
