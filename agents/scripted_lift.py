@@ -242,6 +242,7 @@ class FrozenWristAgent:
     """Wrist still (commands 0) and every tendon at one constant command ``tendon``."""
 
     def __init__(self, env: gym.Env, tendon: float = 0.0) -> None:
+        _lift_env(env)  # the first commands are the wrist's only in the lift tasks
         if not -1.0 <= tendon <= 1.0:
             raise ValueError(f"tendon must be in [-1, 1], got {tendon!r}")
         self.action = np.zeros(env.action_space.shape, dtype=np.float32)

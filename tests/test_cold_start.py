@@ -270,12 +270,19 @@ AGENTS_RUN = """
     from agents.policies import available_agents, make_agent
     from grasp_env import _numba_cache, warmup
 
+    from cli_toolbox.errors import UsageError
+
     names = sorted(n for n, e in available_agents().items() if not e.needs_checkpoint)
+    ran = set()
     for env_id in warmup.env_ids():
         for condim in warmup.CONDIMS:
             env = gym.make(env_id, object_condim=condim)
             for name in names:
-                agent = make_agent(name, env, seed=0)
+                try:  # hold-task agents refuse the lift tasks and the other way round
+                    agent = make_agent(name, env, seed=0)
+                except UsageError:
+                    continue
+                ran.add(name)
                 obs, info = env.reset(seed=7)
                 if hasattr(agent, "reset"):
                     agent.reset(obs, info)
@@ -283,6 +290,7 @@ AGENTS_RUN = """
                 while not done:
                     obs, _, terminated, truncated, info = env.step(agent.predict(obs))
                     done = terminated or truncated
+    assert ran == set(names), set(names) - ran
     print(json.dumps(dict(agents=names, compiled=_numba_cache.compiled_signatures(),
                           loaded=_numba_cache.loaded_signatures())))
 """

@@ -277,6 +277,8 @@ def test_a_grasped_object_on_the_table_is_judged_on_hand_contacts_only():
     ({"max_episode_steps_hint": 0}, "max_episode_steps_hint"),
     ({"lift_hieght": 0.1}, "lift_height"),
     ({"settle_time": 0.2}, "settle_time"),
+    ({"object_condim": 6}, "object_condim"),
+    ({"torsion": 0.5}, "torsion"),
 ])
 def test_bad_arguments_raise_naming_the_value(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -337,3 +339,22 @@ def test_object_falling_from_the_hand_after_lift_off_terminates_as_a_drop():
             break
     assert term and info["dropped"] and not info["is_success"]
     assert info["reward_drop"] == -LR.DEFAULT_WEIGHTS["drop"]
+
+
+def test_soft_finger_contacts_reach_the_grasp_metrics():
+    env = gym.make(IDS[0], object_condim=4, torsion=0.004)
+    u = env.unwrapped
+    assert u.model.geom_condim[u.scene.object_geom] == 4
+    assert u.model.geom_friction[u.scene.object_geom, 1] == 0.004
+
+
+def test_agents_refuse_the_other_family():
+    from agents.policies import make_agent
+    from cli_toolbox.errors import UsageError
+
+    lift, hold = gym.make(IDS[0]), gym.make("grasp_env/GraspCylinder-v0")
+    for name in ("scripted_lift", "lift_no_close", "lift_frozen"):
+        with pytest.raises(UsageError, match="lift"):
+            make_agent(name, hold)
+    with pytest.raises(UsageError, match="scripted_lift"):
+        make_agent("scripted", lift)

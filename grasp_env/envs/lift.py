@@ -66,7 +66,7 @@ class LiftEnv(gym.Env):
         self.params = cfg.hand
         self.frame_skip = cfg.frame_skip
         self.render_mode = cfg.render_mode
-        self.scene = LiftScene(cfg.hand, shape)
+        self.scene = LiftScene(cfg.hand, shape, cfg.object_condim, cfg.torsion)
         self.model, self.data, self.ids = self.scene.model, self.scene.data, self.scene.ids
         m, ids = self.model, self.ids
         self._t_max = self.scene.t_max

@@ -61,6 +61,10 @@ LIFT_ARGUMENTS: tuple[K.Argument, ...] = (
                "``envs.objects.MATERIALS``)"),
     K.Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges",
                "None: the materials' ranges"),
+    K.Argument("object_condim", 3, "3 point contacts, 4 soft-finger (torsional friction), as "
+               "in the hold tasks"),
+    K.Argument("torsion", 0.005, f"torsional friction length, m (condim 4), <= "
+               f"{K.MAX_TORSION_HL:g} HL"),
     K.Argument("max_grip_weights", 6.0,
                "only objects whose minimum-grip LP (four side-face contacts) needs at most this "
                "total squeeze, in object weights, are drawn (> 1)"),
@@ -138,6 +142,8 @@ class LiftConfig:
     shape: ObjectShape
     ranges: LiftRanges
     hand: HandParams
+    object_condim: int
+    torsion: float
     frame_skip: int
     position_range: float
     yaw_range: float
@@ -196,6 +202,10 @@ class LiftConfig:
             shape=shape,
             ranges=ranges,
             hand=hand,
+            object_condim=A.integer(args["object_condim"], "object_condim", 3, 4,
+                                    " (3 point, 4 soft finger)"),
+            torsion=A.real(args["torsion"], "torsion", 0.0, K.MAX_TORSION_HL * hand.hand_length,
+                           why=" m for this hand"),
             frame_skip=A.integer(args["frame_skip"], "frame_skip", 1, K.MAX_FRAME_SKIP),
             position_range=A.real(args["position_range"], "position_range", 0.0,
                                   MAX_POSITION_RANGE),

@@ -40,8 +40,8 @@ class WristIds:
 class LiftScene:
     """The compiled model and data of one lift env, and the writes an episode makes."""
 
-    def __init__(self, params: HandParams, shape: ObjectShape,
-                 limits: WristLimits | None = None) -> None:
+    def __init__(self, params: HandParams, shape: ObjectShape, object_condim: int = 3,
+                 torsion: float = 0.0, limits: WristLimits | None = None) -> None:
         try:
             self.model = build_table_scene(params, SceneObject(shape), limits).compile()
         except ValueError as exc:
@@ -59,6 +59,8 @@ class LiftScene:
             actuators=np.array([m.actuator(a).id for a in WRIST_ACTUATORS]), ranges=ranges,
             table_geom=m.geom(C.TABLE_GEOM).id)
         self.object_geom = m.geom(C.OBJECT_GEOM).id
+        m.geom_condim[self.object_geom] = object_condim  # the contact model, as the hold tasks
+        m.geom_friction[self.object_geom, 1] = torsion
         self.writer: ShapeWriter = shape.bind(m, self.object_geom)
         self.t_max = tendon_max_tensions(m, self.ids.actuators)
         self.t_max.flags.writeable = False
