@@ -1,0 +1,64 @@
+"""The lift reference agents: the scripted lift succeeds on held-out seeds and reports its
+phases; the trivial agents (fingers never closing, wrist frozen) never lift. The 200-episode
+rates are benchmarks/lift_reference_agents.py's (docs/lift.md)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import grasp_env  # noqa: F401
+from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent
+
+IDS = ["grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0"]
+SEEDS = (3_000_000, 3_000_001, 3_000_002)
+
+
+def _episode(env, agent, seed):
+    obs, info = env.reset(seed=seed)
+    if hasattr(agent, "reset"):
+        agent.reset(obs, info)
+    top, phases = 0.0, []
+    while True:
+        obs, _, term, trunc, info = env.step(agent.predict(obs))
+        top = max(top, info["object_rise"])
+        phase = getattr(agent, "phase", None)
+        if phase is not None and (not phases or phases[-1] != phase):
+            phases.append(phase)
+        if term or trunc:
+            return info, top, phases
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_scripted_lift_succeeds_on_held_out_seeds(env_id):
+    env = gym.make(env_id)
+    agent = ScriptedLiftAgent(env)
+    outcomes = [_episode(env, agent, s) for s in SEEDS]
+    assert sum(info["is_success"] for info, _, _ in outcomes) >= 2
+    for info, top, phases in outcomes:
+        assert phases == ["pregrasp", "approach", "close", "lift"]
+        if info["is_success"]:
+            assert top >= env.unwrapped.config.lift_height and info["lifted"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_trivial_agents_never_lift(env_id):
+    env = gym.make(env_id)
+    lift_off = env.unwrapped.config.lift_off_height
+    for agent in (ScriptedLiftAgent(env, close=False), FrozenWristAgent(env, tendon=1.0),
+                  FrozenWristAgent(env, tendon=-1.0)):
+        info, top, _ = _episode(env, agent, SEEDS[0])
+        assert not info["is_success"] and top < lift_off, (agent, top)
+
+
+def test_frozen_wrist_agent_holds_the_wrist_still():
+    env = gym.make(IDS[0])
+    agent = FrozenWristAgent(env, tendon=0.5)
+    obs, _ = env.reset(seed=1)
+    start = env.unwrapped.wrist_target
+    for _ in range(5):
+        obs = env.step(agent.predict(obs))[0]
+    np.testing.assert_array_equal(env.unwrapped.wrist_target, start)
+    with pytest.raises(ValueError, match="tendon"):
+        FrozenWristAgent(env, tendon=2.0)
