@@ -177,9 +177,9 @@ class ConstantTensionAgent:
 
 def make_scripted_agent(env: gym.Env, checkpoint: Any = None, seed: int = 0,
                         **kwargs: Any) -> MechanicsGripAgent:
-    if not isinstance(env.unwrapped, GraspEnv):  # its 16 tendon actions are the hold tasks'
-        raise ValueError(f"the scripted agent is for the hold tasks, got {env.unwrapped!r} "
-                         "(the lift tasks: scripted_lift)")
+    if not isinstance(_grasp_env(env), GraspEnv):  # its 16 tendon actions are the hold tasks'
+        raise ValueError(f"the scripted agent is for the grasp_env hold tasks, got "
+                         f"{env.unwrapped!r} (the lift tasks: scripted_lift)")
     return MechanicsGripAgent(env, **kwargs)
 
 
