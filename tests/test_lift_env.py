@@ -358,3 +358,12 @@ def test_agents_refuse_the_other_family():
             make_agent(name, hold)
     with pytest.raises(UsageError, match="scripted_lift"):
         make_agent("scripted", lift)
+
+
+def test_rgb_array_frames_have_the_asked_size():
+    env = gym.make(IDS[1], render_mode="rgb_array", width=64, height=48, camera="front")
+    env.reset(seed=0)
+    env.step(np.zeros(22, dtype=np.float32))
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
