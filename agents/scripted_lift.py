@@ -136,11 +136,8 @@ class ScriptedLiftAgent:
         rot = rot.reshape(3, 3)
         obj_yaw = math.atan2(rot[1, 0], rot[0, 0])
         # a square pyramid repeats every quarter turn, a cylinder every angle: face the nearest
-        if shape.kind == "pyramid":
-            period = math.pi / 2
-            yaw = (obj_yaw + period / 2) % period - period / 2
-        else:
-            yaw = 0.0
+        period = shape.yaw_period
+        yaw = 0.0 if math.isinf(period) else (obj_yaw + period / 2) % period - period / 2
         tilt = shape.side_face_tilt
         palm_quat = _quat_mul(_yaw_quat(yaw), _quat_mul(_roll_quat(tilt),
                                                         m.body_quat[view.ids.palm_body]))

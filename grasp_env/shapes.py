@@ -109,6 +109,11 @@ class ObjectShape(ABC):
         """Extra reach toward the palm (m) when yawed by ``yaw`` about the axis."""
         return 0.0
 
+    @property
+    def yaw_period(self) -> float:
+        """Smallest yaw (rad) about the axis that maps the shape onto itself (inf: any)."""
+        return math.inf
+
     @abstractmethod
     def add_geom(self, spec: mujoco.MjSpec, body: mujoco.MjsBody, mesh_name: str,
                  **attrs: Any) -> None:
@@ -231,6 +236,10 @@ class Pyramid(ObjectShape):
     def inertia(self, mass: float) -> np.ndarray:
         ixx = mass * (self.base**2 / 20.0 + 3.0 * self.height**2 / 80.0)
         return np.array([ixx, ixx, mass * self.base**2 / 10.0])
+
+    @property
+    def yaw_period(self) -> float:
+        return 0.5 * math.pi  # a square base
 
     def yaw_reach(self, yaw: float) -> float:
         """A yawed square reaches ``(b/2)(|cos| + |sin|)`` toward the palm."""

@@ -62,3 +62,17 @@ def test_frozen_wrist_agent_holds_the_wrist_still():
     np.testing.assert_array_equal(env.unwrapped.wrist_target, start)
     with pytest.raises(ValueError, match="tendon"):
         FrozenWristAgent(env, tendon=2.0)
+
+
+def test_yaw_periods_of_the_shapes():
+    import math
+
+    from grasp_env.shapes import Cylinder, Pyramid
+
+    assert math.isinf(Cylinder().yaw_period)
+    p = Pyramid(base=0.06, height=0.09)
+    assert p.yaw_period == pytest.approx(math.pi / 2)
+    v = p.vertices()
+    c, s = math.cos(p.yaw_period), math.sin(p.yaw_period)
+    turned = v @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+    assert {tuple(np.round(x, 12)) for x in turned} == {tuple(np.round(x, 12)) for x in v}
