@@ -50,8 +50,10 @@ CLOSING: dict[str, float] = {
 
 
 def _grasp_env(env: gym.Env) -> Any:
+    from grasp_env.envs.lift import LiftEnv  # the lift tasks' grip is this agent's too
+
     base = env.unwrapped
-    if not isinstance(base, GraspEnv):
+    if not isinstance(base, (GraspEnv, LiftEnv)):
         raise ValueError(f"the scripted agents need a grasp_env environment, got {base!r}")
     return base
 
@@ -196,6 +198,9 @@ class ConstantTensionAgent:
 
 def make_scripted_agent(env: gym.Env, checkpoint: Any = None, seed: int = 0,
                         **kwargs: Any) -> MechanicsGripAgent:
+    if not isinstance(_grasp_env(env), GraspEnv):  # its 16 tendon actions are the hold tasks'
+        raise ValueError(f"the scripted agent is for the grasp_env hold tasks, got "
+                         f"{env.unwrapped!r} (the lift tasks: scripted_lift)")
     return MechanicsGripAgent(env, **kwargs)
 
 

@@ -85,6 +85,8 @@ def test_kernels_match_numpy_references(env_id):
 
 
 def test_action_tensions_is_numpy_bit_for_bit():
+    """The compiled twin of ``envs.actions`` (the reference the lift tasks use)."""
+    from grasp_env.envs.actions import checked_action, command_to_tension
     from grasp_env.envs.kernels import action_tensions
 
     rng = np.random.default_rng(3)
@@ -95,7 +97,7 @@ def test_action_tensions_is_numpy_bit_for_bit():
     cases.append(rng.uniform(-1, 1, 16).astype(np.float32).astype(np.float64))
     for a in cases:
         bad, got = action_tensions(a, t_max)
-        want = 0.5 * (np.clip(a, -1.0, 1.0) + 1.0) * t_max
+        want = command_to_tension(checked_action(a, (16,)), t_max)
         assert bad == 0 and got.dtype == want.dtype
         assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
     a = cases[0].copy()

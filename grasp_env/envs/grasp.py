@@ -243,7 +243,8 @@ class GraspEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        bad, tension = action_tensions(a, self._t_max)  # 0.5 * (clip(a, -1, 1) + 1) * T_max
+        # the compiled twin of envs.actions.command_to_tension(checked_action(...)) (tested equal)
+        bad, tension = action_tensions(a, self._t_max)
         if bad:
             raise ValueError(f"action has non-finite entries at indices "
                              f"{np.flatnonzero(~np.isfinite(a)).tolist()}")
