@@ -107,7 +107,9 @@ class MechanicsGripAgent:
         #: the largest pulse force, in weights, the grip must carry on top of the weight.
         self.pulse = rules.disturbance.force_scale if rules.disturbance.active else 0.0
         prof = PROFILES[self.env.agent_view.shape.kind]
-        upright = rules.upright_angle is not None and self.env.agent_view.shape.kind == "cylinder"
+        # the lift tasks reuse this grip and have no upright bound (LiftConfig has no field)
+        upright = (getattr(rules, "upright_angle", None) is not None
+                   and self.env.agent_view.shape.kind == "cylinder")
         safety = prof["safety"] if safety is None else safety
         floor = (UPRIGHT_FLOOR if upright else prof["floor"]) if floor is None else floor
         closing_scale = prof["closing_scale"] if closing_scale is None else closing_scale
