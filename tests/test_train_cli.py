@@ -11,8 +11,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -370,7 +372,7 @@ def test_export_makes_a_self_contained_baseline(run_dir: Path, tmp_path: Path) -
     pytest.param(15, False, id="sigterm-to-the-main-process"),
 ])
 def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
-    tmp_path: Path, signum: int, to_group: bool
+    tmp_path: Path, request: pytest.FixtureRequest, signum: int, to_group: bool
 ) -> None:
     """Ctrl-C / SIGTERM mid-training: a checkpoint (model + VecNormalize + state.json) of the
     moment is saved, no process prints a traceback and multiprocessing leaves no temp
@@ -379,8 +381,10 @@ def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
     import time
 
     run = tmp_path / "run"
-    tmp = tmp_path / "tmp"
-    tmp.mkdir()
+    # a short TMPDIR of its own: the forkserver's socket path (TMPDIR/pymp-*/listener-*) must
+    # stay under AF_UNIX's 108 bytes, which pytest's numbered tmp_path can exceed
+    tmp = Path(tempfile.mkdtemp(prefix="ge-"))
+    request.addfinalizer(lambda: shutil.rmtree(tmp, ignore_errors=True))
     env = dict(os.environ, PYTHONPATH=str(REPO / "tests"), TMPDIR=str(tmp))
     proc = subprocess.Popen(
         [sys.executable, "-m", "train", "--env", FAKE_ENV, "--timesteps", "1000000",
