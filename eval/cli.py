@@ -44,7 +44,10 @@ def _training_info(agent: Any) -> dict[str, Any] | None:
     files = getattr(agent, "files", None)
     if files is None:
         return None
-    info: dict[str, Any] = {"model_timesteps": int(agent.model.num_timesteps),
+    timesteps = getattr(agent, "timesteps", None)  # exported policies carry their own
+    if timesteps is None:
+        timesteps = agent.model.num_timesteps
+    info: dict[str, Any] = {"model_timesteps": int(timesteps),
                             "model_file": str(files.model),
                             "vecnormalize_file": str(files.vecnormalize)
                             if files.vecnormalize else None}
@@ -77,8 +80,14 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
 
     if cfg.agent == "ppo":
         set_torch_threads(cfg.torch_threads)
+    from eval.exported_policy import load_exported_agent, rllib_policy_file
+
     extra = {"which": cfg.model} if cfg.agent == "ppo" else {}
-    agent = make_agent(cfg.agent, env, checkpoint=cfg.checkpoint, seed=cfg.seed, **extra)
+    exported = rllib_policy_file(cfg.checkpoint, cfg.model) if cfg.agent == "ppo" else None
+    if exported is not None:  # an RLlib run folder or exported policy: no Ray needed
+        agent = load_exported_agent(exported, env, seed=cfg.seed)
+    else:
+        agent = make_agent(cfg.agent, env, checkpoint=cfg.checkpoint, seed=cfg.seed, **extra)
     files = getattr(agent, "files", None)
     trained = trained_env(files.run_dir) if files is not None else None
     mismatch = check_training_env(trained, cfg.env, env_kwargs, cfg.allow_env_mismatch)

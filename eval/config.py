@@ -26,8 +26,9 @@ class EvalConfig:
         "Agent: ppo (needs --checkpoint), random, or a registered scripted agent.",
         metavar="NAME"))
     checkpoint: str | None = field(default=None, metadata=_help(
-        "PPO run folder or model .zip (its VecNormalize .pkl is found beside it). "
-        "Checkpoints are pickles: load only trusted files.", metavar="RUN_DIR_OR_ZIP"))
+        "PPO run folder or model .zip (its VecNormalize .pkl is found beside it), or an "
+        "RLlib run folder / exported *_policy.pt (run without Ray). SB3 checkpoints are "
+        "pickles: load only trusted files.", metavar="RUN_DIR_OR_ZIP"))
     model: str = field(default="auto", metadata=_help(
         "Which model of a run folder: best (best validation reward), final, latest "
         "checkpoint, or auto (best if present, else final).",

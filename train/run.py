@@ -56,8 +56,10 @@ from train.hyperparams import load_hyperparams, resolve_hyperparams
 DESCRIPTION = (
     "Train PPO (stable-baselines3) on a Gymnasium env with a Box action space. "
     "Writes a run folder with config, command, versions, checkpoints, logs and models. "
-    "Checkpoints are pickles: load only trusted files."
+    "Checkpoints are pickles: load only trusted files. First argument --backend rllib: "
+    "PPO on Ray RLlib instead (python -m train --backend rllib --help)."
 )
+BACKENDS = ("sb3", "rllib")
 
 
 def _default_run_dir(env_id: str, seed: int) -> Path:
@@ -389,7 +391,31 @@ def _close_quietly(env: Any) -> None:
         pass
 
 
+def _split_backend(argv: list[str]) -> tuple[str, list[str]]:
+    """``--backend NAME`` (or ``--backend=NAME``) leading the arguments, and the rest."""
+    if argv and argv[0].startswith("--backend"):
+        name, _, value = argv[0].partition("=")
+        if name == "--backend":
+            rest = argv[1:]
+            if not value:
+                if not rest:
+                    raise UsageError(f"--backend needs a value ({', '.join(BACKENDS)})")
+                value, rest = rest[0], rest[1:]
+            if value not in BACKENDS:
+                raise UsageError(f"--backend must be one of {', '.join(BACKENDS)}, "
+                                 f"got {value!r}")
+            return value, rest
+    if any(a == "--backend" or a.startswith("--backend=") for a in argv):
+        raise UsageError("--backend must be the first argument of python -m train")
+    return "sb3", argv
+
+
 def main(argv: list[str]) -> int:
+    backend, argv = _split_backend(argv)
+    if backend == "rllib":
+        from train.rllib_run import main as rllib_main
+
+        return rllib_main(argv)
     cfg, given = parse_dataclass(TrainConfig, argv, prog="python -m train",
                                  description=DESCRIPTION)
     train(cfg, argv, given)

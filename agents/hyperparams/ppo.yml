@@ -73,3 +73,42 @@ grasp_env/GraspPyramid-v0:
   <<: *grasp_ppo
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-2.5, ortho_init=True)"
+
+# Ray RLlib PPO (python -m train --backend rllib), keyed by env id, in RLlib's own names; the
+# zoo and the SB3 path never read this section. Same recipe as above where RLlib has the knob:
+# 2048-step batches (train_batch_size), minibatches of 256, 10 epochs, lin_3e-4, gamma 0.99,
+# lambda 0.95, clip 0.2, vf coefficient 0.5, grad clip 0.5, no KL term (SB3 PPO has none),
+# separate [256, 256] tanh pi/vf nets, a state-independent log std (RLlib's free_log_std)
+# started at log_std_init, observations mean/std-filtered and clipped at 10 (MeanStdFilter,
+# RLlib's counterpart of VecNormalize's obs part). RLlib has no reward normalisation; the
+# value loss is clipped at vf_clip_param instead (RLlib's default 10).
+#  - num_env_runners, envs_per_runner: defaults of --num-env-runners / --envs-per-runner.
+#  - lr: a number or "lin_<number>" (linear decay to 0 at the run's --timesteps).
+#  - fcnet_activation: tanh, relu, elu, silu or linear.
+rllib:
+  grasp_env/GraspCylinder-v0: &grasp_rllib
+    n_timesteps: !!float 2e6
+    num_env_runners: 2
+    envs_per_runner: 2
+    train_batch_size: 2048
+    minibatch_size: 256
+    num_epochs: 10
+    lr: lin_3e-4
+    gamma: 0.99
+    lambda: 0.95
+    clip_param: 0.2
+    vf_clip_param: 10.0
+    vf_loss_coeff: 0.5
+    entropy_coeff: 0.0
+    grad_clip: 0.5
+    use_kl_loss: false
+    fcnet_hiddens: [256, 256]
+    fcnet_activation: tanh
+    vf_share_layers: false
+    log_std_init: -1.0
+    normalize_obs: true
+    clip_obs: 10.0
+  # log_std_init -2.5 for the pyramid, for the reason given at the SB3 entry above.
+  grasp_env/GraspPyramid-v0:
+    <<: *grasp_rllib
+    log_std_init: -2.5

@@ -1,0 +1,84 @@
+"""Start or join Ray for a training run, failing fast and by name instead of hanging.
+
+``ray.init(address=...)`` towards a host that does not answer waits for a long GCS timeout,
+and an env-runner actor that no node can place waits forever; both are checked here first:
+a TCP probe of the address (``PROBE_TIMEOUT_S``) and the cluster's CPUs against the runners.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from typing import Any
+
+from cli_toolbox.errors import UsageError
+
+#: Seconds to wait for the head node's port to accept a TCP connection.
+PROBE_TIMEOUT_S = 5.0
+DEFAULT_GCS_PORT = 6379
+RAY_CLIENT_PREFIX = "ray://"
+
+
+def parse_address(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` to probe for ``HOST[:PORT]`` / ``ray://HOST:PORT``; None for auto."""
+    if address == "auto":
+        return None
+    rest = address[len(RAY_CLIENT_PREFIX):] if address.startswith(RAY_CLIENT_PREFIX) \
+        else address
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        host, port = rest, str(DEFAULT_GCS_PORT)
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UsageError(f"--address {address!r} is not auto, HOST:PORT or ray://HOST:PORT")
+    return host.strip("[]"), int(port)
+
+
+def probe(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+    """Raise a UsageError naming ``address`` unless its port accepts a TCP connection."""
+    target = parse_address(address)
+    if target is None:
+        return
+    try:
+        with socket.create_connection(target, timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise UsageError(
+            f"--address {address}: cannot reach a Ray head node at {target[0]}:{target[1]} "
+            f"within {timeout_s:g} s ({exc.strerror or type(exc).__name__}); start one with "
+            "'ray start --head' there, or leave --address out for a local Ray instance"
+        ) from None
+
+
+def start_ray(address: str | None) -> dict[str, Any]:
+    """Join ``address`` or start a local instance sized to this machine; return a summary."""
+    import ray
+
+    if address is None:
+        num_cpus = os.cpu_count() or 1
+        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=True,
+                 configure_logging=True, logging_level="WARNING")
+        return {"address": "local", "cpus": float(num_cpus)}
+    probe(address)
+    try:
+        ray.init(address=address, log_to_driver=True, logging_level="WARNING")
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        msg = " ".join(str(exc).split())[:300]
+        raise UsageError(f"--address {address}: cannot join the Ray cluster ({msg})") from None
+    return {"address": address, "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
+
+
+def check_placeable(num_env_runners: int, cpus_per_runner: float = 1.0) -> float:
+    """Refuse more env runners than the cluster's CPUs can place (RLlib would wait forever).
+
+    The learner runs in this driver process, outside Ray's accounting, so every cluster CPU
+    is available to runners. Returns the cluster's CPU count.
+    """
+    import ray
+
+    cpus = float(ray.cluster_resources().get("CPU", 0.0))
+    needed = num_env_runners * cpus_per_runner
+    if needed > cpus:
+        raise UsageError(f"--num-env-runners {num_env_runners} needs {needed:g} CPUs but the "
+                         f"Ray cluster has {cpus:g}; use at most {int(cpus // cpus_per_runner)} "
+                         "or add nodes (ray start --address ...)")
+    return cpus

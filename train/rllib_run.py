@@ -1,0 +1,412 @@
+"""``python -m train --backend rllib`` (= ``python -m train.rllib``): PPO on Ray RLlib.
+
+RLlib's current API stack (RLModule, Learner, EnvRunner), on a local Ray instance sized to
+this machine by default or on a running cluster (``--address``). Run folder layout, beside
+the SB3 path's (same config/command/versions/seed/state files, same progress.csv columns
+where the quantity is the same)::
+
+    config.yaml          backend: rllib, resolved RllibTrainConfig + hyperparameters + seeds
+    command.txt          exact command line of every session
+    versions.json        package versions (ray included) and git commit of the first session
+    seed.txt             the run seed
+    state.json           timesteps, latest checkpoint and policy, wall-clock per session
+    final_policy.pt      exported policy at the end of the latest session (python -m eval)
+    checkpoints/algo_<N>_steps/       RLlib checkpoint (pickles: load only trusted files)
+    checkpoints/policy_<N>_steps.pt   exported policy of that checkpoint
+    logs/session_<k>/    progress.csv, TensorBoard events
+    logs/mujoco_warnings.log   MuJoCo's warnings of every process on this node (if any)
+
+Ctrl-C / SIGTERM finish the training iteration under way, save a checkpoint, shut Ray down
+and exit with 130 / 143.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import shlex
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values
+from cli_toolbox.atomic import atomic_write_text
+from cli_toolbox.checkpoints import read_state
+from cli_toolbox.envs import ensure_env_registered, make_env
+from cli_toolbox.errors import CheckpointError, Interrupted, UsageError, run_cli
+from cli_toolbox.provenance import collect_versions
+from cli_toolbox.runtime import InterruptFlag, route_mujoco_warnings, set_torch_threads
+from cli_toolbox.seeds import check_n_envs, check_seed, set_global_seed, train_env_seed
+from train.rllib_config import RUN_IDENTITY_FIELDS, RllibTrainConfig
+from train.rllib_hyperparams import (
+    RllibHyperparams,
+    load_rllib_hyperparams,
+    resolve_rllib_hyperparams,
+)
+from train.run import MUJOCO_LOG, _default_run_dir
+
+BACKEND = "rllib"
+STATE_FILE = "state.json"
+FINAL_POLICY = "final_policy.pt"
+DESCRIPTION = (
+    "Train PPO on Ray RLlib (current API stack) on a local Ray instance or a cluster "
+    "(--address). Writes the same run folder as the SB3 path, with RLlib checkpoints and "
+    "exported policies that python -m eval runs without Ray."
+)
+
+
+def _command_line(argv: list[str]) -> str:
+    return shlex.join([Path(sys.executable).name, "-m", "train", "--backend", BACKEND, *argv])
+
+
+def _versions() -> dict[str, Any]:
+    from importlib import metadata
+
+    versions = collect_versions()
+    versions["ray"] = metadata.version("ray")
+    return versions
+
+
+# --------------------------------------------------------------------------- preparation
+def _prepare_new_run(cfg: RllibTrainConfig) -> tuple[Path, dict[str, Any], dict[str, Any]]:
+    ensure_env_registered(cfg.env)
+    check_seed(cfg.seed)
+    raw = load_rllib_hyperparams(cfg.hyperparams, cfg.env, parse_key_values(cfg.hp, "--hp"))
+    run_dir = Path(cfg.run_dir) if cfg.run_dir else _default_run_dir(cfg.env, cfg.seed)
+    if run_dir.exists() and any(run_dir.iterdir()):
+        raise UsageError(f"--run-dir {run_dir} exists and is not empty "
+                         f"(use --resume {run_dir} to continue it)")
+    state: dict[str, Any] = {"backend": BACKEND, "num_timesteps": 0, "checkpoint": None,
+                             "policy": None, "sessions": [], "wall_clock_s": 0.0}
+    return run_dir, raw, state
+
+
+def _prepare_resume(cfg: RllibTrainConfig, given: set[str]
+                    ) -> tuple[Path, RllibTrainConfig, dict[str, Any], dict[str, Any]]:
+    run_dir = Path(cfg.resume)
+    config_path = run_dir / "config.yaml"
+    if not config_path.is_file():
+        raise UsageError(f"--resume: {config_path} not found (not a run folder)")
+    try:
+        saved = yaml.safe_load(config_path.read_text())
+        if saved.get("backend") != BACKEND:
+            raise UsageError(f"--resume: {run_dir} is not an RLlib run (backend "
+                             f"{saved.get('backend', 'sb3')!r}); resume it with python -m "
+                             "train --resume")
+        saved_cfg = RllibTrainConfig(**saved["train_config"])
+        raw = saved["hyperparameters"]
+    except (yaml.YAMLError, KeyError, TypeError, AttributeError) as exc:
+        raise UsageError(f"--resume: {config_path} is not a valid run config ({exc})") from None
+    for name in RUN_IDENTITY_FIELDS:
+        if name in given and getattr(cfg, name) != getattr(saved_cfg, name):
+            raise UsageError(f"--{name.replace('_', '-')} {getattr(cfg, name)!r} conflicts "
+                             f"with the resumed run's {getattr(saved_cfg, name)!r} "
+                             f"({config_path})")
+    state = read_state(run_dir)
+    if state is None or not state.get("checkpoint"):
+        raise CheckpointError(f"--resume: {run_dir / STATE_FILE} names no checkpoint yet "
+                              "(the run stopped before its first checkpoint; remove the "
+                              "folder to start it again)")
+    if not (run_dir / state["checkpoint"]).is_dir():
+        raise CheckpointError(f"--resume: checkpoint {run_dir / state['checkpoint']} "
+                              "named by state.json is missing")
+    merged = RllibTrainConfig(**{
+        **saved_cfg.to_dict(),
+        **{k: getattr(cfg, k) for k in given if k not in RUN_IDENTITY_FIELDS},
+        "resume": str(run_dir), "run_dir": str(run_dir),
+    })
+    return run_dir, merged, raw, state
+
+
+# --------------------------------------------------------------------------- RLlib config
+def build_ppo_config(cfg: RllibTrainConfig, hp: RllibHyperparams, env_kwargs: dict[str, Any],
+                     base_seed: int, num_env_runners: int, envs_per_runner: int,
+                     target: int, mujoco_log: Path | None) -> Any:
+    """The PPOConfig of a run: env creator, runners, filter, module, training, seed."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+    from ray.tune.registry import register_env
+
+    from train.rllib_envs import EnvCreator, info_metrics_callback
+
+    creator = EnvCreator(cfg.env, env_kwargs, base_seed, envs_per_runner,
+                         None if mujoco_log is None else str(mujoco_log.resolve()))
+    # RLlib takes an env class or a name registered with Ray (stored in the cluster, so
+    # every worker finds the creator); the name is this run's, not a gymnasium id.
+    ray_env_name = f"grasp_env.train.rllib:{cfg.env}"
+    register_env(ray_env_name, creator)
+    clip_obs = hp.clip_obs
+    env_to_module = None
+    if hp.normalize_obs:
+        def env_to_module(env: Any = None, spaces: Any = None, device: Any = None) -> Any:
+            from ray.rllib.connectors.env_to_module import MeanStdFilter
+
+            return MeanStdFilter(clip_by_value=clip_obs)
+    config = (
+        PPOConfig()
+        .environment(env=ray_env_name)
+        .env_runners(num_env_runners=num_env_runners,
+                     num_envs_per_env_runner=envs_per_runner,
+                     num_cpus_per_env_runner=1,
+                     env_to_module_connector=env_to_module)
+        .training(lr=hp.lr_schedule(target), **hp.training)
+        .rl_module(model_config=DefaultModelConfig(
+            fcnet_hiddens=hp.fcnet_hiddens, fcnet_activation=hp.fcnet_activation,
+            vf_share_layers=hp.vf_share_layers, free_log_std=True))
+        .callbacks(info_metrics_callback())
+        .debugging(seed=base_seed, log_level="ERROR")
+        .reporting(metrics_num_episodes_for_smoothing=100)
+    )
+    return config
+
+
+def _set_log_std(algo: Any, value: float) -> None:
+    """Start the free log std at ``value`` (SB3's log_std_init) and push it to the runners."""
+    def fill(learner: Any) -> None:
+        import torch
+
+        with torch.no_grad():
+            learner.module["default_policy"].pi.log_std.fill_(value)
+
+    algo.learner_group.foreach_learner(fill)
+    state = algo.learner_group.get_state(components="learner/rl_module",
+                                         inference_only=True)["learner"]
+    algo.env_runner_group.sync_env_runner_states(config=algo.config, rl_module_state=state)
+
+
+def lifetime_steps(algo: Any) -> int:
+    from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
+
+    return int(algo.metrics.peek((ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME),
+                                 default=0))
+
+
+# --------------------------------------------------------------------------- the run
+def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None) -> Path:
+    """Run (or resume) RLlib training as configured; return the run folder.
+
+    Everything checkable is checked before Ray starts (env id, hyperparameters, run folder)
+    and before any training (cluster address, runners placeable, one env built).
+    """
+    cfg.validate()
+    resuming = cfg.resume is not None
+    if resuming:
+        run_dir, cfg, raw, state = _prepare_resume(cfg, given or set())
+        ensure_env_registered(cfg.env)
+    else:
+        run_dir, raw, state = _prepare_new_run(cfg)
+    hp = resolve_rllib_hyperparams(raw)
+    num_env_runners = cfg.num_env_runners if cfg.num_env_runners is not None \
+        else (hp.num_env_runners if hp.num_env_runners is not None else 1)
+    envs_per_runner = cfg.envs_per_runner or hp.envs_per_runner or 1
+    check_n_envs(max(num_env_runners, 1) * envs_per_runner,
+                 arg="--num-env-runners x --envs-per-runner")
+    target = cfg.timesteps or hp.n_timesteps
+    if target is None:
+        raise UsageError("--timesteps is required (no n_timesteps in the rllib entry)")
+    env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
+    start = int(state["num_timesteps"]) if resuming else 0
+    if resuming and target <= start:
+        raise UsageError(f"--timesteps {target} is not above the run's {start} timesteps "
+                         f"({run_dir}); pass a larger --timesteps to continue")
+    session = len(state["sessions"])
+    base_seed = train_env_seed(cfg.seed, session)
+    make_env(cfg.env, env_kwargs).close()  # bad env kwargs fail here, before Ray
+
+    from train.rllib_cluster import check_placeable, probe, start_ray
+
+    if cfg.address is not None:
+        probe(cfg.address)  # an unreachable head fails in seconds, before Ray is imported
+    import ray
+
+    created = not run_dir.exists()
+    try:
+        cluster = start_ray(cfg.address)
+        check_placeable(num_env_runners)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        mujoco_log = run_dir / MUJOCO_LOG
+        route_mujoco_warnings(mujoco_log)
+        set_torch_threads(cfg.torch_threads)
+        set_global_seed(base_seed)
+        config = build_ppo_config(cfg, hp, env_kwargs, base_seed, num_env_runners,
+                                  envs_per_runner, target, mujoco_log)
+        try:
+            algo = config.build_algo()
+        except Exception as exc:
+            msg = " ".join(str(exc).split())[:400]
+            raise UsageError(f"RLlib rejected the configuration of {cfg.env!r} "
+                             f"({type(exc).__name__}: {msg})") from None
+        if resuming:
+            algo.restore_from_path(str((run_dir / state["checkpoint"]).resolve()))
+            if lifetime_steps(algo) != start:
+                raise CheckpointError(f"{run_dir / state['checkpoint']} holds "
+                                      f"{lifetime_steps(algo)} timesteps, state.json says "
+                                      f"{start}")
+        else:
+            _set_log_std(algo, hp.log_std_init)
+    except BaseException:
+        ray.shutdown()
+        if created and not resuming:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
+    try:
+        _write_run_files(cfg, argv, run_dir, raw, state, session, start, resuming,
+                         num_env_runners, envs_per_runner, target, env_kwargs, hp, cluster)
+        interrupted = _learn(cfg, algo, hp, run_dir, state, session, target)
+    finally:
+        try:
+            algo.stop()
+        finally:
+            ray.shutdown()
+    if interrupted is not None:
+        raise Interrupted(interrupted.signum, (
+            f"{interrupted.name}: checkpoint {state['checkpoint']} saved at "
+            f"{state['num_timesteps']} timesteps in {run_dir}; continue with python -m train "
+            f"--backend rllib --resume {run_dir} --timesteps {target}"))
+    print(f"run folder: {run_dir} ({state['num_timesteps']} timesteps, "
+          f"{state['wall_clock_s']:.1f} s total)")
+    return run_dir
+
+
+def _write_run_files(cfg: RllibTrainConfig, argv: list[str], run_dir: Path,
+                     raw: dict[str, Any], state: dict[str, Any], session: int, start: int,
+                     resuming: bool, num_env_runners: int, envs_per_runner: int, target: int,
+                     env_kwargs: dict[str, Any], hp: RllibHyperparams,
+                     cluster: dict[str, Any]) -> None:
+    cmd = _command_line(argv)
+    versions = _versions()
+    if resuming:
+        with open(run_dir / "command.txt", "a") as fh:
+            fh.write(cmd + "\n")
+    else:
+        atomic_write_text(run_dir / "command.txt", cmd + "\n")
+        config = {
+            "backend": BACKEND,
+            "train_config": cfg.to_dict(),
+            "resolved": {"env_id": cfg.env, "num_env_runners": num_env_runners,
+                         "envs_per_runner": envs_per_runner, "timesteps": target,
+                         "seed": cfg.seed, "env_kwargs": env_kwargs,
+                         "normalize_obs": hp.normalize_obs, "clip_obs": hp.clip_obs,
+                         "train_env_seed": train_env_seed(cfg.seed, 0)},
+            "hyperparameters": raw,
+        }
+        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+        atomic_write_text(run_dir / "seed.txt", f"{cfg.seed}\n")
+        atomic_write_text(run_dir / "versions.json", json.dumps(versions, indent=2) + "\n")
+    state["sessions"].append({
+        "session": session,
+        "started_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "command": cmd, "start_timesteps": start, "end_timesteps": start,
+        "wall_clock_s": 0.0, "num_env_runners": num_env_runners,
+        "envs_per_runner": envs_per_runner, "ray": cluster, "versions": versions,
+    })
+
+
+class _Recorder:
+    """Owns state.json and the checkpoint/policy files; state.json is written last."""
+
+    def __init__(self, run_dir: Path, state: dict[str, Any], activation: str,
+                 env_id: str) -> None:
+        self.run_dir, self.state = run_dir, state
+        self.activation, self.env_id = activation, env_id
+        self._t0 = time.monotonic()
+        self._wall_before = float(state.get("wall_clock_s", 0.0))
+
+    def write_state(self, steps: int) -> None:
+        elapsed = time.monotonic() - self._t0
+        self.state["num_timesteps"] = int(steps)
+        self.state["sessions"][-1].update(wall_clock_s=round(elapsed, 3),
+                                          end_timesteps=int(steps))
+        self.state["wall_clock_s"] = round(self._wall_before + elapsed, 3)
+        atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))
+
+    def _export(self, algo: Any, path: Path, steps: int, checkpoint: str | None) -> Path:
+        from train.rllib_export import export_policy
+
+        meta = {"env_id": self.env_id, "timesteps": int(steps), "backend": BACKEND,
+                "checkpoint": checkpoint, "versions": self.state["sessions"][-1]["versions"]}
+        return export_policy(algo, path, self.activation, meta)
+
+    def save_checkpoint(self, algo: Any, steps: int) -> Path:
+        ckpt_dir = self.run_dir / "checkpoints"
+        ckpt_dir.mkdir(parents=True, exist_ok=True)
+        final = ckpt_dir / f"algo_{steps}_steps"
+        tmp = ckpt_dir / f".algo_{steps}_steps.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        algo.save_to_path(str(tmp.resolve()))
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)  # a directory: complete under its final name, or absent
+        rel = str(final.relative_to(self.run_dir))
+        policy = self._export(algo, ckpt_dir / f"policy_{steps}_steps.pt", steps, rel)
+        self.state["checkpoint"] = rel
+        self.state["policy"] = str(policy.relative_to(self.run_dir))
+        self.write_state(steps)
+        return final
+
+    def save_final(self, algo: Any, steps: int, target: int) -> None:
+        rel = self.save_checkpoint(algo, steps).relative_to(self.run_dir)
+        self._export(algo, self.run_dir / FINAL_POLICY, steps, str(rel))
+        self.state["target_timesteps"] = int(target)
+        self.state["finished"] = bool(steps >= target)
+        self.write_state(steps)
+
+
+def _learn(cfg: RllibTrainConfig, algo: Any, hp: RllibHyperparams, run_dir: Path,
+           state: dict[str, Any], session: int, target: int) -> InterruptFlag | None:
+    """Iterate ``algo.train()`` up to ``target`` env steps; checkpoint; log every iteration."""
+    from stable_baselines3.common.logger import configure
+
+    from train.rllib_logging import iteration_scalars
+
+    formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])
+    logger = configure(str(run_dir / "logs" / f"session_{session:03d}"), formats)
+    recorder = _Recorder(run_dir, state, hp.fcnet_activation, cfg.env)
+    steps = lifetime_steps(algo)
+    recorder.write_state(steps)  # the session is on record before the first iteration
+    freq = cfg.checkpoint_freq
+    next_ckpt = (steps // freq + 1) * freq if freq else None
+    t0 = time.monotonic()
+    interrupt = InterruptFlag()
+    try:
+        with interrupt:
+            while steps < target and interrupt.signum is None:
+                result = algo.train()
+                steps = int(result["num_env_steps_sampled_lifetime"])
+                for key, value in iteration_scalars(result, algo, time.monotonic() - t0
+                                                    ).items():
+                    logger.record(key, value)
+                logger.dump(steps)
+                if next_ckpt is not None and steps >= next_ckpt and steps < target:
+                    recorder.save_checkpoint(algo, steps)
+                    next_ckpt = (steps // freq + 1) * freq
+                else:
+                    recorder.write_state(steps)
+            if interrupt.signum is not None:
+                state["sessions"][-1]["interrupted"] = {"signal": interrupt.name,
+                                                        "timesteps": steps}
+                recorder.save_checkpoint(algo, steps)
+                return interrupt
+            recorder.save_final(algo, steps, target)
+    finally:
+        logger.close()
+    return None
+
+
+# --------------------------------------------------------------------------- CLI
+def main(argv: list[str]) -> int:
+    cfg, given = parse_dataclass(RllibTrainConfig, argv,
+                                 prog="python -m train --backend rllib",
+                                 description=DESCRIPTION)
+    train(cfg, argv, given)
+    return 0
+
+
+def cli(argv: list[str] | None = None) -> int:
+    return run_cli(main, argv)
+
