@@ -54,7 +54,7 @@ def start_ray(address: str | None) -> dict[str, Any]:
     import ray
 
     if address is None:
-        num_cpus = os.cpu_count() or 1
+        num_cpus = int(local_cpus())
         ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=True,
                  configure_logging=True, logging_level="WARNING")
         return {"address": "local", "cpus": float(num_cpus)}
@@ -67,18 +67,19 @@ def start_ray(address: str | None) -> dict[str, Any]:
     return {"address": address, "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
 
 
-def check_placeable(num_env_runners: int, cpus_per_runner: float = 1.0) -> float:
-    """Refuse more env runners than the cluster's CPUs can place (RLlib would wait forever).
+def local_cpus() -> float:
+    """The CPUs of the local Ray instance that :func:`start_ray` starts without an address."""
+    return float(os.cpu_count() or 1)
+
+
+def check_placeable(num_env_runners: int, cpus: float, cpus_per_runner: float = 1.0) -> None:
+    """Refuse more env runners than ``cpus`` can place (RLlib would wait for them forever).
 
     The learner runs in this driver process, outside Ray's accounting, so every cluster CPU
-    is available to runners. Returns the cluster's CPU count.
+    is available to runners.
     """
-    import ray
-
-    cpus = float(ray.cluster_resources().get("CPU", 0.0))
     needed = num_env_runners * cpus_per_runner
     if needed > cpus:
         raise UsageError(f"--num-env-runners {num_env_runners} needs {needed:g} CPUs but the "
                          f"Ray cluster has {cpus:g}; use at most {int(cpus // cpus_per_runner)} "
                          "or add nodes (ray start --address ...)")
-    return cpus
