@@ -14,6 +14,17 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install -q -e ".[train,dev]"
 	touch $@
 
+# A second venv for the Ray RLlib backend: ray[rllib] pins gymnasium==1.2.2, the main venv
+# keeps the newest gymnasium; make test runs tests/test_rllib.py in both.
+RAY_VENV := .venv-ray
+RAY_BIN := $(RAY_VENV)/bin
+$(RAY_BIN)/.installed: pyproject.toml
+	$(PY) -m venv $(RAY_VENV)
+	$(RAY_BIN)/pip install -q --upgrade pip
+	$(RAY_BIN)/pip install -q torch==2.13.0
+	$(RAY_BIN)/pip install -q -e ".[train,dev,distributed]"
+	touch $@
+
 # Compile the numba kernels now (cached in ~/.cache/grasp_env/numba, or $$NUMBA_CACHE_DIR), so
 # that a new process's first episode takes about a second instead of 20-40 s; a few seconds
 # when the cache is already warm.
@@ -32,8 +43,9 @@ demo: setup
 results: setup
 	$(BIN)/python -m eval.suite agents/baselines/manifest.yml --out outputs/results
 
-test: setup
-	$(BIN)/python -m pytest -q -n auto
+test: setup $(RAY_BIN)/.installed
+	$(BIN)/python -m pytest -q -n auto -m "not rllib"
+	$(RAY_BIN)/python -m pytest -q tests/test_rllib.py
 
 lint: setup
 	$(BIN)/ruff check .
@@ -46,4 +58,4 @@ bench: setup
 	$(BIN)/python benchmarks/bench_training.py --rounds 3
 
 clean:
-	rm -rf $(VENV) outputs
+	rm -rf $(VENV) $(RAY_VENV) outputs

@@ -231,11 +231,13 @@ def test_filter_and_action_mapping_match_rllib() -> None:
 
 @pytest.mark.rllib
 def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path) -> None:
-    """In RLlib itself: 2 runners x 2 envs are seeded base + 0..3, and the logged info sums
-    cover exactly the steps sampled in their iteration (not the run so far)."""
+    """In RLlib itself: 2 runners x 2 envs are seeded base + 0..3, the logged info sums
+    cover exactly the steps sampled in their iteration (not the run so far), and the local
+    instance's runners run at nice 0 (Ray's default is 15)."""
     pytest.importorskip("ray.rllib")
     import ray
 
+    from train.rllib_cluster import start_ray
     from train.rllib_config import RllibTrainConfig
     from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
     from train.rllib_logging import iteration_scalars
@@ -245,9 +247,15 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
                                                        "minibatch_size": 40, "num_epochs": 1})
     hp = resolve_rllib_hyperparams(raw)
     cfg = RllibTrainConfig(env=ENV_ID)
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("two env runners need two CPUs on the local Ray instance")
+    os.environ.pop("RAY_worker_niceness", None)
+    start_ray(None)
     try:
         algo = build_ppo_config(cfg, hp, {}, 500, 2, 2, 1000, None).build_algo()
+        nice = algo.env_runner_group.foreach_env_runner(lambda er: os.nice(0),
+                                                        local_env_runner=False)
+        assert nice == [os.nice(0)] * 2
         for _ in range(2):
             result = algo.train()
             sampled = result["env_runners"]["num_env_steps_sampled"]

@@ -13,6 +13,11 @@ from typing import Any
 
 from cli_toolbox.errors import UsageError
 
+#: Ray starts its workers at nice 15 (so that its daemons stay responsive); on a machine
+#: shared with other jobs nice-15 env runners lose the CPU to everything else, so a local
+#: instance starts them at the priority of SB3's SubprocVecEnv workers (override: set the
+#: variable yourself; a cluster started with ``ray start`` keeps its own setting).
+LOCAL_WORKER_NICENESS = "0"
 #: Seconds to wait for the head node's port to accept a TCP connection.
 PROBE_TIMEOUT_S = 5.0
 DEFAULT_GCS_PORT = 6379
@@ -54,6 +59,7 @@ def start_ray(address: str | None) -> dict[str, Any]:
     import ray
 
     if address is None:
+        os.environ.setdefault("RAY_worker_niceness", LOCAL_WORKER_NICENESS)
         num_cpus = int(local_cpus())
         ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=True,
                  configure_logging=True, logging_level="WARNING")
