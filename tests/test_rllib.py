@@ -263,10 +263,19 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
             assert counts["reward/hold"] == sampled and counts["metrics/epsilon"] == sampled
             scalars = iteration_scalars(result, algo, 1.0)
             assert "reward/hold" in scalars and "train/std" in scalars
+            sums = result["env_runners"]["info_sums"]
+            if sums["episodes"]:  # raw returns are the sums of the raw reward terms
+                assert scalars["rollout/ep_len_mean"] * sums["episodes"] == sums["raw_length"]
+                assert abs(scalars["rollout/ep_rew_mean"]) > 0
         ranks = algo.env_runner_group.foreach_env_runner(
             lambda er: [e.get_wrapper_attr("rank") for e in er.env.unwrapped.envs],
             local_env_runner=False)
         assert sorted(r for rs in ranks for r in rs) == [0, 1, 2, 3]
+        # normalize_reward: each env scales its rewards by its own return statistics
+        scaled = algo.env_runner_group.foreach_env_runner(
+            lambda er: [e.get_wrapper_attr("return_rms").count > 1
+                        for e in er.env.unwrapped.envs], local_env_runner=False)
+        assert all(all(s) for s in scaled)
         algo.stop()
     finally:
         ray.shutdown()

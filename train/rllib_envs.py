@@ -9,6 +9,11 @@ Seeds follow :mod:`cli_toolbox.seeds`: env ``rank`` of a session starts from
 vector_index`` (worker 0, the driver's own runner, samples only with ``num_env_runners=0``).
 RLlib itself resets vector env ``i`` of runner ``w`` with ``config.seed + w + i``, which
 overlaps between runners; :class:`RankSeed` maps that seed back to ``i`` and replaces it.
+
+Rewards: RLlib has no reward normaliser, so with ``normalize_reward`` each env is wrapped in
+gymnasium's ``NormalizeReward`` (divide by the running std of the discounted return, as
+SB3's VecNormalize does, here per env) and ``ClipReward``; ``RecordEpisodeStatistics``
+inside them keeps the raw episode return for the logs.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from collections import defaultdict
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from cli_toolbox.info_scalars import info_scalars
 from grasp_env.envs.info import REWARD_PREFIX
@@ -55,12 +61,15 @@ class EnvCreator:
     """Picklable ``env_creator(env_context)`` for RLlib (``config.environment(env=...)``)."""
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any], base_seed: int,
-                 envs_per_runner: int, mujoco_log: str | None = None) -> None:
+                 envs_per_runner: int, mujoco_log: str | None = None,
+                 reward_gamma: float | None = None, clip_reward: float | None = None) -> None:
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs)
         self.base_seed = int(base_seed)
         self.envs_per_runner = int(envs_per_runner)
         self.mujoco_log = mujoco_log
+        self.reward_gamma = reward_gamma  # None: rewards as the env gives them
+        self.clip_reward = clip_reward
 
     def __call__(self, env_context: Any) -> gym.Env:
         from cli_toolbox.envs import make_env
@@ -69,7 +78,17 @@ class EnvCreator:
         route_mujoco_warnings(self.mujoco_log)
         env = make_env(self.env_id, self.env_kwargs)
         worker_index = int(getattr(env_context, "worker_index", 0) or 0)
-        return RankSeed(env, self.base_seed, worker_index, self.envs_per_runner)
+        env = RankSeed(env, self.base_seed, worker_index, self.envs_per_runner)
+        env = gym.wrappers.RecordEpisodeStatistics(env, stats_key=EPISODE_STATS)
+        if self.reward_gamma is not None:
+            env = gym.wrappers.NormalizeReward(env, gamma=self.reward_gamma)
+            if self.clip_reward is not None:
+                env = gym.wrappers.ClipReward(env, -self.clip_reward, self.clip_reward)
+        return env
+
+
+#: The info key of RecordEpisodeStatistics' raw episode return ("r") and length ("l").
+EPISODE_STATS = "episode"
 
 
 def _metric_name(key: str) -> str:
@@ -83,7 +102,9 @@ def info_metrics_callback() -> type:
 
     class InfoMetrics(RLlibCallback):
         """Per env runner: sum every ``reward_<term>`` and grasp metric over the sampled
-        steps and count successes of finished episodes; logged once per sample call as
+        steps, count successes and add up raw returns and lengths of finished episodes
+        (RecordEpisodeStatistics' info, before any reward normalisation); logged once per
+        sample call as
         sums (RLlib adds them over runners), divided on the driver by the step/episode
         counts, so ``reward/<term>`` is the step mean of the iteration, as in the SB3 path.
         """
@@ -95,6 +116,8 @@ def info_metrics_callback() -> type:
             self._episodes = 0
             self._successes = 0
             self._with_success = 0
+            self._raw_return = 0.0
+            self._raw_length = 0
 
         def on_episode_step(self, *, episode: Any, **kwargs: Any) -> None:
             for key, value in info_scalars(episode.get_infos(-1)).items():
@@ -103,7 +126,11 @@ def info_metrics_callback() -> type:
 
         def on_episode_end(self, *, episode: Any, **kwargs: Any) -> None:
             self._episodes += 1
-            success = episode.get_infos(-1).get("is_success")
+            last = episode.get_infos(-1)
+            stats = last.get(EPISODE_STATS) or {}
+            self._raw_return += float(np.asarray(stats.get("r", np.nan)).sum())
+            self._raw_length += int(np.asarray(stats.get("l", 0)).sum())
+            success = last.get("is_success")
             if success is not None:
                 self._with_success += 1
                 self._successes += int(bool(success))
@@ -117,12 +144,17 @@ def info_metrics_callback() -> type:
                 metrics_logger.log_value(("info_counts", name), self._counts[key],
                                          reduce="sum")
             metrics_logger.log_value(("info_sums", "episodes"), self._episodes, reduce="sum")
+            metrics_logger.log_value(("info_sums", "raw_return"), self._raw_return,
+                                     reduce="sum")
+            metrics_logger.log_value(("info_sums", "raw_length"), self._raw_length,
+                                     reduce="sum")
             metrics_logger.log_value(("info_sums", "successes"), self._successes,
                                      reduce="sum")
             metrics_logger.log_value(("info_sums", "episodes_with_success"),
                                      self._with_success, reduce="sum")
             self._sums.clear()
             self._counts.clear()
-            self._episodes = self._successes = self._with_success = 0
+            self._episodes = self._successes = self._with_success = self._raw_length = 0
+            self._raw_return = 0.0
 
     return InfoMetrics

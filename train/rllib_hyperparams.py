@@ -51,6 +51,8 @@ _KEYS: dict[str, tuple[type, ...]] = {
     "log_std_init": _NUM,
     "normalize_obs": (bool,),
     "clip_obs": _NUM,
+    "normalize_reward": (bool,),
+    "clip_reward": _NUM,
     "env_kwargs": (dict,),
 }
 #: RLlib key -> the SB3 key whose range (train.hyperparams._RANGES) it shares.
@@ -75,6 +77,8 @@ class RllibHyperparams:
     log_std_init: float
     normalize_obs: bool
     clip_obs: float | None
+    normalize_reward: bool
+    clip_reward: float
     num_env_runners: int | None
     envs_per_runner: int | None
     n_timesteps: int | None
@@ -158,9 +162,10 @@ def resolve_rllib_hyperparams(raw: dict[str, Any]) -> RllibHyperparams:
     if activation not in _ACTIVATIONS:
         raise UsageError(f"rllib hyperparameter fcnet_activation: unknown {activation!r} "
                          f"(allowed: {', '.join(_ACTIVATIONS)})")
-    clip_obs = raw.get("clip_obs", 10.0)
-    if not clip_obs > 0:
-        raise UsageError(f"rllib hyperparameter clip_obs must be > 0, got {clip_obs!r}")
+    clip_obs, clip_reward = raw.get("clip_obs", 10.0), raw.get("clip_reward", 10.0)
+    for key, value in (("clip_obs", clip_obs), ("clip_reward", clip_reward)):
+        if not value > 0:
+            raise UsageError(f"rllib hyperparameter {key} must be > 0, got {value!r}")
     batch, minibatch = raw.get("train_batch_size"), raw.get("minibatch_size")
     if batch is not None and minibatch is not None and minibatch > batch:
         raise UsageError(f"rllib hyperparameter minibatch_size {minibatch} exceeds "
@@ -184,6 +189,8 @@ def resolve_rllib_hyperparams(raw: dict[str, Any]) -> RllibHyperparams:
         log_std_init=float(raw.get("log_std_init", 0.0)),
         normalize_obs=bool(raw.get("normalize_obs", True)),
         clip_obs=float(clip_obs),
+        normalize_reward=bool(raw.get("normalize_reward", False)),
+        clip_reward=float(clip_reward),
         num_env_runners=n_runners,
         envs_per_runner=_count(raw, "envs_per_runner", 1),
         n_timesteps=None if n_total is None else _count({"n_timesteps": n_total},

@@ -1,7 +1,8 @@
 """One RLlib training result as the SB3 path's scalars (progress.csv / TensorBoard names).
 
 Same names where the quantity is the same (``time/total_timesteps``, ``rollout/ep_rew_mean``
-over the last 100 episodes, ``rollout/success_rate``, ``reward/<term>`` and
+and ``ep_len_mean`` - raw returns, over the episodes that ended in the iteration -,
+``rollout/success_rate``, ``reward/<term>`` and
 ``metrics/<key>`` as step means over the iteration's samples, ``train/learning_rate``);
 RLlib's own learner statistics keep RLlib's names under ``train/``.
 """
@@ -39,16 +40,18 @@ def iteration_scalars(result: dict[str, Any], algo: Any, elapsed_s: float) -> di
         if runners.get("num_env_steps_sampled") and result.get("time_this_iter_s") else None,
         "time/sample_s": result.get("timers", {}).get("env_runner_sampling_timer"),
         "time/learn_s": result.get("timers", {}).get("learner_update_timer"),
-        "rollout/ep_rew_mean": runners.get("episode_return_mean"),
-        "rollout/ep_len_mean": runners.get("episode_len_mean"),
     }
     for key, name in _LEARNER_KEYS.items():
         out[name] = learner.get(key)
     sums, counts = runners.get("info_sums", {}), runners.get("info_counts", {})
+    if sums.get("episodes"):  # raw returns (RLlib's own would be of normalised rewards)
+        out["rollout/ep_rew_mean"] = sums["raw_return"] / sums["episodes"]
+        out["rollout/ep_len_mean"] = sums["raw_length"] / sums["episodes"]
+        out["rollout/episodes"] = sums["episodes"]
     if sums.get("episodes_with_success"):
         out["rollout/success_rate"] = sums["successes"] / sums["episodes_with_success"]
     for name, total in sums.items():
-        if counts.get(name):
+        if name.startswith(("reward/", "metrics/")) and counts.get(name):
             out[name] = total / counts[name]
     log_std = algo.get_module().pi.log_std.detach()
     out["train/std"] = float(log_std.exp().mean())

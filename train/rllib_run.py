@@ -135,7 +135,10 @@ def build_ppo_config(cfg: RllibTrainConfig, hp: RllibHyperparams, env_kwargs: di
     from train.rllib_envs import EnvCreator, info_metrics_callback
 
     creator = EnvCreator(cfg.env, env_kwargs, base_seed, envs_per_runner,
-                         None if mujoco_log is None else str(mujoco_log.resolve()))
+                         None if mujoco_log is None else str(mujoco_log.resolve()),
+                         reward_gamma=float(hp.training.get("gamma", 0.99))
+                         if hp.normalize_reward else None,
+                         clip_reward=hp.clip_reward)
     # RLlib takes an env class or a name registered with Ray (stored in the cluster, so
     # every worker finds the creator); the name is this run's, not a gymnasium id.
     ray_env_name = f"grasp_env.train.rllib:{cfg.env}"
@@ -294,6 +297,8 @@ def _write_run_files(cfg: RllibTrainConfig, argv: list[str], run_dir: Path,
                          "envs_per_runner": envs_per_runner, "timesteps": target,
                          "seed": cfg.seed, "env_kwargs": env_kwargs,
                          "normalize_obs": hp.normalize_obs, "clip_obs": hp.clip_obs,
+                         "normalize_reward": hp.normalize_reward,
+                         "clip_reward": hp.clip_reward,
                          "train_env_seed": train_env_seed(cfg.seed, 0)},
             "hyperparameters": raw,
         }

@@ -79,9 +79,11 @@ grasp_env/GraspPyramid-v0:
 # 2048-step batches (train_batch_size), minibatches of 256, 10 epochs, lin_3e-4, gamma 0.99,
 # lambda 0.95, clip 0.2, vf coefficient 0.5, grad clip 0.5, no KL term (SB3 PPO has none),
 # separate [256, 256] tanh pi/vf nets, a state-independent log std (RLlib's free_log_std)
-# started at log_std_init, observations mean/std-filtered and clipped at 10 (MeanStdFilter,
-# RLlib's counterpart of VecNormalize's obs part). RLlib has no reward normalisation; the
-# value loss is clipped at vf_clip_param instead (RLlib's default 10).
+# started at log_std_init, observations mean/std-filtered and clipped at 10 (MeanStdFilter),
+# rewards divided by the running std of the discounted return and clipped at 10 (gymnasium's
+# NormalizeReward + ClipReward per env: VecNormalize's reward part, which RLlib lacks).
+# vf_clip_param: RLlib clips the value *loss* there (default 10, no gradient beyond); SB3
+# does not clip it, so it is set out of reach.
 #  - num_env_runners, envs_per_runner: defaults of --num-env-runners / --envs-per-runner.
 #  - lr: a number or "lin_<number>" (linear decay to 0 at the run's --timesteps).
 #  - fcnet_activation: tanh, relu, elu, silu or linear.
@@ -97,7 +99,7 @@ rllib:
     gamma: 0.99
     lambda: 0.95
     clip_param: 0.2
-    vf_clip_param: 10.0
+    vf_clip_param: 1000.0
     vf_loss_coeff: 0.5
     entropy_coeff: 0.0
     grad_clip: 0.5
@@ -108,6 +110,8 @@ rllib:
     log_std_init: -1.0
     normalize_obs: true
     clip_obs: 10.0
+    normalize_reward: true
+    clip_reward: 10.0
   # log_std_init -2.5 for the pyramid, for the reason given at the SB3 entry above.
   grasp_env/GraspPyramid-v0:
     <<: *grasp_rllib
