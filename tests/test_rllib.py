@@ -197,6 +197,64 @@ def test_policy_file_round_trip_and_refusals(tmp_path: Path) -> None:
         save_policy(tmp_path / "x.pt", {"format": "grasp_env.exported_policy/1"})
 
 
+def test_eval_runs_an_rllib_run_folder_without_ray(tmp_path: Path) -> None:
+    """python -m eval on a run folder with backend: rllib picks final/latest policies, refuses
+    best, records the training info - in a process without Ray (this venv may have none)."""
+    import torch
+    import yaml
+
+    from eval.cli import evaluate
+    from eval.config import EvalConfig
+    from eval.exported_policy import rllib_policy_file, save_policy
+
+    run = tmp_path / "run"
+    payload = _payload(n_obs=3, n_act=1)  # Pendulum-v1: obs (3,), action (1,) in [-2, 2]
+    payload["action_low"], payload["action_high"] = torch.tensor([-2.0]), torch.tensor([2.0])
+    payload["meta"] = {"env_id": "Pendulum-v1", "timesteps": 1234}
+    save_policy(run / "final_policy.pt", payload)
+    save_policy(run / "checkpoints/policy_1000_steps.pt", {**payload, "meta": {
+        "env_id": "Pendulum-v1", "timesteps": 1000}})
+    (run / "config.yaml").write_text(yaml.safe_dump({
+        "backend": "rllib", "train_config": {"env": "Pendulum-v1"},
+        "resolved": {"env_id": "Pendulum-v1", "env_kwargs": {}}}))
+    (run / "state.json").write_text(json.dumps({
+        "num_timesteps": 1234, "wall_clock_s": 5.0, "policy": "checkpoints/policy_1000_steps.pt",
+        "sessions": [{"command": "python -m train --backend rllib ..."}]}))
+    assert rllib_policy_file(run) == run / "final_policy.pt"
+    assert rllib_policy_file(run, "latest") == run / "checkpoints/policy_1000_steps.pt"
+    with pytest.raises(CheckpointError, match="keeps no best model"):
+        rllib_policy_file(run, "best")
+    assert rllib_policy_file(tmp_path / "missing") is None  # not an RLlib run: SB3 path
+    results = evaluate(EvalConfig(env="Pendulum-v1", out=str(tmp_path / "ev"),
+                                  checkpoint=str(run), episodes=2))
+    assert results["summary"]["episodes"] == 2
+    training = results["training"]
+    assert training["model_timesteps"] == 1234 and training["run_timesteps"] == 1234
+    assert training["model_file"] == str(run / "final_policy.pt")
+    assert training["commands"] == ["python -m train --backend rllib ..."]
+    latest = evaluate(EvalConfig(env="Pendulum-v1", out=str(tmp_path / "ev2"),
+                                 checkpoint=str(run), episodes=1, model="latest"))
+    assert latest["training"]["model_timesteps"] == 1000
+    with pytest.raises(UsageError, match="differing: g"):  # the run's env is checked
+        evaluate(EvalConfig(env="Pendulum-v1", out=str(tmp_path / "ev3"),
+                            checkpoint=str(run), episodes=1, env_kwargs=["g=9.0"]))
+    with pytest.raises(CheckpointError, match=r"expects observation \(3,\)"):
+        evaluate(EvalConfig(env="MountainCarContinuous-v0", out=str(tmp_path / "ev4"),
+                            checkpoint=str(run / "final_policy.pt"), episodes=1,
+                            allow_env_mismatch=True))
+
+
+def test_help_documents_every_rllib_flag() -> None:
+    import dataclasses
+
+    from train.rllib_config import RllibTrainConfig
+
+    proc = _train("--help", timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    for f in dataclasses.fields(RllibTrainConfig):
+        assert "--" + f.name.replace("_", "-") in proc.stdout, f.name
+
+
 # --------------------------------------------------------------------------- with Ray
 @pytest.mark.rllib
 def test_filter_and_action_mapping_match_rllib() -> None:
