@@ -329,6 +329,16 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
             lambda er: [e.get_wrapper_attr("rank") for e in er.env.unwrapped.envs],
             local_env_runner=False)
         assert sorted(r for rs in ranks for r in rs) == [0, 1, 2, 3]
+        # The exported filter is the one every runner normalises with (merged, broadcast).
+        from train.rllib_export import policy_payload
+
+        payload = policy_payload(algo, "tanh", {})
+        remote = algo.env_runner_group.foreach_env_runner(
+            lambda er: [np.array(next(iter(c._filters.values())).running_stats.mean)
+                        for c in er._env_to_module.connectors if hasattr(c, "_filters")],
+            local_env_runner=False)
+        for (mean,) in remote:
+            assert np.array_equal(mean, payload["obs_mean"].numpy())
         # normalize_reward: each env scales its rewards by its own return statistics
         scaled = algo.env_runner_group.foreach_env_runner(
             lambda er: [e.get_wrapper_attr("return_rms").count > 1

@@ -31,11 +31,14 @@ def _layers(state: dict[str, Any], pattern: re.Pattern[str]) -> list[dict[str, A
 
 
 def _obs_filter(algo: Any) -> tuple[np.ndarray, np.ndarray, float | None] | None:
-    """Mean, std and clip of the driver's merged MeanStdFilter (RLlib syncs it every
-    iteration); None when the run does not normalise observations."""
+    """Mean, std and clip of the algorithm's merged MeanStdFilter (RLlib merges the runners'
+    statistics into the driver's pipeline and broadcasts them back every iteration); None
+    when the run does not normalise observations."""
     from ray.rllib.connectors.env_to_module import MeanStdFilter
 
-    pipeline = algo.env_runner_group.local_env_runner._env_to_module
+    pipeline = algo.env_to_module_connector  # set only when there is no local runner
+    if pipeline is None:
+        pipeline = algo.env_runner._env_to_module
     filters = [c for c in pipeline.connectors if isinstance(c, MeanStdFilter)]
     if not filters:
         return None
