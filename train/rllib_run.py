@@ -134,10 +134,18 @@ def build_ppo_config(cfg: RllibTrainConfig, hp: RllibHyperparams, env_kwargs: di
 
     from train.rllib_envs import EnvCreator, info_metrics_callback
 
+    config = (
+        PPOConfig()
+        .training(lr=hp.lr_schedule(target), **hp.training)
+        .rl_module(model_config=DefaultModelConfig(
+            fcnet_hiddens=hp.fcnet_hiddens, fcnet_activation=hp.fcnet_activation,
+            vf_share_layers=hp.vf_share_layers, free_log_std=True))
+        .callbacks(info_metrics_callback())
+        .debugging(seed=base_seed, log_level="ERROR")
+    )
     creator = EnvCreator(cfg.env, env_kwargs, base_seed, envs_per_runner,
                          None if mujoco_log is None else str(mujoco_log.resolve()),
-                         reward_gamma=float(hp.training.get("gamma", 0.99))
-                         if hp.normalize_reward else None,
+                         reward_gamma=float(config.gamma) if hp.normalize_reward else None,
                          clip_reward=hp.clip_reward)
     # RLlib takes an env class or a name registered with Ray (stored in the cluster, so
     # every worker finds the creator); the name is this run's, not a gymnasium id.
@@ -150,21 +158,9 @@ def build_ppo_config(cfg: RllibTrainConfig, hp: RllibHyperparams, env_kwargs: di
             from ray.rllib.connectors.env_to_module import MeanStdFilter
 
             return MeanStdFilter(clip_by_value=clip_obs)
-    config = (
-        PPOConfig()
-        .environment(env=ray_env_name)
-        .env_runners(num_env_runners=num_env_runners,
-                     num_envs_per_env_runner=envs_per_runner,
-                     num_cpus_per_env_runner=1,
-                     env_to_module_connector=env_to_module)
-        .training(lr=hp.lr_schedule(target), **hp.training)
-        .rl_module(model_config=DefaultModelConfig(
-            fcnet_hiddens=hp.fcnet_hiddens, fcnet_activation=hp.fcnet_activation,
-            vf_share_layers=hp.vf_share_layers, free_log_std=True))
-        .callbacks(info_metrics_callback())
-        .debugging(seed=base_seed, log_level="ERROR")
-        .reporting(metrics_num_episodes_for_smoothing=100)
-    )
+    config.environment(env=ray_env_name).env_runners(
+        num_env_runners=num_env_runners, num_envs_per_env_runner=envs_per_runner,
+        num_cpus_per_env_runner=1, env_to_module_connector=env_to_module)
     return config
 
 
