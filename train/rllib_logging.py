@@ -43,6 +43,8 @@ def iteration_scalars(result: dict[str, Any], algo: Any, elapsed_s: float) -> di
     }
     for key, name in _LEARNER_KEYS.items():
         out[name] = learner.get(key)
+    if not algo.config.use_kl_loss:  # RLlib reports a KL of 0 when it does not compute it
+        out.pop("train/approx_kl")
     sums, counts = runners.get("info_sums", {}), runners.get("info_counts", {})
     if sums.get("episodes"):  # raw returns (RLlib's own would be of normalised rewards)
         out["rollout/ep_rew_mean"] = sums["raw_return"] / sums["episodes"]
