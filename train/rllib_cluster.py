@@ -69,7 +69,13 @@ def start_ray(address: str | None) -> dict[str, Any]:
         ray.init(address=address, log_to_driver=True, logging_level="WARNING")
     except (ConnectionError, RuntimeError, ValueError) as exc:
         msg = " ".join(str(exc).split())[:300]
-        raise UsageError(f"--address {address}: cannot join the Ray cluster ({msg})") from None
+        hint = ""
+        if address != "auto" and os.environ.get("RAY_AUTH_MODE", "").lower() != "token":
+            hint = ("; Ray clusters use token authentication by default, and with an explicit "
+                    "address the driver needs RAY_AUTH_MODE=token and the cluster's token "
+                    "(~/.ray/auth_token or RAY_AUTH_TOKEN, see 'ray get-auth-token')")
+        raise UsageError(f"--address {address}: cannot join the Ray cluster ({msg}){hint}"
+                         ) from None
     return {"address": address, "cpus": float(ray.cluster_resources().get("CPU", 0.0))}
 
 
