@@ -131,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     from train.rllib_cluster import LOCAL_WORKER_NICENESS
 
     os.environ.setdefault("RAY_worker_niceness", LOCAL_WORKER_NICENESS)  # as the CLI does
-    ray.init(num_cpus=sum(args.workers), include_dashboard=False, logging_level="ERROR")
+    ray.init(address="local", num_cpus=sum(args.workers), include_dashboard=False,
+             logging_level="ERROR")
     rows: dict[str, list[float]] = {}
     learner: dict[str, list[float]] = {"sb3": [], "rllib": []}
     try:

@@ -61,8 +61,10 @@ def start_ray(address: str | None) -> dict[str, Any]:
     if address is None:
         os.environ.setdefault("RAY_worker_niceness", LOCAL_WORKER_NICENESS)
         num_cpus = int(local_cpus())
-        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=True,
-                 configure_logging=True, logging_level="WARNING")
+        # address="local": a new instance even when `ray start` ran on this node (plain
+        # ray.init() would join that cluster, or a dead one left in /tmp/ray).
+        ray.init(address="local", num_cpus=num_cpus, include_dashboard=False,
+                 log_to_driver=True, configure_logging=True, logging_level="WARNING")
         return {"address": "local", "cpus": float(num_cpus)}
     probe(address)
     try:
