@@ -80,7 +80,7 @@ def sb3_learner(model: Any) -> float:
 def _rllib(env_id: str, runners: int, batch: int) -> Any:
     from train.rllib_config import RllibTrainConfig
     from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
-    from train.rllib_run import _set_log_std, build_ppo_config
+    from train.rllib_run import build_ppo_config, init_module
 
     raw = load_rllib_hyperparams("agents/hyperparams/ppo.yml", env_id,
                                  {"train_batch_size": batch})
@@ -88,7 +88,7 @@ def _rllib(env_id: str, runners: int, batch: int) -> Any:
     config = build_ppo_config(RllibTrainConfig(env=env_id), hp, {}, 0, runners, 1, 10**7,
                               None)
     algo = config.build_algo()
-    _set_log_std(algo, hp.log_std_init)
+    init_module(algo, hp.log_std_init, hp.ortho_init)
     return algo
 
 

@@ -299,7 +299,7 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
     from train.rllib_config import RllibTrainConfig
     from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
     from train.rllib_logging import iteration_scalars
-    from train.rllib_run import build_ppo_config
+    from train.rllib_run import build_ppo_config, init_module
 
     raw = load_rllib_hyperparams(HYPERPARAMS, ENV_ID, {"train_batch_size": 80,
                                                        "minibatch_size": 40, "num_epochs": 1})
@@ -314,6 +314,12 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
         nice = algo.env_runner_group.foreach_env_runner(lambda er: os.nice(0),
                                                         local_env_runner=False)
         assert nice == [os.nice(0)] * 2
+        init_module(algo, -2.5, ortho_init=True)  # SB3's start, on every copy of the module
+        weights = algo.env_runner_group.foreach_env_runner(
+            lambda er: er.module.pi.net.mlp[0].weight.detach().numpy(), local_env_runner=True)
+        assert len(weights) == 3 and all(np.array_equal(w, weights[0]) for w in weights)
+        assert np.allclose(np.linalg.norm(weights[0], axis=1), 0.01)  # orthogonal, gain 0.01
+        assert float(algo.get_module().pi.log_std.detach().max()) == -2.5
         for _ in range(2):
             result = algo.train()
             sampled = result["env_runners"]["num_env_steps_sampled"]

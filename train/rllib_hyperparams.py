@@ -49,6 +49,7 @@ _KEYS: dict[str, tuple[type, ...]] = {
     "fcnet_activation": (str,),
     "vf_share_layers": (bool,),
     "log_std_init": _NUM,
+    "ortho_init": (bool,),
     "normalize_obs": (bool,),
     "clip_obs": _NUM,
     "normalize_reward": (bool,),
@@ -75,6 +76,7 @@ class RllibHyperparams:
     fcnet_activation: str
     vf_share_layers: bool
     log_std_init: float
+    ortho_init: bool
     normalize_obs: bool
     clip_obs: float | None
     normalize_reward: bool
@@ -187,6 +189,7 @@ def resolve_rllib_hyperparams(raw: dict[str, Any]) -> RllibHyperparams:
         fcnet_activation=activation,
         vf_share_layers=bool(raw.get("vf_share_layers", False)),
         log_std_init=float(raw.get("log_std_init", 0.0)),
+        ortho_init=bool(raw.get("ortho_init", False)),
         normalize_obs=bool(raw.get("normalize_obs", True)),
         clip_obs=float(clip_obs),
         normalize_reward=bool(raw.get("normalize_reward", False)),

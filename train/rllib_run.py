@@ -164,18 +164,36 @@ def build_ppo_config(cfg: RllibTrainConfig, hp: RllibHyperparams, env_kwargs: di
     return config
 
 
-def _set_log_std(algo: Any, value: float) -> None:
-    """Start the free log std at ``value`` (SB3's log_std_init) and push it to the runners."""
-    def fill(learner: Any) -> None:
+#: SB3's orthogonal-init gains (ActorCriticPolicy, ortho_init=True): hidden layers sqrt(2),
+#: the action mean 0.01 (a new policy commands ~0, half tension), the value output 1.
+ORTHO_GAINS = {"pi.": 0.01, "vf.": 1.0, "": 2 ** 0.5}
+
+
+def init_module(algo: Any, log_std_init: float, ortho_init: bool) -> None:
+    """Start a new run's module as SB3 starts its policy: the free log std at
+    ``log_std_init``, and with ``ortho_init`` orthogonal weights (ORTHO_GAINS) and zero
+    biases; then push the weights to every env runner."""
+    def init(learner: Any) -> None:
         import torch
 
+        module = learner.module["default_policy"]
         with torch.no_grad():
-            learner.module["default_policy"].pi.log_std.fill_(value)
+            module.pi.log_std.fill_(log_std_init)
+            if not ortho_init:
+                return
+            for name, layer in module.named_modules():
+                if isinstance(layer, torch.nn.Linear):
+                    gain = next(g for prefix, g in ORTHO_GAINS.items()
+                                if name.startswith(prefix))
+                    torch.nn.init.orthogonal_(layer.weight, gain=gain)
+                    layer.bias.zero_()
 
-    algo.learner_group.foreach_learner(fill)
+    algo.learner_group.foreach_learner(init)
     state = algo.learner_group.get_state(components="learner/rl_module",
                                          inference_only=True)["learner"]
     algo.env_runner_group.sync_env_runner_states(config=algo.config, rl_module_state=state)
+    if algo.env_runner is not None:  # the driver's runner (exports read its module)
+        algo.env_runner.set_state(state)
 
 
 def lifetime_steps(algo: Any) -> int:
@@ -249,7 +267,7 @@ def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None)
                                       f"{lifetime_steps(algo)} timesteps, state.json says "
                                       f"{start}")
         else:
-            _set_log_std(algo, hp.log_std_init)
+            init_module(algo, hp.log_std_init, hp.ortho_init)
     except BaseException:
         ray.shutdown()
         if created and not resuming:

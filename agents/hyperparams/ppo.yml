@@ -78,8 +78,10 @@ grasp_env/GraspPyramid-v0:
 # zoo and the SB3 path never read this section. Same recipe as above where RLlib has the knob:
 # 2048-step batches (train_batch_size), minibatches of 256, 10 epochs, lin_3e-4, gamma 0.99,
 # lambda 0.95, clip 0.2, vf coefficient 0.5, grad clip 0.5, no KL term (SB3 PPO has none),
-# separate [256, 256] tanh pi/vf nets, a state-independent log std (RLlib's free_log_std)
-# started at log_std_init, observations mean/std-filtered and clipped at 10 (MeanStdFilter),
+# separate [256, 256] tanh pi/vf nets started as SB3 starts them (ortho_init: orthogonal
+# weights, gain 0.01 on the action mean, so a new policy commands half tension; RLlib's
+# default init does not), a state-independent log std (RLlib's free_log_std) started at
+# log_std_init, observations mean/std-filtered and clipped at 10 (MeanStdFilter),
 # rewards divided by the running std of the discounted return and clipped at 10 (gymnasium's
 # NormalizeReward + ClipReward per env: VecNormalize's reward part, which RLlib lacks).
 # vf_clip_param: RLlib clips the value *loss* there (default 10, no gradient beyond); SB3
@@ -108,6 +110,7 @@ rllib:
     fcnet_activation: tanh
     vf_share_layers: false
     log_std_init: -1.0
+    ortho_init: true
     normalize_obs: true
     clip_obs: 10.0
     normalize_reward: true
