@@ -244,6 +244,16 @@ def test_eval_runs_an_rllib_run_folder_without_ray(tmp_path: Path) -> None:
                             allow_env_mismatch=True))
 
 
+def test_without_ray_the_backend_names_the_extra() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is not None:
+        pytest.skip("ray is installed in this venv (the .venv-ray run)")
+    proc = _train("--env", ENV_ID, "--timesteps", "100", timeout=60)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert "needs the distributed extra" in proc.stderr.strip().splitlines()[-1]
+
+
 def test_help_documents_every_rllib_flag() -> None:
     import dataclasses
 

@@ -204,6 +204,16 @@ def lifetime_steps(algo: Any) -> int:
 
 
 # --------------------------------------------------------------------------- the run
+def _require_rllib() -> None:
+    """Name the missing extra instead of failing with an ImportError traceback."""
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None or importlib.util.find_spec("ray.rllib") is None:
+        raise UsageError("--backend rllib needs the distributed extra (ray[rllib] 2.60, which "
+                         "pins gymnasium 1.2.2): make a separate venv with pip install -e "
+                         "'.[train,distributed]' (make test builds .venv-ray)")
+
+
 def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None) -> Path:
     """Run (or resume) RLlib training as configured; return the run folder.
 
@@ -211,6 +221,7 @@ def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None)
     and before any training (cluster address, runners placeable, one env built).
     """
     cfg.validate()
+    _require_rllib()
     resuming = cfg.resume is not None
     if resuming:
         run_dir, cfg, raw, state = _prepare_resume(cfg, given or set())
