@@ -41,6 +41,17 @@ def _train(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
                           timeout=timeout)
 
 
+def _ray_running_here() -> bool:
+    """Whether a Ray GCS (of any session) runs on this node."""
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if b"gcs_server" in (proc / "cmdline").read_bytes().split(b"\0")[0]:
+                return True
+        except OSError:
+            continue
+    return False
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -90,6 +101,8 @@ def test_address_is_parsed_and_an_unreachable_head_fails_fast() -> None:
     check_placeable(2, 2.0)
     with pytest.raises(UsageError, match="--num-env-runners 3 needs 3 CPUs .* has 2"):
         check_placeable(3, 2.0)
+    with pytest.raises(UsageError, match="--num-env-runners 2 needs 2 CPUs but only 1 of"):
+        check_placeable(2, 4.0, free=1.0)  # a shared cluster, busy with other jobs
 
 
 def test_backend_flag() -> None:
@@ -376,9 +389,10 @@ def test_bad_input_fails_before_training_naming_the_value(tmp_path: Path) -> Non
          f"--num-env-runners {(os.cpu_count() or 1) + 1} needs"),
         (["--env", ENV_ID, "--address", f"127.0.0.1:{port}"],
          f"--address 127.0.0.1:{port}: cannot reach a Ray head node"),
-        (["--env", ENV_ID, "--address", "auto"], "--address auto: cannot join"),
         (["--env", ENV_ID, "--hp", "gamma=2"], "rllib hyperparameter gamma"),
     ]
+    if not _ray_running_here():  # otherwise "auto" joins it (Ray scans the processes)
+        cases.append((["--env", ENV_ID, "--address", "auto"], "--address auto: cannot join"))
     for args, message in cases:
         t0 = time.monotonic()
         proc = _train(*args, "--run-dir", str(run), timeout=60)

@@ -86,8 +86,10 @@ def local_cpus() -> float:
     return float(os.cpu_count() or 1)
 
 
-def check_placeable(num_env_runners: int, cpus: float, cpus_per_runner: float = 1.0) -> None:
-    """Refuse more env runners than ``cpus`` can place (RLlib would wait for them forever).
+def check_placeable(num_env_runners: int, cpus: float, free: float | None = None,
+                    cpus_per_runner: float = 1.0) -> None:
+    """Refuse more env runners than ``cpus`` (or the ``free`` part of them) can place: RLlib
+    would wait for the missing actors forever.
 
     The learner runs in this driver process, outside Ray's accounting, so every cluster CPU
     is available to runners.
@@ -97,3 +99,14 @@ def check_placeable(num_env_runners: int, cpus: float, cpus_per_runner: float = 
         raise UsageError(f"--num-env-runners {num_env_runners} needs {needed:g} CPUs but the "
                          f"Ray cluster has {cpus:g}; use at most {int(cpus // cpus_per_runner)} "
                          "or add nodes (ray start --address ...)")
+    if free is not None and needed > free:
+        raise UsageError(f"--num-env-runners {num_env_runners} needs {needed:g} CPUs but only "
+                         f"{free:g} of the Ray cluster's {cpus:g} are free now (other jobs "
+                         "hold the rest); use fewer runners or wait for them")
+
+
+def free_cpus() -> float:
+    """CPUs of the joined cluster that no task or actor holds right now."""
+    import ray
+
+    return float(ray.available_resources().get("CPU", 0.0))

@@ -246,7 +246,7 @@ def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None)
     base_seed = train_env_seed(cfg.seed, session)
     make_env(cfg.env, env_kwargs).close()  # bad env kwargs fail here, before Ray
 
-    from train.rllib_cluster import check_placeable, local_cpus, probe, start_ray
+    from train.rllib_cluster import check_placeable, free_cpus, local_cpus, probe, start_ray
 
     if cfg.address is None:
         check_placeable(num_env_runners, local_cpus())  # before Ray starts
@@ -257,7 +257,7 @@ def train(cfg: RllibTrainConfig, argv: list[str], given: set[str] | None = None)
     created = not run_dir.exists()
     try:
         cluster = start_ray(cfg.address)
-        check_placeable(num_env_runners, cluster["cpus"])
+        check_placeable(num_env_runners, cluster["cpus"], free_cpus())
         run_dir.mkdir(parents=True, exist_ok=True)
         mujoco_log = run_dir / MUJOCO_LOG
         route_mujoco_warnings(mujoco_log)
