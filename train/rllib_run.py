@@ -1,4 +1,4 @@
-"""``python -m train --backend rllib`` (= ``python -m train.rllib``): PPO on Ray RLlib.
+"""``python -m train --backend rllib``: PPO on Ray RLlib.
 
 RLlib's current API stack (RLModule, Learner, EnvRunner), on a local Ray instance sized to
 this machine by default or on a running cluster (``--address``). Run folder layout, beside
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
 import shlex
 import shutil
 import sys
@@ -48,11 +47,9 @@ from train.rllib_hyperparams import (
     load_rllib_hyperparams,
     resolve_rllib_hyperparams,
 )
+from train.rllib_recorder import BACKEND, STATE_FILE, RllibRunRecorder
 from train.run import MUJOCO_LOG, _default_run_dir
 
-BACKEND = "rllib"
-STATE_FILE = "state.json"
-FINAL_POLICY = "final_policy.pt"
 DESCRIPTION = (
     "Train PPO on Ray RLlib (current API stack) on a local Ray instance or a cluster "
     "(--address). Writes the same run folder as the SB3 path, with RLlib checkpoints and "
@@ -339,56 +336,6 @@ def _write_run_files(cfg: RllibTrainConfig, argv: list[str], run_dir: Path,
     })
 
 
-class _Recorder:
-    """Owns state.json and the checkpoint/policy files; state.json is written last."""
-
-    def __init__(self, run_dir: Path, state: dict[str, Any], activation: str,
-                 env_id: str) -> None:
-        self.run_dir, self.state = run_dir, state
-        self.activation, self.env_id = activation, env_id
-        self._t0 = time.monotonic()
-        self._wall_before = float(state.get("wall_clock_s", 0.0))
-
-    def write_state(self, steps: int) -> None:
-        elapsed = time.monotonic() - self._t0
-        self.state["num_timesteps"] = int(steps)
-        self.state["sessions"][-1].update(wall_clock_s=round(elapsed, 3),
-                                          end_timesteps=int(steps))
-        self.state["wall_clock_s"] = round(self._wall_before + elapsed, 3)
-        atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))
-
-    def _export(self, algo: Any, path: Path, steps: int, checkpoint: str | None) -> Path:
-        from train.rllib_export import export_policy
-
-        meta = {"env_id": self.env_id, "timesteps": int(steps), "backend": BACKEND,
-                "checkpoint": checkpoint, "versions": self.state["sessions"][-1]["versions"]}
-        return export_policy(algo, path, self.activation, meta)
-
-    def save_checkpoint(self, algo: Any, steps: int) -> Path:
-        ckpt_dir = self.run_dir / "checkpoints"
-        ckpt_dir.mkdir(parents=True, exist_ok=True)
-        final = ckpt_dir / f"algo_{steps}_steps"
-        tmp = ckpt_dir / f".algo_{steps}_steps.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        algo.save_to_path(str(tmp.resolve()))
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(tmp, final)  # a directory: complete under its final name, or absent
-        rel = str(final.relative_to(self.run_dir))
-        policy = self._export(algo, ckpt_dir / f"policy_{steps}_steps.pt", steps, rel)
-        self.state["checkpoint"] = rel
-        self.state["policy"] = str(policy.relative_to(self.run_dir))
-        self.write_state(steps)
-        return final
-
-    def save_final(self, algo: Any, steps: int, target: int) -> None:
-        rel = self.save_checkpoint(algo, steps).relative_to(self.run_dir)
-        self._export(algo, self.run_dir / FINAL_POLICY, steps, str(rel))
-        self.state["target_timesteps"] = int(target)
-        self.state["finished"] = bool(steps >= target)
-        self.write_state(steps)
-
-
 def _learn(cfg: RllibTrainConfig, algo: Any, hp: RllibHyperparams, run_dir: Path,
            state: dict[str, Any], session: int, target: int) -> InterruptFlag | None:
     """Iterate ``algo.train()`` up to ``target`` env steps; checkpoint; log every iteration."""
@@ -398,7 +345,7 @@ def _learn(cfg: RllibTrainConfig, algo: Any, hp: RllibHyperparams, run_dir: Path
 
     formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])
     logger = configure(str(run_dir / "logs" / f"session_{session:03d}"), formats)
-    recorder = _Recorder(run_dir, state, hp.fcnet_activation, cfg.env)
+    recorder = RllibRunRecorder(run_dir, state, hp.fcnet_activation, cfg.env)
     steps = lifetime_steps(algo)
     recorder.write_state(steps)  # the session is on record before the first iteration
     freq = cfg.checkpoint_freq
