@@ -425,8 +425,9 @@ def test_env_factory_in_a_worker_ignores_interrupts_and_routes_mujoco_warnings(
 
         if __name__ == "__main__":
             from cli_toolbox.envs import EnvFactory
+            before = signal.getsignal(signal.SIGINT)  # SIG_IGN when started in the background
             EnvFactory("Pendulum-v1")().close()  # in the main process: handlers untouched
-            main_ok = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+            main_ok = signal.getsignal(signal.SIGINT) is before
             ctx = mp.get_context("fork")  # any child counts as a worker; fork is quick
             q = ctx.Queue()
             p = ctx.Process(target=worker, args=(q,))
