@@ -147,7 +147,8 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("hold_delay", 0.32, "s after release before the hold pose is taken"),
     Argument("drop_distance", 0.05, "m from the start: the object left the grasp region"),
     Argument("upright_angle", None,
-             "rad of axis tilt from the pose at reset allowed on every hold step (v1: 0.35)", "None: no bound (v0)"),
+             "rad of axis tilt from the pose at reset allowed on every hold step (v1: 0.35)",
+             "None: no bound (v0)"),
     Argument("disturbance_pulses", 0,
              f"wrench pulses on the object per episode during the hold, 0-{MAX_PULSES} "
              "(0 = none, v0; see Disturbances)"),
