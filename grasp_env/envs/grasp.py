@@ -34,7 +34,7 @@ from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.kernels import action_tensions
 from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.placement import start_pose
-from grasp_env.envs.rendering import SceneRenderer
+from grasp_env.envs.rendering import RendersScene, SceneRenderer
 from grasp_env.envs.scene import GraspScene
 from grasp_env.envs.spec_doc import render_doc
 from grasp_env.envs.success import HoldTracker, Outcome
@@ -49,7 +49,7 @@ _NO_PUSH = np.zeros(6)
 _NO_PUSH.flags.writeable = False
 
 
-class GraspEnv(gym.Env):
+class GraspEnv(RendersScene, gym.Env):
     """Grasp task on any :class:`~grasp_env.shapes.ObjectShape`; the registered tasks are
     :class:`GraspCylinderEnv` and :class:`GraspPyramidEnv` (their docstrings are the spec)."""
 
@@ -292,18 +292,6 @@ class GraspEnv(gym.Env):
         return self._obs.build(self.data, self.ids, self._tension / self._t_max,
                                1.0 if self._released else 0.0, self._step / self._horizon,
                                self._obj_dims, self._props)
-
-    # ------------------------------------------------------------------ rendering
-    def render(self) -> np.ndarray | None:
-        if self._renderer is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode="
-                            "'rgb_array' or 'human' to gymnasium.make")
-            return None
-        return self._renderer.render(self.data)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
 
 
 class GraspCylinderEnv(GraspEnv):

@@ -40,7 +40,7 @@ from grasp_env.envs.lift_scene import LiftScene, WristIds
 from grasp_env.envs.lift_spec_doc import render_lift_doc
 from grasp_env.envs.lift_success import LiftOutcome, LiftTracker
 from grasp_env.envs.liftability import GRAVITY
-from grasp_env.envs.rendering import SceneRenderer
+from grasp_env.envs.rendering import RendersScene, SceneRenderer
 from grasp_env.envs.view import AgentView
 from grasp_env.hand.scene import grasp_centre_palm
 from grasp_env.hand.wrist import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, WRIST_JOINTS
@@ -54,7 +54,7 @@ WRIST_COMMANDS = len(WRIST_JOINTS)
 _NO_LIFT = LiftOutcome(rise=0.0, lifted=False, at_height=False, dropped=False, success=False)
 
 
-class LiftEnv(gym.Env):
+class LiftEnv(RendersScene, gym.Env):
     """Lift task on any :class:`~grasp_env.shapes.ObjectShape`; the registered tasks are
     :class:`LiftCylinderEnv` and :class:`LiftPyramidEnv` (their docstrings are the spec)."""
 
@@ -275,18 +275,6 @@ class LiftEnv(gym.Env):
         return self._obs.build(self.data, self.ids, self._tension / self._t_max,
                                1.0 if o.lifted else 0.0, self._step / self._horizon,
                                self._obj_dims, self._target, o.rise)
-
-    # ------------------------------------------------------------------ rendering
-    def render(self) -> np.ndarray | None:
-        if self._renderer is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode="
-                            "'rgb_array' or 'human' to gymnasium.make")
-            return None
-        return self._renderer.render(self.data)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
 
 
 class LiftCylinderEnv(LiftEnv):

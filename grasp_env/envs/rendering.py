@@ -8,7 +8,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-__all__ = ["SceneRenderer", "HEADLESS_HINT"]
+__all__ = ["RendersScene", "SceneRenderer", "HEADLESS_HINT"]
 
 #: What to do without a display; gymnasium's ``check_env`` renders every declared mode, so
 #: headless it needs ``skip_render_check=True`` (rgb_array is tested separately).
@@ -64,3 +64,24 @@ class SceneRenderer:
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+class RendersScene:
+    """``render()`` and ``close()`` of an env that holds ``_renderer`` (a :class:`SceneRenderer`,
+    or None without a render mode) and ``data``; put it before ``gymnasium.Env`` in the bases."""
+
+    _renderer: SceneRenderer | None
+    data: mujoco.MjData
+
+    def render(self) -> np.ndarray | None:
+        if self._renderer is None:
+            import gymnasium as gym
+
+            gym.logger.warn("render() called without a render_mode; pass render_mode="
+                            "'rgb_array' or 'human' to gymnasium.make")
+            return None
+        return self._renderer.render(self.data)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
