@@ -15,6 +15,19 @@ def _help(text: str, **extra: Any) -> dict[str, Any]:
     return {"help": text, **extra}
 
 
+def check_run_flags(env: str | None, resume: object, run_dir: object,
+                    timesteps: int | None) -> None:
+    """The run-folder flags every backend shares: an env or a run to resume, no --run-dir
+    with --resume, a positive step target (UsageError naming the flag)."""
+    if env is None and resume is None:
+        raise UsageError("--env is required (or --resume RUN_DIR)")
+    if resume is not None and run_dir is not None:
+        raise UsageError("--run-dir cannot be combined with --resume (the run folder is "
+                         "the resumed one)")
+    if timesteps is not None and timesteps <= 0:
+        raise UsageError(f"--timesteps must be positive, got {timesteps}")
+
+
 @dataclasses.dataclass
 class TrainConfig:
     """Arguments of one PPO training run (or of resuming one)."""
@@ -68,13 +81,7 @@ class TrainConfig:
 
     def validate(self) -> None:
         """Cheap checks before anything heavy is imported; raise ValueError naming the flag."""
-        if self.env is None and self.resume is None:
-            raise UsageError("--env is required (or --resume RUN_DIR)")
-        if self.resume is not None and self.run_dir is not None:
-            raise UsageError("--run-dir cannot be combined with --resume (the run folder is "
-                             "the resumed one)")
-        if self.timesteps is not None and self.timesteps <= 0:
-            raise UsageError(f"--timesteps must be positive, got {self.timesteps}")
+        check_run_flags(self.env, self.resume, self.run_dir, self.timesteps)
         if self.n_envs is not None:
             check_n_envs(self.n_envs)
         for name in ("eval_freq", "checkpoint_freq"):

@@ -8,6 +8,7 @@ from typing import Any
 
 from cli_toolbox.errors import UsageError
 from cli_toolbox.seeds import MAX_ENVS
+from train.config import check_run_flags
 from train.hyperparams import DEFAULT_HYPERPARAMS
 
 
@@ -65,13 +66,7 @@ class RllibTrainConfig:
 
     def validate(self) -> None:
         """Cheap checks before Ray is imported; errors name the flag and the value."""
-        if self.env is None and self.resume is None:
-            raise UsageError("--env is required (or --resume RUN_DIR)")
-        if self.resume is not None and self.run_dir is not None:
-            raise UsageError("--run-dir cannot be combined with --resume (the run folder is "
-                             "the resumed one)")
-        if self.timesteps is not None and self.timesteps <= 0:
-            raise UsageError(f"--timesteps must be positive, got {self.timesteps}")
+        check_run_flags(self.env, self.resume, self.run_dir, self.timesteps)
         if self.num_env_runners is not None and not 0 <= self.num_env_runners <= MAX_ENVS:
             raise UsageError(f"--num-env-runners must be in [0, {MAX_ENVS}], "
                              f"got {self.num_env_runners}")
