@@ -21,6 +21,7 @@ import numpy as np
 
 from grasp_env.envs import features as F
 from grasp_env.envs import rewards as R
+from grasp_env.envs.actions import as_action_array, non_finite_error
 from grasp_env.envs.config import RENDER_MODES, TaskConfig
 from grasp_env.envs.disturbance import NO_PULSES, draw_schedule
 from grasp_env.envs.fragility import CrushMonitor, crush_limit
@@ -237,17 +238,11 @@ class GraspEnv(RendersScene, gym.Env):
 
     def _tensions(self, action: np.ndarray) -> np.ndarray:
         """Action in [-1, 1]^16 (clipped) -> tendon tensions in [0, T_max] (N)."""
-        if np.iscomplexobj(action):
-            raise TypeError("action must be real; got a complex array (its imaginary part "
-                            "would be dropped)")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        a = as_action_array(action, self.action_space.shape)
         # the compiled twin of envs.actions.command_to_tension(checked_action(...)) (tested equal)
         bad, tension = action_tensions(a, self._t_max)
         if bad:
-            raise ValueError(f"action has non-finite entries at indices "
-                             f"{np.flatnonzero(~np.isfinite(a)).tolist()}")
+            raise non_finite_error(a)
         return tension
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
