@@ -69,6 +69,27 @@ def grasp_centre_palm(params: HandParams, shape: ObjectShape) -> np.ndarray:
     return np.array([GRASP_X_HL * hl, GRASP_Y_HB * hb, z])
 
 
+def _add_object(spec: mujoco.MjSpec, world: mujoco.MjsBody, obj: SceneObject,
+                centre: np.ndarray) -> None:
+    """The free object body at ``centre`` (world) with its geom; the object's friction wins
+    its contacts (priority 1), with the hand and, in the lift scene, the table."""
+    body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
+    body.add_freejoint(name=C.OBJECT_JOINT)
+    obj.shape.add_geom(
+        spec,
+        body,
+        mesh_name=C.OBJECT_MESH,
+        name=C.OBJECT_GEOM,
+        mass=obj.mass,
+        friction=[obj.mu, 0.005, 0.0001],
+        priority=1,
+        contype=OBJECT_CONTYPE,
+        conaffinity=OBJECT_CONAFFINITY,
+        condim=3,
+        rgba=[0.25, 0.55, 0.85, 1.0],
+    )
+
+
 def build_scene(
     params: HandParams | None = None,
     obj: SceneObject | None = None,
@@ -112,21 +133,7 @@ def build_scene(
     )
 
     # Object
-    body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
-    body.add_freejoint(name=C.OBJECT_JOINT)
-    obj.shape.add_geom(
-        spec,
-        body,
-        mesh_name=C.OBJECT_MESH,
-        name=C.OBJECT_GEOM,
-        mass=obj.mass,
-        friction=[obj.mu, 0.005, 0.0001],
-        priority=1,  # hand-object contacts take the object's friction
-        contype=OBJECT_CONTYPE,
-        conaffinity=OBJECT_CONAFFINITY,
-        condim=3,
-        rgba=[0.25, 0.55, 0.85, 1.0],
-    )
+    _add_object(spec, world, obj, centre)
 
     # Support: mocap column whose top face is the object's bottom at reset.
     top = centre[2] - 0.5 * obj.shape.height
@@ -370,21 +377,7 @@ def build_table_scene(
     )
     _add_lights(world)
     centre = np.array([0.0, 0.0, 0.5 * obj.shape.height])
-    body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
-    body.add_freejoint(name=C.OBJECT_JOINT)
-    obj.shape.add_geom(
-        spec,
-        body,
-        mesh_name=C.OBJECT_MESH,
-        name=C.OBJECT_GEOM,
-        mass=obj.mass,
-        friction=[obj.mu, 0.005, 0.0001],
-        priority=1,  # hand-object and table-object contacts take the object's friction
-        contype=OBJECT_CONTYPE,
-        conaffinity=OBJECT_CONAFFINITY,
-        condim=3,
-        rgba=[0.25, 0.55, 0.85, 1.0],
-    )
+    _add_object(spec, world, obj, centre)
     spec.add_key(name=REST_KEY,
                  qpos=[*np.zeros(6).tolist(), *rest_qpos().tolist(), *centre.tolist(),
                        1.0, 0.0, 0.0, 0.0])
