@@ -7,6 +7,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from cli_toolbox.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
@@ -187,3 +188,46 @@ class SeededEvalCallback(EvalCallback):
         self._next = (self.num_timesteps // self.eval_every + 1) * self.eval_every
         self.eval_env.seed(self.validation_seed)
         return super()._on_step()
+
+
+class FreezeActorCallback(BaseCallback):
+    """Keep the actor's parameters (policy network, action head, log std) out of the
+    gradient steps of every rollout that ends within the run's first ``until`` timesteps:
+    PPO's updates then train
+    only the value function, which learns the returns of a started policy (behaviour
+    cloning) before the policy moves. Checked before each rollout's update, so it also holds
+    across ``--resume`` (it reads the model's timestep count)."""
+
+    def __init__(self, until: int, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.until = int(until)
+        self.frozen: bool | None = None
+
+    def _actor_parameters(self) -> list[Any]:
+        policy = self.model.policy
+        params = list(policy.mlp_extractor.policy_net.parameters())
+        params += list(policy.action_net.parameters())
+        if isinstance(getattr(policy, "log_std", None), torch.nn.Parameter):
+            params.append(policy.log_std)
+        return params
+
+    def _apply(self) -> None:
+        frozen = self.model.num_timesteps <= self.until
+        if frozen != self.frozen:
+            for p in self._actor_parameters():
+                p.requires_grad_(not frozen)
+            self.frozen = frozen
+            self.logger.record("train/actor_frozen", float(frozen))
+
+    def _on_training_start(self) -> None:
+        self._apply()
+
+    def _on_rollout_end(self) -> None:
+        self._apply()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        for p in self._actor_parameters():
+            p.requires_grad_(True)

@@ -78,13 +78,25 @@ class TrainConfig:
         "Show a progress bar (tqdm + rich)."))
     verbose: int = field(default=1, metadata=_help(
         "SB3 verbosity: 0 quiet, 1 training tables and evaluation lines."))
+    init_policy: str | None = field(default=None, metadata=_help(
+        "Start the policy (network weights and VecNormalize observation statistics) from "
+        "this behaviour-cloning run folder or PPO model .zip (python -m train.bc writes "
+        "one); the networks must match the hyperparameters' policy_kwargs. Pickles: load "
+        "only trusted files.", metavar="RUN_DIR_OR_ZIP"))
+    freeze_actor_steps: int = field(default=0, metadata=_help(
+        "Keep the actor (policy network, action head, log std) fixed in the updates of the "
+        "rollouts that end within the run's first this many timesteps, so the value function learns the started policy's returns "
+        "before the policy moves (a warm-up for --init-policy)."))
 
     def validate(self) -> None:
         """Cheap checks before anything heavy is imported; raise ValueError naming the flag."""
         check_run_flags(self.env, self.resume, self.run_dir, self.timesteps)
         if self.n_envs is not None:
             check_n_envs(self.n_envs)
-        for name in ("eval_freq", "checkpoint_freq"):
+        if self.init_policy is not None and self.resume is not None:
+            raise UsageError("--init-policy cannot be combined with --resume (a resumed run "
+                             "continues from its own checkpoint)")
+        for name in ("eval_freq", "checkpoint_freq", "freeze_actor_steps"):
             if getattr(self, name) < 0:
                 raise UsageError(f"--{name.replace('_', '-')} must be >= 0, "
                                  f"got {getattr(self, name)}")
@@ -99,4 +111,5 @@ class TrainConfig:
 
 #: Fields that define what a run is; on --resume they come from the run's config.yaml and a
 #: different value on the command line is an error rather than silently ignored.
-RUN_IDENTITY_FIELDS = ("env", "seed", "n_envs", "hyperparams", "hp", "env_kwargs")
+RUN_IDENTITY_FIELDS = ("env", "seed", "n_envs", "hyperparams", "hp", "env_kwargs",
+                       "freeze_actor_steps")

@@ -77,6 +77,10 @@ def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, 
     check_seed(cfg.seed)
     overrides = parse_key_values(cfg.hp, "--hp")
     raw = load_hyperparams(cfg.hyperparams, cfg.env, overrides)
+    if cfg.init_policy is not None:
+        from cli_toolbox.checkpoints import resolve_checkpoint
+
+        resolve_checkpoint(cfg.init_policy, "auto", arg="--init-policy")
     run_dir = Path(cfg.run_dir) if cfg.run_dir else _default_run_dir(cfg.env, cfg.seed)
     if run_dir.exists() and any(run_dir.iterdir()):
         raise UsageError(f"--run-dir {run_dir} exists and is not empty "
@@ -269,11 +273,40 @@ def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], sess
                 msg = " ".join(str(exc).split())[:300]
                 raise UsageError(f"PPO rejected the hyperparameters of {cfg.env!r} "
                                  f"({type(exc).__name__}: {msg})") from None
+            if cfg.init_policy is not None:
+                start_from_policy(model, venv, cfg.init_policy, cfg.env, cfg.device)
     except BaseException:
         _close_quietly(eval_env)
         _close_quietly(venv)
         raise
     return venv, eval_env, model
+
+
+def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str) -> None:
+    """Copy a saved policy's weights (and its VecNormalize observation statistics) into a new
+    PPO model: the start of a run from behaviour cloning. The spaces and every network
+    tensor's name and shape must match (UsageError / CheckpointError naming the file)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from cli_toolbox.checkpoints import load_vecnormalize, resolve_checkpoint
+
+    files = resolve_checkpoint(path, "auto", arg="--init-policy")
+    source = load_ppo(files.model, device=device)
+    check_spaces(source.observation_space, source.action_space, venv, files.model, env_id)
+    theirs, ours = source.policy.state_dict(), model.policy.state_dict()
+    if {k: tuple(v.shape) for k, v in theirs.items()} != {
+            k: tuple(v.shape) for k, v in ours.items()}:
+        diff = sorted(set(theirs) ^ set(ours)) or [
+            k for k in ours if tuple(ours[k].shape) != tuple(theirs[k].shape)]
+        raise UsageError(f"--init-policy {files.model}: its policy network does not match the "
+                         f"hyperparameters' policy_kwargs (differs in {', '.join(diff[:4])})")
+    model.policy.load_state_dict(theirs)
+    if isinstance(venv, VecNormalize):
+        if files.vecnormalize is None:
+            raise CheckpointError(f"--init-policy {files.model}: no VecNormalize statistics "
+                                  "beside it, but this run normalises observations")
+        stats = load_vecnormalize(files.vecnormalize)
+        venv.obs_rms = stats.obs_rms.copy()
 
 
 def _undo_failed_start(run_dir: Path, created: bool, resuming: bool, session: int) -> None:
@@ -333,6 +366,7 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
 
     from train.callbacks import (
         AtomicCheckpointCallback,
+        FreezeActorCallback,
         InfoMetricsCallback,
         RunRecorder,
         SaveBestCallback,
@@ -351,6 +385,8 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
         AtomicCheckpointCallback(recorder, cfg.checkpoint_freq, verbose=cfg.verbose),
         InfoMetricsCallback(),
     ]
+    if cfg.freeze_actor_steps > 0:
+        callbacks.append(FreezeActorCallback(cfg.freeze_actor_steps))
     if eval_env is not None:
         eval_cb = SeededEvalCallback(
             eval_env,

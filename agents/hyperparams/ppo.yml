@@ -74,6 +74,21 @@ grasp_env/GraspPyramid-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-2.5, ortho_init=True)"
 
+# Lift tasks (issue 11): PPO fine-tuning of a policy behaviour-cloned from the scripted
+# reference (python -m train.bc, then python -m train --init-policy; docs/lift.md has the
+# commands and the measurements behind these values). Same networks as the hold tasks, so a
+# cloned policy loads into them; a smaller learning rate and target_kl keep the updates near
+# the cloned policy (its value function starts untrained: --freeze-actor-steps warms it up).
+grasp_env/LiftCylinder-v0: &lift_ppo
+  <<: *grasp_ppo
+  n_timesteps: !!float 5e5
+  learning_rate: lin_1e-4
+  target_kl: 0.02
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
+    log_std_init=-2.0, ortho_init=True)"
+grasp_env/LiftPyramid-v0:
+  <<: *lift_ppo
+
 # Ray RLlib PPO (python -m train --backend rllib), keyed by env id, in RLlib's own names; the
 # zoo and the SB3 path never read this section. Same recipe as above where RLlib has the knob:
 # 2048-step batches (train_batch_size), minibatches of 256, 10 epochs, lin_3e-4, gamma 0.99,
