@@ -66,17 +66,19 @@ def eval_episode_seeds(seed: int, n_episodes: int) -> list[int]:
 
 #: Demonstrations and imitation, above every evaluation block (2e10 + 99,999 x 1e6 + i <
 #: 1.2e11): ``python -m eval.collect --seed 200000000000`` for the scripted datasets of the
-#: lift baselines, ``python -m train.bc`` DAgger round r episode i (run seed s)
+#: lift baselines, ``python -m train.bc`` round r episode i (run seed s; round 0: the
+#: noisy-expert DART episodes, rounds >= 1: DAgger)
 #: ``DEMO_SEED_BASE + s * 10_000_000 + r * 100_000 + 50_000 + i``.
 DEMO_SEED_BASE = 2 * 10**11
 
 
 def dagger_episode_seed(seed: int, round_: int, episode: int) -> int:
-    """Reset seed of DAgger round ``round_`` (>= 1), episode ``episode`` (< 50,000)."""
+    """Reset seed of imitation round ``round_`` (0: DART, >= 1: DAgger), episode
+    ``episode`` (< 50,000)."""
     check_seed(seed)
-    if not 1 <= round_ < 100 or not 0 <= episode < 50_000:
-        raise UsageError(f"DAgger round {round_} / episode {episode} outside the seed block "
-                         "(rounds 1-99, episodes < 50000)")
+    if not 0 <= round_ < 100 or not 0 <= episode < 50_000:
+        raise UsageError(f"imitation round {round_} / episode {episode} outside the seed "
+                         "block (rounds 0-99, episodes < 50000)")
     return DEMO_SEED_BASE + seed * 10_000_000 + round_ * 100_000 + 50_000 + episode
 
 

@@ -55,7 +55,7 @@ def test_demonstrations_hold_every_step_of_every_episode(dataset):
 def test_cloning_fits_the_demonstrations(bc_run, dataset):
     files = {p.name for p in bc_run.iterdir()}
     assert {"final_model.zip", "vecnormalize.pkl", "config.yaml", "command.txt",
-            "versions.json", "bc_log.csv", "summary.json"} <= files
+            "versions.json", "bc_log.csv", "summary.json", "training_data.npz"} <= files
     summary = json.loads((bc_run / "summary.json").read_text())
     assert summary["train_episodes"] == 2 and summary["val_episodes"] == 1
     log = np.genfromtxt(bc_run / "bc_log.csv", delimiter=",", names=True)
@@ -110,7 +110,10 @@ def test_a_run_starts_from_the_clone_and_the_frozen_actor_does_not_move(bc_run, 
 
     started = load_vecnormalize(bc_run / "vecnormalize.pkl").obs_rms
     trained = load_vecnormalize(run / "vecnormalize.pkl").obs_rms
-    assert trained.count > started.count  # continued from the clone's statistics
+    # the clone's observation statistics stay as they were (cli_toolbox.normalization)
+    np.testing.assert_array_equal(trained.mean, started.mean)
+    np.testing.assert_array_equal(trained.var, started.var)
+    assert trained.count == started.count
     assert "--init-policy" in (run / "command.txt").read_text()
 
 
@@ -129,6 +132,26 @@ def test_an_unfrozen_run_moves_the_actor(bc_run, tmp_path):
     assert not torch.equal(after["action_net.weight"], before["action_net.weight"])
 
 
+def test_bc_weight_adds_cloning_steps_between_updates(bc_run, tmp_path):
+    import csv
+
+    from train.run import cli as train_cli
+
+    run = tmp_path / "ppo"
+    assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
+                      "--timesteps", "96", "--n-envs", "1", "--hp", "n_steps=32",
+                      "--hp", "batch_size=32", "--hp", "n_epochs=1", "--eval-freq", "0",
+                      "--bc-weight", "2.0", "--bc-batches", "3", "--no-progress-bar",
+                      "--verbose", "0", *SMALL]) == 0
+    (log,) = run.glob("logs/session_000/progress.csv")
+    rows = list(csv.DictReader(log.open()))
+    weights = [float(r["train/bc_weight"]) for r in rows if r.get("train/bc_weight")]
+    losses = [float(r["train/bc_loss"]) for r in rows if r.get("train/bc_loss")]
+    # after the 1st and 2nd updates (t = 32, 64): the weight decays linearly to 0 at 96
+    assert weights == pytest.approx([2.0 * (1 - 32 / 96), 2.0 * (1 - 64 / 96)])
+    assert len(losses) == 2 and all(np.isfinite(losses)) and min(losses) > 0
+
+
 def test_dagger_rounds_label_the_states_the_clone_visits(bc_run, dataset, tmp_path):
     run = tmp_path / "dagger"
     assert bc_cli(["--dataset", DATASET, "--datasets-path", str(dataset), "--run-dir",
@@ -138,8 +161,8 @@ def test_dagger_rounds_label_the_states_the_clone_visits(bc_run, dataset, tmp_pa
     summary = json.loads((run / "summary.json").read_text())
     (round_1,) = summary["dagger_rounds"]
     assert round_1["round"] == 1 and round_1["episodes"] == 1
-    assert round_1["learner_success"] in (0.0, 1.0)
-    data = np.load(run / "dagger_data.npz")
+    assert round_1["driver"].startswith("clone") and round_1["driver_success"] in (0.0, 1.0)
+    data = np.load(run / "training_data.npz")
     demos = load_demonstrations(DATASET, str(dataset))
     n_demo = sum(len(a) for a in demos.actions)
     n = len(data["actions"])
@@ -177,5 +200,18 @@ def test_bad_input_is_a_usage_error(bc_run, dataset, tmp_path, capsys):
     assert "--init-policy" in capsys.readouterr().err
     assert train_cli(["--resume", str(bc_run), "--init-policy", str(bc_run)]) == 2
     assert "--init-policy cannot be combined with --resume" in capsys.readouterr().err
+    assert train_cli(["--env", ENV, "--bc-weight", "1.0", "--timesteps", "32"]) == 2
+    assert "--bc-weight needs --init-policy" in capsys.readouterr().err
+    assert train_cli(["--env", ENV, "--bc-weight", "nan", "--init-policy", str(bc_run)]) == 2
+    assert "--bc-weight must be >= 0 and finite, got nan" in capsys.readouterr().err
+    import shutil
+
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    for name in ("final_model.zip", "vecnormalize.pkl"):
+        shutil.copy(bc_run / name, bare / name)
+    assert train_cli(["--env", ENV, "--bc-weight", "1.0", "--init-policy", str(bare),
+                      "--run-dir", str(tmp_path / "d"), "--timesteps", "32", *SMALL]) == 2
+    assert "training_data.npz not found" in capsys.readouterr().err
     assert train_cli(["--env", ENV, "--freeze-actor-steps", "-1"]) == 2
     assert "--freeze-actor-steps must be >= 0" in capsys.readouterr().err

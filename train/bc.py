@@ -18,8 +18,10 @@ normalisation start fresh. Episodes are split into training and validation sets 
 episode, seeded); the epoch with the lowest validation loss is kept.
 
 Run folder: ``final_model.zip`` + ``vecnormalize.pkl`` (a PPO checkpoint), ``config.yaml``,
-``command.txt``, ``versions.json``, ``bc_log.csv`` (epoch, train / validation loss) and
-``summary.json``. Model files are SB3 zips holding pickles: load only files you trust.
+``command.txt``, ``versions.json``, ``bc_log.csv`` (round, epoch, train / validation loss),
+``dagger_log.csv`` (per round: driver, episodes, the driver's success), ``training_data.npz``
+(every labelled transition of the last fit) and ``summary.json``. Model files are SB3 zips
+holding pickles: load only files you trust.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ __all__ = ["BCConfig", "Demonstrations", "behaviour_clone", "load_demonstrations
 SUMMARY_FILE = "summary.json"
 LOG_FILE = "bc_log.csv"
 DAGGER_LOG = "dagger_log.csv"
-DAGGER_DATA = "dagger_data.npz"
+TRAINING_DATA = "training_data.npz"
 
 
 def _help(text: str, **extra: Any) -> dict[str, Any]:
@@ -90,10 +92,28 @@ class BCConfig:
         "episodes, the expert labels every state it visits, the policy is refitted on all "
         "the labelled data (0: plain behaviour cloning)."))
     dagger_episodes: int = field(default=50, metadata=_help("Episodes per DAgger round."))
+    noise_episodes: int = field(default=0, metadata=_help(
+        "DART episodes before the DAgger rounds: the expert drives with Gaussian noise of "
+        "std --noise-std on its actions and labels every state with its clean action, "
+        "which widens the states the clone learns from (0: none)."))
+    noise_std: float = field(default=0.1, metadata=_help(
+        "Std of the DART action noise (action units, the bounds are [-1, 1])."))
     dagger_epochs: int = field(default=30, metadata=_help("Epochs of each DAgger refit."))
+    dagger_beta: float = field(default=0.5, metadata=_help(
+        "DAgger mixing: in round r each step executes the expert's action with probability "
+        "beta ** r, else the clone's (0: the clone alone drives), in [0, 1)."))
     expert: str | None = field(default=None, metadata=_help(
         "Agent that labels the DAgger states (default: the dataset's algorithm name, e.g. "
         "scripted_lift).", metavar="NAME"))
+    obs_std_floor: float = field(default=0.0, metadata=_help(
+        "Least standard deviation (observation units) of the normalisation statistics: an "
+        "entry nearly constant in the demonstrations (a finger at rest) would otherwise be "
+        "scaled up so far that the small deviations of the clone's own states saturate "
+        "it."))
+    input_noise: float = field(default=0.0, metadata=_help(
+        "Std of Gaussian noise added to the normalised observations of each training "
+        "minibatch (in units of each entry's std): a cheap way to make the clone tolerate "
+        "states a little off the demonstrations."))
     seed: int = field(default=0, metadata=_help("Seed of the split, the network init, the "
                                                 "minibatch order and the DAgger episodes."))
     torch_threads: int = field(default=1, metadata=_help("Torch intra-op threads."))
@@ -101,6 +121,18 @@ class BCConfig:
     def validate(self) -> None:
         """Cheap checks; a UsageError names the flag and the bad value."""
         check_seed(self.seed)
+        if isinstance(self.noise_episodes, bool) or not 0 <= self.noise_episodes < 50_000:
+            raise UsageError(f"--noise-episodes must be in [0, 50000), "
+                             f"got {self.noise_episodes!r}")
+        if not (math.isfinite(self.dagger_beta) and 0.0 <= self.dagger_beta < 1.0):
+            raise UsageError(f"--dagger-beta must be in [0, 1), got {self.dagger_beta!r}")
+        if not (math.isfinite(self.input_noise) and self.input_noise >= 0):
+            raise UsageError(f"--input-noise must be >= 0 and finite, got {self.input_noise!r}")
+        if not (math.isfinite(self.obs_std_floor) and self.obs_std_floor >= 0):
+            raise UsageError(f"--obs-std-floor must be >= 0 and finite, "
+                             f"got {self.obs_std_floor!r}")
+        if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
+            raise UsageError(f"--noise-std must be >= 0 and finite, got {self.noise_std!r}")
         for name in ("epochs", "batch_size", "torch_threads", "dagger_episodes",
                      "dagger_epochs"):
             value = getattr(self, name)
@@ -213,7 +245,8 @@ class _Cloner:
         torch = self.torch
         if hasattr(self.venv, "obs_rms"):
             self.venv.obs_rms.mean = x.mean(axis=0).astype(np.float64)
-            self.venv.obs_rms.var = x.var(axis=0).astype(np.float64)
+            floor = self.cfg.obs_std_floor ** 2
+            self.venv.obs_rms.var = np.maximum(x.var(axis=0), floor).astype(np.float64)
             self.venv.obs_rms.count = float(len(x))
         xt = torch.as_tensor(self.normalise(x), dtype=torch.float32)
         yt = torch.as_tensor(y, dtype=torch.float32)
@@ -226,7 +259,11 @@ class _Cloner:
             total = 0.0
             for start in range(0, len(xt), self.cfg.batch_size):
                 idx = order[start:start + self.cfg.batch_size]
-                loss = torch.mean((self.mean_action(xt[idx]) - yt[idx]) ** 2)
+                inputs = xt[idx]
+                if self.cfg.input_noise > 0:
+                    inputs = inputs + self.cfg.input_noise * torch.randn(
+                        inputs.shape, generator=self.gen)
+                loss = torch.mean((self.mean_action(inputs) - yt[idx]) ** 2)
                 self.optimiser.zero_grad()
                 loss.backward()
                 self.optimiser.step()
@@ -247,28 +284,40 @@ class _Cloner:
         return rows
 
 
-def _dagger_round(cloner: _Cloner, env_id: str, env_kwargs: dict[str, Any], expert: str,
-                  cfg: BCConfig, round_: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One DAgger round: the cloned policy drives ``cfg.dagger_episodes`` episodes, the
-    expert is asked for its action on every state it visits (its own phase logic advances
-    on those states); return the observations, the expert's actions and each episode's
-    success."""
+def _labelled_rollouts(cloner: _Cloner, env_id: str, env_kwargs: dict[str, Any],
+                       expert: str, cfg: BCConfig, round_: int, episodes: int,
+                       noise_std: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Episodes labelled by the expert: it is asked for its action on every state visited
+    (its own phase logic advances on those states). Round 0 is DART (the expert drives,
+    its actions perturbed by Gaussian noise of std ``noise_std``, clipped to the bounds), a
+    round >= 1 is DAgger (the cloned policy drives). Return the observations, the expert's
+    clean actions and each episode's success."""
     from agents.policies import make_agent
     from cli_toolbox.seeds import dagger_episode_seed
 
     env = make_env(env_id, env_kwargs)
+    rng = np.random.default_rng([cfg.seed, round_])
+    low, high = env.action_space.low, env.action_space.high
     try:
         agent = make_agent(expert, env, seed=cfg.seed)
         xs, ys, success = [], [], []
-        for i in range(cfg.dagger_episodes):
+        for i in range(episodes):
             obs, info = env.reset(seed=dagger_episode_seed(cfg.seed, round_, i))
             if hasattr(agent, "reset"):
                 agent.reset(obs, info)
             done = False
             while not done:
+                label = np.asarray(agent.predict(obs, deterministic=True), np.float32)
                 xs.append(obs)
-                ys.append(np.asarray(agent.predict(obs, deterministic=True), np.float32))
-                obs, _, terminated, truncated, info = env.step(cloner.act(obs))
+                ys.append(label)
+                if round_ == 0:
+                    action = np.clip(label + noise_std * rng.standard_normal(label.shape),
+                                     low, high).astype(np.float32)
+                elif rng.random() < cfg.dagger_beta ** round_:
+                    action = label
+                else:
+                    action = cloner.act(obs)
+                obs, _, terminated, truncated, info = env.step(action)
                 done = terminated or truncated
             success.append(bool(info.get("is_success", False)))
     finally:
@@ -329,27 +378,36 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
     t0 = time.monotonic()
     log_rows = cloner.fit(x_train, y_train, x_val, y_val, cfg.epochs, round_=0)
     rounds: list[dict[str, Any]] = []
-    if cfg.dagger_rounds:
+    if cfg.dagger_rounds or cfg.noise_episodes:
         expert_name = cfg.expert or demos.algorithm
         if not expert_name:
             raise UsageError(f"--dataset {cfg.dataset!r} names no agent; pass --expert")
-        for r in range(1, cfg.dagger_rounds + 1):
-            x_new, y_new, success = _dagger_round(cloner, demos.env_id, env_kwargs,
-                                                  expert_name, cfg, r)
+        first = 0 if cfg.noise_episodes else 1
+        for r in range(first, cfg.dagger_rounds + 1):
+            n_ep = cfg.noise_episodes if r == 0 else cfg.dagger_episodes
+            x_new, y_new, success = _labelled_rollouts(cloner, demos.env_id, env_kwargs,
+                                                       expert_name, cfg, r, n_ep,
+                                                       cfg.noise_std)
             x_train = np.concatenate([x_train, x_new])
             y_train = np.concatenate([y_train, np.clip(y_new, act_space.low,
                                                        act_space.high)])
-            rounds.append({"round": r, "episodes": cfg.dagger_episodes,
-                           "learner_success": round(float(success.mean()), 4),
+            rounds.append({"round": r,
+                           "driver": "noisy expert" if r == 0 else
+                           f"clone, expert share {cfg.dagger_beta ** r:.3f}",
+                           "episodes": n_ep,
+                           "driver_success": round(float(success.mean()), 4),
                            "transitions": len(x_train),
                            "wall_clock_s": round(time.monotonic() - t0, 1)})
-            print(f"DAgger round {r}: the cloned policy succeeded in "
+            who = f"the expert with noise {cfg.noise_std}" if r == 0 else "the cloned policy"
+            print(f"round {r}: {who} succeeded in "
                   f"{100 * success.mean():.1f} % of {len(success)} episodes; "
                   f"{len(x_train)} labelled transitions", flush=True)
-            log_rows += cloner.fit(x_train, y_train, x_val, y_val, cfg.dagger_epochs,
-                                   round_=r)
-        np.savez_compressed(run_dir / DAGGER_DATA, observations=x_train, actions=y_train)
+            log_rows += cloner.fit(x_train, y_train, x_val, y_val,
+                                   cfg.epochs if r == 0 else cfg.dagger_epochs, round_=r)
     wall = time.monotonic() - t0
+    # every labelled transition the final fit used (raw observations, clipped actions):
+    # what --bc-weight in python -m train regularises toward
+    np.savez_compressed(run_dir / TRAINING_DATA, observations=x_train, actions=y_train)
     save_model_atomic(model, run_dir / "final_model.zip")
     if isinstance(venv, VecNormalize):
         save_vecnormalize_atomic(venv, run_dir / "vecnormalize.pkl")

@@ -231,3 +231,61 @@ class FreezeActorCallback(BaseCallback):
     def _on_training_end(self) -> None:
         for p in self._actor_parameters():
             p.requires_grad_(True)
+
+
+class BCRegularizer(BaseCallback):
+    """Behaviour-cloning steps between PPO updates (a DAPG-style demonstration term, as
+    Rajeswaran et al. used on Adroit): after each update, ``batches`` minibatches of
+    ``weight x (1 - t / target)`` times the mean squared error between the policy's mean
+    action and the demonstrated action, on the demonstrations' observations normalised as
+    the run normalises them, stepped by PPO's own optimiser (its learning rate, its gradient
+    clipping), so the weight sets the term's size against PPO's loss. Why: a cloned policy
+    fine-tuned by PPO alone can lose what it copied before its stochastic rollouts succeed
+    (docs/lift.md)."""
+
+    def __init__(self, data: Path, weight: float, batches: int, target: int,
+                 not_before: int = 0, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.data, self.weight, self.batches = Path(data), float(weight), int(batches)
+        self.target, self.not_before = int(target), int(not_before)
+        self._updates_seen = False
+
+    def _on_training_start(self) -> None:
+        import numpy as np
+
+        arrays = np.load(self.data)
+        obs, actions = arrays["observations"], arrays["actions"]
+        vecnorm = self.model.get_vec_normalize_env()
+        if vecnorm is not None:
+            obs = vecnorm.normalize_obs(obs)
+        self.obs = torch.as_tensor(obs, dtype=torch.float32)
+        self.actions = torch.as_tensor(actions, dtype=torch.float32)
+        self.gen = torch.Generator().manual_seed(int(self.model.seed or 0))
+
+    def _on_rollout_start(self) -> None:
+        # the first rollout of a session comes before any PPO update of it
+        if not self._updates_seen:
+            self._updates_seen = True
+            return
+        t = self.model.num_timesteps
+        weight = self.weight * max(0.0, 1.0 - t / self.target)
+        if weight <= 0 or t <= self.not_before:
+            return
+        policy = self.model.policy
+        size = self.model.batch_size
+        total = 0.0
+        for _ in range(self.batches):
+            idx = torch.randint(len(self.obs), (size,), generator=self.gen)
+            features = policy.extract_features(self.obs[idx], policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            loss = weight * torch.mean((mean - self.actions[idx]) ** 2)
+            policy.optimizer.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+            policy.optimizer.step()
+            total += loss.item()
+        self.logger.record("train/bc_loss", total / self.batches)
+        self.logger.record("train/bc_weight", weight)
+
+    def _on_step(self) -> bool:
+        return True

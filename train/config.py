@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import field
 from typing import Any
 
@@ -85,8 +86,17 @@ class TrainConfig:
         "only trusted files.", metavar="RUN_DIR_OR_ZIP"))
     freeze_actor_steps: int = field(default=0, metadata=_help(
         "Keep the actor (policy network, action head, log std) fixed in the updates of the "
-        "rollouts that end within the run's first this many timesteps, so the value function learns the started policy's returns "
-        "before the policy moves (a warm-up for --init-policy)."))
+        "rollouts that end within the run's first this many timesteps, so the value "
+        "function learns the started policy's returns before the policy moves (a warm-up "
+        "for --init-policy)."))
+    bc_weight: float = field(default=0.0, metadata=_help(
+        "Keep the policy near the demonstrations while PPO improves it: after each PPO "
+        "update, --bc-batches minibatches of a behaviour-cloning loss (mean squared error "
+        "of the mean action to the demonstrated one) on the --init-policy run's "
+        "training_data.npz, times this weight, which decays linearly to 0 at --timesteps "
+        "(0: off)."))
+    bc_batches: int = field(default=16, metadata=_help(
+        "Minibatches (of the PPO batch_size) of the --bc-weight loss after each update."))
 
     def validate(self) -> None:
         """Cheap checks before anything heavy is imported; raise ValueError naming the flag."""
@@ -96,6 +106,13 @@ class TrainConfig:
         if self.init_policy is not None and self.resume is not None:
             raise UsageError("--init-policy cannot be combined with --resume (a resumed run "
                              "continues from its own checkpoint)")
+        if not (math.isfinite(self.bc_weight) and self.bc_weight >= 0):
+            raise UsageError(f"--bc-weight must be >= 0 and finite, got {self.bc_weight!r}")
+        if self.bc_weight > 0 and self.init_policy is None and self.resume is None:
+            raise UsageError("--bc-weight needs --init-policy (a python -m train.bc run "
+                             "folder with the demonstrations)")
+        if self.bc_batches <= 0:
+            raise UsageError(f"--bc-batches must be positive, got {self.bc_batches}")
         for name in ("eval_freq", "checkpoint_freq", "freeze_actor_steps"):
             if getattr(self, name) < 0:
                 raise UsageError(f"--{name.replace('_', '-')} must be >= 0, "
@@ -112,4 +129,4 @@ class TrainConfig:
 #: Fields that define what a run is; on --resume they come from the run's config.yaml and a
 #: different value on the command line is an error rather than silently ignored.
 RUN_IDENTITY_FIELDS = ("env", "seed", "n_envs", "hyperparams", "hp", "env_kwargs",
-                       "freeze_actor_steps")
+                       "freeze_actor_steps", "init_policy", "bc_weight", "bc_batches")

@@ -81,6 +81,8 @@ def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, 
         from cli_toolbox.checkpoints import resolve_checkpoint
 
         resolve_checkpoint(cfg.init_policy, "auto", arg="--init-policy")
+        if cfg.bc_weight > 0:
+            _demonstrations_of(cfg.init_policy)
     run_dir = Path(cfg.run_dir) if cfg.run_dir else _default_run_dir(cfg.env, cfg.seed)
     if run_dir.exists() and any(run_dir.iterdir()):
         raise UsageError(f"--run-dir {run_dir} exists and is not empty "
@@ -282,13 +284,28 @@ def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], sess
     return venv, eval_env, model
 
 
+def _demonstrations_of(init_policy: str) -> Path:
+    """The labelled transitions a behaviour-cloning run folder was fitted to."""
+    from train.bc import TRAINING_DATA
+
+    folder = Path(init_policy)
+    folder = folder if folder.is_dir() else folder.parent
+    path = folder / TRAINING_DATA
+    if not path.is_file():
+        raise UsageError(f"--bc-weight: {path} not found (--init-policy must be a python -m "
+                         "train.bc run folder)")
+    return path
+
+
 def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str) -> None:
-    """Copy a saved policy's weights (and its VecNormalize observation statistics) into a new
-    PPO model: the start of a run from behaviour cloning. The spaces and every network
-    tensor's name and shape must match (UsageError / CheckpointError naming the file)."""
+    """Copy a saved policy's weights (and its VecNormalize observation statistics, which then
+    stay fixed: ``cli_toolbox.normalization``) into a new PPO model: the start of a run from
+    behaviour cloning. The spaces and every network tensor's name and shape must match
+    (UsageError / CheckpointError naming the file)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     from cli_toolbox.checkpoints import load_vecnormalize, resolve_checkpoint
+    from cli_toolbox.normalization import FrozenRunningMeanStd
 
     files = resolve_checkpoint(path, "auto", arg="--init-policy")
     source = load_ppo(files.model, device=device)
@@ -306,7 +323,7 @@ def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str
             raise CheckpointError(f"--init-policy {files.model}: no VecNormalize statistics "
                                   "beside it, but this run normalises observations")
         stats = load_vecnormalize(files.vecnormalize)
-        venv.obs_rms = stats.obs_rms.copy()
+        venv.obs_rms = FrozenRunningMeanStd.of(stats.obs_rms)
 
 
 def _undo_failed_start(run_dir: Path, created: bool, resuming: bool, session: int) -> None:
@@ -366,6 +383,7 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
 
     from train.callbacks import (
         AtomicCheckpointCallback,
+        BCRegularizer,
         FreezeActorCallback,
         InfoMetricsCallback,
         RunRecorder,
@@ -387,6 +405,10 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
     ]
     if cfg.freeze_actor_steps > 0:
         callbacks.append(FreezeActorCallback(cfg.freeze_actor_steps))
+    if cfg.bc_weight > 0:
+        callbacks.append(BCRegularizer(_demonstrations_of(cfg.init_policy), cfg.bc_weight,
+                                       cfg.bc_batches, target,
+                                       not_before=cfg.freeze_actor_steps))
     if eval_env is not None:
         eval_cb = SeededEvalCallback(
             eval_env,

@@ -85,7 +85,7 @@ grasp_env/LiftCylinder-v0: &lift_ppo
   learning_rate: lin_1e-4
   target_kl: 0.02
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
-    log_std_init=-2.0, ortho_init=True)"
+    log_std_init=-3.0, ortho_init=True)"
 grasp_env/LiftPyramid-v0:
   <<: *lift_ppo
 
