@@ -145,6 +145,74 @@ def run_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
     return records
 
 
+# --------------------------------------------------------------------------- lift episodes
+#: The lift envs: every policy is the scripted reach-close-lift (a trivial reach never grasps,
+#: so it would only add failures no metric is needed for), with its grip varied so that both
+#: good and bad grasps reach the table and the air (slot ``i % 10``):
+#: 0-5 ``grip_perturbed`` (safety U(1, 3), closing_scale U(0.2, 1.5), cocontraction
+#: U(0, 0.4), floor U(0.1, 1)), 6-7 ``grip_jitter`` (the default grip plus fresh N(0, 0.3)
+#: tendon noise every step once closing starts), 8 ``grip_weak`` (closing_scale U(0, 0.3),
+#: safety U(1, 1.5), floor 0), 9 ``scripted`` (the reference as shipped).
+LIFT_ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
+#: ``grasped``: the last step before the wrist starts to lift (hand closed, object still on
+#: the table: wrench_residual then says what the hand alone would carry); ``lift_off``: the
+#: first step with ``info["lifted"]`` (rise >= lift_off_height), only episodes that get there.
+LIFT_MOMENTS = ("grasped", "lift_off")
+LIFT_POLICY_BY_SLOT = ("grip_perturbed",) * 6 + ("grip_jitter",) * 2 + ("grip_weak",
+                                                                        "scripted")
+
+
+def _read_lift(info: dict) -> dict[str, float]:
+    out = {k: float(info[k]) for k in METRICS if k in info}
+    out["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+    return out
+
+
+def run_lift_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
+    """One record per lift episode: policy, outcome, metrics at both lift moments."""
+    from agents.scripted_lift import ScriptedLiftAgent
+
+    env = gym.make(env_id)
+    records = []
+    for i in range(episodes):
+        rng = np.random.default_rng([seed, i])
+        slot = LIFT_POLICY_BY_SLOT[i % len(LIFT_POLICY_BY_SLOT)]
+        grip: dict[str, float] = {}
+        if slot == "grip_perturbed":
+            grip = {"safety": float(rng.uniform(1.0, 3.0)),
+                    "closing_scale": float(rng.uniform(0.2, 1.5)),
+                    "cocontraction": float(rng.uniform(0.0, 0.4)),
+                    "floor": float(rng.uniform(0.1, 1.0))}
+        elif slot == "grip_weak":
+            grip = {"closing_scale": float(rng.uniform(0.0, 0.3)),
+                    "safety": float(rng.uniform(1.0, 1.5)), "floor": 0.0}
+        obs, info = env.reset(seed=seed * 10**6 + i)
+        agent = ScriptedLiftAgent(env, **grip)
+        agent.reset(obs, info)
+        noise = np.random.default_rng(rng.integers(2**63))
+        rec: dict = {"episode": i, "policy": slot, "params": grip,
+                     "mass": float(info["object"]["mass"]), "mu": float(info["object"]["mu"])}
+        last = None
+        while True:
+            action = agent.predict(obs)
+            if agent.phase == "lift" and "grasped" not in rec and last is not None:
+                rec["grasped"] = _read_lift(last)
+            if slot == "grip_jitter" and agent.phase in ("close", "lift"):
+                action[6:] = np.clip(action[6:] + noise.normal(0.0, 0.3, action[6:].shape),
+                                     -1.0, 1.0)
+            obs, _, terminated, truncated, info = env.step(action)
+            last = info
+            if info["lifted"] and "lift_off" not in rec:
+                rec["lift_off"] = _read_lift(info)
+            if terminated or truncated:
+                break
+        rec.update(success=bool(info["is_success"]), dropped=bool(info["dropped"]),
+                   lifted=bool(info["lifted"]))
+        records.append(rec)
+    env.close()
+    return records
+
+
 # --------------------------------------------------------------------------- statistics
 def auc(score: np.ndarray, label: np.ndarray) -> float:
     """ROC AUC of ``score`` for ``label`` (ties half); NaN without both classes."""
@@ -163,22 +231,31 @@ def bootstrap_auc(score: np.ndarray, label: np.ndarray, boot: int,
     values = [auc(score[idx], label[idx]) for idx in rng.integers(0, n, (boot, n))]
     values = np.array(values)
     values = values[np.isfinite(values)]
+    if values.size == 0:  # one class only: no AUC, so no interval
+        return math.nan, math.nan
     return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
+
+
+def moments_of(env_id: str) -> tuple[str, ...]:
+    return LIFT_MOMENTS if env_id in LIFT_ENV_IDS else MOMENTS
 
 
 def column(records: list[dict], moment: str, metric: str) -> tuple[np.ndarray, np.ndarray]:
     """(oriented score, success) over the episodes that have ``moment``."""
-    rows = [r for r in records if moment in r]
+    rows = [r for r in records if moment in r and metric in r[moment]]
     score = np.array([r[moment][metric] for r in rows], float) * METRICS[metric]
     return score, np.array([r["success"] for r in rows], bool)
 
 
-def auc_table(records: list[dict], boot: int, seed: int) -> list[dict]:
+def auc_table(records: list[dict], boot: int, seed: int,
+              moments: tuple[str, ...] = MOMENTS) -> list[dict]:
     rng = np.random.default_rng(seed)
     rows = []
-    for moment in MOMENTS:
+    for moment in moments:
         for metric in METRICS:
             score, label = column(records, moment, metric)
+            if label.size == 0:
+                continue
             lo, hi = bootstrap_auc(score, label, boot, rng)
             rows.append({"moment": moment, "metric": metric, "n": int(label.size),
                          "success": float(label.mean()), "auc": auc(score, label),
@@ -198,9 +275,10 @@ def calibration_plot(env_id: str, records: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(MOMENTS), len(CALIBRATED), figsize=(2.3 * len(CALIBRATED), 5.2),
+    moments = moments_of(env_id)
+    fig, axes = plt.subplots(len(moments), len(CALIBRATED), figsize=(2.3 * len(CALIBRATED), 5.2),
                              sharex=True, sharey=True)
-    for row, moment in zip(axes, MOMENTS, strict=True):
+    for row, moment in zip(axes, moments, strict=True):
         for ax, metric in zip(row, CALIBRATED, strict=True):
             score, label = column(records, moment, metric)
             ax.bar(np.arange(1, 11), deciles(score, label), color="tab:blue", alpha=0.75)
@@ -294,7 +372,8 @@ def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
         if cached.get("config") == config:
             return cached["records"]
     t0 = time.perf_counter()
-    records = run_episodes(env_id, args.episodes, args.seed)
+    run = run_lift_episodes if env_id in LIFT_ENV_IDS else run_episodes
+    records = run(env_id, args.episodes, args.seed)
     print(f"{env_id}: {args.episodes} episodes in {time.perf_counter() - t0:.0f} s")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"config": config, "records": records}))
@@ -308,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--boot", type=int, default=2000)
     parser.add_argument("--out", type=Path, default=Path("outputs/metric_validity"))
     parser.add_argument("--img", type=Path, default=Path("docs/img"))
-    parser.add_argument("--envs", nargs="+", default=list(ENV_IDS))
+    parser.add_argument("--envs", nargs="+", default=list(ENV_IDS + LIFT_ENV_IDS))
     parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
     args = parser.parse_args(argv)
     if args.episodes < 20 or args.boot < 100:
@@ -318,7 +397,8 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in args.envs:
         records = _records(env_id, args)
         name = env_id.split("/")[-1]
-        mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(POLICY_BY_SLOT)}
+        slots = LIFT_POLICY_BY_SLOT if env_id in LIFT_ENV_IDS else POLICY_BY_SLOT
+        mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(slots)}
         rate = {s: np.mean([r["success"] for r in records if r["policy"] == s]) for s in mix}
         report.append(f"## {env_id}: {len(records)} episodes, success "
                       f"{np.mean([r['success'] for r in records]):.1%}")
@@ -327,13 +407,14 @@ def main(argv: list[str] | None = None) -> int:
         report.append("")
         report.append("| moment | metric | n | success | AUC [95% CI] |")
         report.append("|---|---|---|---|---|")
-        for row in auc_table(records, args.boot, args.seed):
+        for row in auc_table(records, args.boot, args.seed, moments_of(env_id)):
             report.append(f"| {row['moment']} | {row['metric']} | {row['n']} | "
                           f"{row['success']:.0%} | {row['auc']:.3f} "
                           f"[{row['lo']:.3f}, {row['hi']:.3f}] |")
         report.append("")
-        report += ["    " + line for line in diagnostics(records)]
-        report.append("")
+        if env_id not in LIFT_ENV_IDS:
+            report += ["    " + line for line in diagnostics(records)]
+            report.append("")
         img = args.img / f"metric_validity_{name}.png"
         calibration_plot(env_id, records, img)
         report.append(f"calibration plot: {img}")

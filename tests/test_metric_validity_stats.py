@@ -52,3 +52,19 @@ def test_deciles_are_equal_count_success_rates():
     score = np.arange(100.0)
     label = score >= 70
     np.testing.assert_array_equal(MV.deciles(score, label), [0] * 7 + [1] * 3)
+
+
+def test_lift_episodes_are_read_before_the_lift_and_at_lift_off():
+    """Two Lift episodes of the benchmark's mix: the grasped moment is read in every episode
+    the scripted reach closes on (its metrics come from the step before the wrist rises, so
+    the object is still on the table: rise < lift-off height), lift-off only where lifted."""
+    records = MV.run_lift_episodes("grasp_env/LiftPyramid-v0", 2, seed=0)
+    assert [r["policy"] for r in records] == ["grip_perturbed", "grip_perturbed"]
+    for r in records:
+        assert "grasped" in r and set(MV.METRICS) - {"tension_ratio"} <= set(r["grasped"])
+        assert ("lift_off" in r) == r["lifted"]
+        assert not r["success"] or r["lifted"]
+    assert MV.moments_of("grasp_env/LiftPyramid-v0") == ("grasped", "lift_off")
+    assert MV.moments_of("grasp_env/GraspPyramid-v0") == ("pre_release", "hold_start")
+    rows = MV.auc_table(records, boot=100, seed=0, moments=MV.LIFT_MOMENTS)
+    assert {row["moment"] for row in rows} <= set(MV.LIFT_MOMENTS)
