@@ -36,8 +36,9 @@ from grasp_env.envs import features as F
 from grasp_env.envs.lift import WRIST_COMMANDS, LiftEnv
 from grasp_env.hand.model import PALM_HALF_THICK_HB
 from grasp_env.hand.scene import GRASP_X_HL, GRASP_Y_HB, PALM_CLEARANCE
+from grasp_env.mechanics import applied_margins
 
-__all__ = ["FrozenWristAgent", "LIFT_PROFILES", "ScriptedLiftAgent"]
+__all__ = ["FrozenWristAgent", "LIFT_PROFILES", "MarkovLiftAgent", "ScriptedLiftAgent"]
 
 #: Lowest hand point below the palm-frame origin in a vertical-palm grip, as a fraction of
 #: hand breadth (ring finger side, measured on the default hand: 0.29 HB), plus the clearance
@@ -224,6 +225,85 @@ class ScriptedLiftAgent:
         self.phase_steps = 0
 
 
+class MarkovLiftAgent(ScriptedLiftAgent):
+    """The scripted lift with its phase read from the state on every step instead of kept
+    in a clock: a teacher for imitation (DAgger asks it for labels on states its own plan
+    never visited, docs/lift.md "Learned baseline"). Same reach, grip and lift geometry:
+
+    * the hand at the grasp pose (within :data:`MARKOV_AT_POSE` m and
+      :data:`REACHED_ANGLE`) or the object touched: **close** (hold the pose, grip) until
+      the forces the hand applies carry :data:`MARKOV_LIFT_LOAD_MARGIN` weights to spare
+      (``mechanics.load_margin``, the quality that predicts the lift: docs/metric_validity.md),
+      then **lift** (rise at :data:`LIFT_SPEED` until ``lift_height + LIFT_MARGIN`` above the
+      resting pose, the palm's orientation kept);
+    * else, on the approach line (lateral error below :data:`MARKOV_ON_LINE` m, angle
+      below :data:`MARKOV_ON_LINE_ANGLE`) and not past the pose: **approach**;
+    * else **pregrasp**.
+    The grip's own latch (never relax a tendon once gripping) is the only memory left.
+    """
+
+    def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
+        super().reset(obs, info)
+        # the resting height (observed too: the observation's rise above the resting pose)
+        self.rest_z = (float(info["object_pose"][2]) if info and "object_pose" in info
+                       else None)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        e = self.env
+        view = e.agent_view
+        if self.rest_z is None:
+            self.rest_z = float(F.object_pose(view.data, view.ids)[0][2])
+        target, palm_rot, toward = self.grasp_pose()
+        palm_pos, rot = F.palm_pose(view.data, view.ids)
+        tendons = -np.ones(len(view.ids.actuators), dtype=np.float32)
+        offset = target - palm_pos
+        along = float(offset @ toward)  # > 0: the hand is behind the grasp pose
+        lateral = float(np.linalg.norm(offset - along * toward))
+        angle = float(np.linalg.norm(_rotation_error(palm_rot, rot)))
+        cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
+                                    view.ids.geom_finger)
+        on_line = lateral < MARKOV_ON_LINE and angle < MARKOV_ON_LINE_ANGLE
+        at_pose = (float(np.linalg.norm(offset)) < MARKOV_AT_POSE and angle < REACHED_ANGLE)
+        gripping = cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
+        if gripping or at_pose or (cs.count > 0 and on_line and along < MARKOV_TOUCH_ALONG):
+            tendons = self.grip.predict(obs) if self.close else tendons
+            weight = view.object.mass * view.model.opt.gravity
+            margin = (applied_margins(cs.as_grasp(F.object_com(view.data, view.ids)),
+                                      cs.forces, np.r_[weight, np.zeros(3)])[0]
+                      if cs.count else -1.0)
+            rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
+            if (gripping and margin >= MARKOV_LIFT_LOAD_MARGIN
+                    and rise < e.config.lift_height + LIFT_MARGIN):
+                self.phase = "lift"
+                # the resolved-rate step removes POSE_GAIN of the error: this error moves the
+                # hand up at LIFT_SPEED
+                goal = palm_pos + np.array([0.0, 0.0, LIFT_SPEED * e.dt / POSE_GAIN])
+            else:
+                self.phase = "close" if rise < e.config.lift_height + LIFT_MARGIN else "lift"
+                # gripping: the object moves with the hand, so hold the hand where it is
+                goal = palm_pos if gripping else target
+            a, _, _ = self.wrist_action(goal, rot)
+        elif on_line and along > -MARKOV_AT_POSE:
+            self.phase = "approach"
+            a, _, _ = self.wrist_action(target, palm_rot, APPROACH_SPEED)
+        else:
+            self.phase = "pregrasp"
+            a, _, _ = self.wrist_action(target - PREGRASP_BACKOFF * toward, palm_rot)
+        return np.r_[a, tendons].astype(np.float32)
+
+
+#: The Markov teacher's thresholds: at the grasp pose within this (m); on the approach line
+#: within this lateral error (m); lift once the applied forces carry this many weights to
+#: spare (``load_margin``).
+MARKOV_AT_POSE = 0.006
+MARKOV_ON_LINE = 0.015
+MARKOV_ON_LINE_ANGLE = 0.15
+#: A touch closes the hand once it is within this distance (m) of the grasp pose along the
+#: approach (a finger or the palm meets the object before the pose is reached).
+MARKOV_TOUCH_ALONG = 0.03
+MARKOV_LIFT_LOAD_MARGIN = 1.0
+
+
 def _roll_quat(angle: float) -> np.ndarray:
     """Rotation by ``angle`` about the world x axis (the mounted palm's finger axis)."""
     return np.array([math.cos(0.5 * angle), math.sin(0.5 * angle), 0.0, 0.0])
@@ -266,6 +346,14 @@ def make_frozen(env: gym.Env, checkpoint: Any = None, seed: int = 0,
 
 register_agent("scripted_lift", make_scripted_lift,
                description="privileged lift: Jacobian reach, mechanics grip, lift, hold")
+def make_markov_lift(env: gym.Env, checkpoint: Any = None, seed: int = 0,
+                     **kwargs: Any) -> MarkovLiftAgent:
+    return MarkovLiftAgent(env, **kwargs)
+
+
+register_agent("scripted_lift_markov", make_markov_lift,
+               description="the scripted lift with its phase read from the state each step "
+                           "(a teacher for DAgger)")
 register_agent("lift_no_close", make_no_close,
                description="the scripted lift's reach and lift, fingers never closing")
 register_agent("lift_frozen", make_frozen,

@@ -76,3 +76,27 @@ def test_yaw_periods_of_the_shapes():
     c, s = math.cos(p.yaw_period), math.sin(p.yaw_period)
     turned = v @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
     assert {tuple(np.round(x, 12)) for x in turned} == {tuple(np.round(x, 12)) for x in v}
+
+
+def test_markov_teacher_decides_its_phase_from_the_state():
+    """The DAgger teacher (``scripted_lift_markov``) lifts a cylinder, and its decision is a
+    function of the state: a fresh teacher, asked on the same state mid-episode, gives the
+    same action as the one that has been running (the grip latch aside, the only memory)."""
+    from agents.scripted_lift import MarkovLiftAgent
+
+    env = gym.make(IDS[0])
+    outcomes = [_episode(env, MarkovLiftAgent(env), s) for s in SEEDS]
+    # its rate is measured in docs/lift.md; here: it lifts, and only through its phases
+    assert sum(info["is_success"] for info, _, _ in outcomes) >= 1
+    for info, top, phases in outcomes:
+        assert phases[:2] == ["pregrasp", "approach"]
+        if info["is_success"]:
+            assert top >= env.unwrapped.config.lift_height and phases[-1] == "lift"
+    obs, reset_info = env.reset(seed=SEEDS[1])
+    running = MarkovLiftAgent(env)
+    running.reset(obs, reset_info)
+    for _ in range(12):  # still reaching: no grip, so no latch yet
+        obs, *_ = env.step(running.predict(obs))
+    fresh = MarkovLiftAgent(env)
+    fresh.reset(obs, reset_info)
+    np.testing.assert_array_equal(fresh.predict(obs), running.predict(obs))
