@@ -104,7 +104,10 @@ def test_a_run_starts_from_the_clone_and_the_frozen_actor_does_not_move(bc_run, 
     critic = [k for k in before if k.startswith(("mlp_extractor.value_net", "value_net"))]
     assert actor and critic
     for k in actor:
+        if k == "log_std":  # the run's own log_std_init (-2.0 here, as the clone's)
+            continue
         torch.testing.assert_close(after[k], before[k], rtol=0, atol=0)
+    torch.testing.assert_close(after["log_std"], torch.full_like(after["log_std"], -2.0))
     assert any(not torch.equal(after[k], before[k]) for k in critic)
     from cli_toolbox.checkpoints import load_vecnormalize
 
@@ -126,10 +129,14 @@ def test_an_unfrozen_run_moves_the_actor(bc_run, tmp_path):
     assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
                       "--timesteps", "32", "--n-envs", "1", "--hp", "n_steps=32",
                       "--hp", "batch_size=32", "--hp", "n_epochs=1", "--eval-freq", "0",
-                      "--no-progress-bar", "--verbose", "0", *SMALL]) == 0
+                      "--no-progress-bar", "--verbose", "0", *SMALL, "--hp",
+                      "policy_kwargs={net_arch: {pi: [32, 32], vf: [32, 32]}, "
+                      "log_std_init: -3.0}"]) == 0
     before = PPO.load(bc_run / "final_model.zip", device="cpu").policy.state_dict()
     after = PPO.load(run / "final_model.zip", device="cpu").policy.state_dict()
     assert not torch.equal(after["action_net.weight"], before["action_net.weight"])
+    # the exploration noise is the run's log_std_init (-3), not the clone's (-2)
+    assert torch.all(torch.abs(after["log_std"] + 3.0) < 0.05)
 
 
 def test_bc_weight_adds_cloning_steps_between_updates(bc_run, tmp_path):

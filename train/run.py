@@ -298,9 +298,10 @@ def _demonstrations_of(init_policy: str) -> Path:
 
 
 def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str) -> None:
-    """Copy a saved policy's weights (and its VecNormalize observation statistics, which then
-    stay fixed: ``cli_toolbox.normalization``) into a new PPO model: the start of a run from
-    behaviour cloning. The spaces and every network tensor's name and shape must match
+    """Copy a saved policy's weights but its log std (which stays the run's
+    ``log_std_init``), and its VecNormalize observation statistics, which then stay fixed
+    (``cli_toolbox.normalization``), into a new PPO model: the start of a run from behaviour
+    cloning. The spaces and every network tensor's name and shape must match
     (UsageError / CheckpointError naming the file)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -317,7 +318,10 @@ def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str
             k for k in ours if tuple(ours[k].shape) != tuple(theirs[k].shape)]
         raise UsageError(f"--init-policy {files.model}: its policy network does not match the "
                          f"hyperparameters' policy_kwargs (differs in {', '.join(diff[:4])})")
-    model.policy.load_state_dict(theirs)
+    # the exploration noise is this run's choice (log_std_init), not the clone's: behaviour
+    # cloning fits only the mean action
+    theirs = {k: v for k, v in theirs.items() if k != "log_std"}
+    model.policy.load_state_dict(theirs, strict=False)
     if isinstance(venv, VecNormalize):
         if files.vecnormalize is None:
             raise CheckpointError(f"--init-policy {files.model}: no VecNormalize statistics "

@@ -81,11 +81,11 @@ grasp_env/GraspPyramid-v0:
 # the cloned policy (its value function starts untrained: --freeze-actor-steps warms it up).
 grasp_env/LiftCylinder-v0: &lift_ppo
   <<: *grasp_ppo
-  n_timesteps: !!float 5e5
-  learning_rate: lin_1e-4
+  n_timesteps: !!float 2e5
+  learning_rate: lin_5e-5
   target_kl: 0.02
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
-    log_std_init=-3.0, ortho_init=True)"
+    log_std_init=-4.0, ortho_init=True)"
 grasp_env/LiftPyramid-v0:
   <<: *lift_ppo
 
