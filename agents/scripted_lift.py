@@ -231,7 +231,8 @@ class MarkovLiftAgent(ScriptedLiftAgent):
     never visited, docs/lift.md "Learned baseline"). Same reach, grip and lift geometry:
 
     * the hand at the grasp pose (within :data:`MARKOV_AT_POSE` m and
-      :data:`REACHED_ANGLE`) or the object touched: **close** (hold the pose, grip) until
+      :data:`REACHED_ANGLE`), the object touched within :data:`MARKOV_TOUCH_ALONG` m of it,
+      or gripped (the grip's fingers in contact): **close** (hold the pose, grip) until
       the forces the hand applies carry :data:`MARKOV_LIFT_LOAD_MARGIN` weights to spare
       (``mechanics.load_margin``, the quality that predicts the lift: docs/metric_validity.md),
       then **lift** (rise at :data:`LIFT_SPEED` until ``lift_height + LIFT_MARGIN`` above the
@@ -265,7 +266,8 @@ class MarkovLiftAgent(ScriptedLiftAgent):
         on_line = lateral < MARKOV_ON_LINE and angle < MARKOV_ON_LINE_ANGLE
         at_pose = (float(np.linalg.norm(offset)) < MARKOV_AT_POSE and angle < REACHED_ANGLE)
         gripping = cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
-        if gripping or at_pose or (cs.count > 0 and on_line and along < MARKOV_TOUCH_ALONG):
+        touching_near = cs.count > 0 and float(np.linalg.norm(offset)) < MARKOV_TOUCH_ALONG
+        if gripping or at_pose or touching_near:
             tendons = self.grip.predict(obs) if self.close else tendons
             weight = view.object.mass * view.model.opt.gravity
             margin = (applied_margins(cs.as_grasp(F.object_com(view.data, view.ids)),
@@ -298,8 +300,9 @@ class MarkovLiftAgent(ScriptedLiftAgent):
 MARKOV_AT_POSE = 0.006
 MARKOV_ON_LINE = 0.015
 MARKOV_ON_LINE_ANGLE = 0.15
-#: A touch closes the hand once it is within this distance (m) of the grasp pose along the
-#: approach (a finger or the palm meets the object before the pose is reached).
+#: A touch closes the hand once it is within this distance (m) of the grasp pose (a finger
+#: or the palm meets the object before the pose is reached; the closing fingers then push
+#: it off the approach line, and aborting there knocked pyramids over: 12 -> 14 of 20).
 MARKOV_TOUCH_ALONG = 0.03
 MARKOV_LIFT_LOAD_MARGIN = 1.0
 
