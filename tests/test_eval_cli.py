@@ -350,8 +350,9 @@ runs:
 BASELINES = sorted(p.parent for p in (REPO / "agents" / "baselines").glob("*/config.yaml"))
 
 
-def test_both_grasp_baselines_are_shipped() -> None:
-    assert {b.name for b in BASELINES} >= {"GraspCylinder-v0", "GraspPyramid-v0"}, BASELINES
+def test_the_grasp_and_lift_baselines_are_shipped() -> None:
+    assert {b.name for b in BASELINES} >= {"GraspCylinder-v0", "GraspPyramid-v0",
+                                           "LiftCylinder-v0"}, BASELINES
 
 
 @pytest.mark.parametrize("baseline", [pytest.param(b, id=b.name) for b in BASELINES])

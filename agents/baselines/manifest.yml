@@ -16,3 +16,6 @@ runs:
   - {env: grasp_env/GraspPyramid-v0, agent: half_tension}
   - {env: grasp_env/GraspPyramid-v0, agent: max_squeeze}
   - {env: grasp_env/GraspPyramid-v0, agent: random}
+  - {env: grasp_env/LiftCylinder-v0, agent: ppo, label: PPO (BC + DAgger start),
+     checkpoint: agents/baselines/LiftCylinder-v0, plots: true, video: 1}
+  - {env: grasp_env/LiftCylinder-v0, agent: scripted_lift}
