@@ -271,7 +271,8 @@ class MarkovLiftAgent(ScriptedLiftAgent):
             tendons = self.grip.predict(obs) if self.close else tendons
             weight = view.object.mass * view.model.opt.gravity
             margin = (applied_margins(cs.as_grasp(F.object_com(view.data, view.ids)),
-                                      cs.forces, np.r_[weight, np.zeros(3)])[0]
+                                      cs.forces, np.r_[weight, np.zeros(3)],
+                                      backend="reference")[0]
                       if cs.count else -1.0)
             rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
             if (gripping and margin >= MARKOV_LIFT_LOAD_MARGIN
