@@ -49,6 +49,7 @@ from cli_toolbox.provenance import collect_versions
 from cli_toolbox.runtime import set_torch_threads
 from cli_toolbox.seeds import check_seed, set_global_seed
 from train.hyperparams import DEFAULT_HYPERPARAMS, load_hyperparams, resolve_hyperparams
+from train.policy_parts import actor_parameters, mean_action
 
 __all__ = ["BCConfig", "Demonstrations", "behaviour_clone", "load_demonstrations", "main"]
 
@@ -215,11 +216,7 @@ class _Cloner:
 
         self.torch = torch
         self.model, self.venv, self.cfg = model, venv, cfg
-        policy = model.policy
-        actor = (list(policy.mlp_extractor.policy_net.parameters())
-                 + list(policy.action_net.parameters())
-                 + list(policy.pi_features_extractor.parameters()))
-        self.optimiser = torch.optim.Adam(actor, lr=cfg.learning_rate)
+        self.optimiser = torch.optim.Adam(actor_parameters(model.policy), lr=cfg.learning_rate)
         self.gen = torch.Generator().manual_seed(cfg.seed)
         self.best: tuple[float, int, Any] = (math.inf, -1, None)
 
@@ -227,9 +224,7 @@ class _Cloner:
         return self.venv.normalize_obs(x) if hasattr(self.venv, "obs_rms") else x
 
     def mean_action(self, x: Any) -> Any:
-        policy = self.model.policy
-        features = policy.extract_features(x, policy.pi_features_extractor)
-        return policy.action_net(policy.mlp_extractor.forward_actor(features))
+        return mean_action(self.model.policy, x)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The deterministic action for one raw observation."""

@@ -12,6 +12,7 @@ from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from cli_toolbox.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
 from cli_toolbox.info_scalars import info_scalars
+from train.policy_parts import actor_parameters, mean_action
 
 STATE_FILE = "state.json"
 
@@ -204,12 +205,7 @@ class FreezeActorCallback(BaseCallback):
         self.frozen: bool | None = None
 
     def _actor_parameters(self) -> list[Any]:
-        policy = self.model.policy
-        params = list(policy.mlp_extractor.policy_net.parameters())
-        params += list(policy.action_net.parameters())
-        if isinstance(getattr(policy, "log_std", None), torch.nn.Parameter):
-            params.append(policy.log_std)
-        return params
+        return actor_parameters(self.model.policy, with_log_std=True)
 
     def _apply(self) -> None:
         frozen = self.model.num_timesteps <= self.until
@@ -276,9 +272,8 @@ class BCRegularizer(BaseCallback):
         total = 0.0
         for _ in range(self.batches):
             idx = torch.randint(len(self.obs), (size,), generator=self.gen)
-            features = policy.extract_features(self.obs[idx], policy.pi_features_extractor)
-            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
-            loss = weight * torch.mean((mean - self.actions[idx]) ** 2)
+            loss = weight * torch.mean((mean_action(policy, self.obs[idx])
+                                        - self.actions[idx]) ** 2)
             policy.optimizer.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
