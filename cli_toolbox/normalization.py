@@ -4,8 +4,9 @@ A policy cloned by ``python -m train.bc`` was fitted to observations normalised 
 demonstrations' statistics. If PPO's VecNormalize kept updating them, the entries nearly
 constant in the demonstrations (floored there, see ``--obs-std-floor``) would shrink back to
 their tiny running variance and saturate the inputs the clone never saw so scaled: measured
-on LiftCylinder-v0, the clone's validation success fell from ~45 % to 0 within the first
-20k steps of a run whose actor was frozen. ``python -m train --init-policy`` therefore keeps
+on LiftCylinder-v0 (docs/lift.md, runs A and B), a clone whose actor was frozen for the
+first 20k steps scored 0 % validation success there with updating statistics, 25 % with
+them fixed. ``python -m train --init-policy`` therefore keeps
 the clone's observation statistics as they are (the reward statistics still update).
 """
 

@@ -190,6 +190,10 @@ def test_bad_input_is_a_usage_error(bc_run, dataset, tmp_path, capsys):
     assert "--epochs must be a positive integer, got 0" in capsys.readouterr().err
     assert bc_cli([*base, "--run-dir", str(tmp_path / "a"), "--dagger-rounds", "-1"]) == 2
     assert "--dagger-rounds must be in [0, 100), got -1" in capsys.readouterr().err
+    assert bc_cli([*base, "--run-dir", str(tmp_path / "e"), "--dagger-rounds", "1",
+                   "--expert", "no_such_agent"]) == 2
+    assert "--expert: unknown agent 'no_such_agent'" in capsys.readouterr().err
+    assert not (tmp_path / "e").exists()  # refused before any work
     assert bc_cli([*base, "--run-dir", str(bc_run)]) == 2
     assert "exists and is not an empty folder" in capsys.readouterr().err
     assert bc_cli(["--dataset", "grasp_env/Nothing-v0", "--datasets-path", str(dataset),

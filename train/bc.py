@@ -330,6 +330,16 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
         raise UsageError(f"--dataset {cfg.dataset!r}: {len(keep)} usable episodes "
                          f"({int(demos.successes.sum())} of {len(demos.actions)} succeeded); "
                          "need at least 2 (or --no-successes-only)")
+    expert_name = None
+    if cfg.dagger_rounds or cfg.noise_episodes:  # the labelling agent, checked before any work
+        from agents.policies import available_agents
+
+        expert_name = cfg.expert or demos.algorithm
+        if not expert_name:
+            raise UsageError(f"--dataset {cfg.dataset!r} names no agent; pass --expert")
+        if expert_name not in available_agents():
+            raise UsageError(f"--expert: unknown agent {expert_name!r}; available: "
+                             f"{', '.join(sorted(available_agents()))}")
     raw = load_hyperparams(cfg.hyperparams, demos.env_id,
                            parse_key_values(cfg.hp, "--hp") or None)
     hp = resolve_hyperparams(raw)
@@ -354,12 +364,14 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
                          f"{act_space.shape}")
     venv: Any = DummyVecEnv([lambda: make_env(demos.env_id, env_kwargs)])
     x_train = np.concatenate([demos.observations[i] for i in train_ep])
-    y_train = np.clip(np.concatenate([demos.actions[i] for i in train_ep]), act_space.low,
-                      act_space.high)
+    def in_bounds(actions: np.ndarray) -> np.ndarray:
+        return np.clip(actions, act_space.low, act_space.high)
+
+    y_train = in_bounds(np.concatenate([demos.actions[i] for i in train_ep]))
     x_val = (np.concatenate([demos.observations[i] for i in val_ep]) if len(val_ep)
              else x_train[:0])
-    y_val = (np.clip(np.concatenate([demos.actions[i] for i in val_ep]), act_space.low,
-                     act_space.high) if len(val_ep) else y_train[:0])
+    y_val = (in_bounds(np.concatenate([demos.actions[i] for i in val_ep])) if len(val_ep)
+             else y_train[:0])
     if hp.normalize is not None:
         venv = VecNormalize(venv, **hp.normalize)
     run_dir = Path(cfg.run_dir)
@@ -373,10 +385,7 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
     t0 = time.monotonic()
     log_rows = cloner.fit(x_train, y_train, x_val, y_val, cfg.epochs, round_=0)
     rounds: list[dict[str, Any]] = []
-    if cfg.dagger_rounds or cfg.noise_episodes:
-        expert_name = cfg.expert or demos.algorithm
-        if not expert_name:
-            raise UsageError(f"--dataset {cfg.dataset!r} names no agent; pass --expert")
+    if expert_name is not None:
         first = 0 if cfg.noise_episodes else 1
         for r in range(first, cfg.dagger_rounds + 1):
             n_ep = cfg.noise_episodes if r == 0 else cfg.dagger_episodes
@@ -384,8 +393,7 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
                                                        expert_name, cfg, r, n_ep,
                                                        cfg.noise_std)
             x_train = np.concatenate([x_train, x_new])
-            y_train = np.concatenate([y_train, np.clip(y_new, act_space.low,
-                                                       act_space.high)])
+            y_train = np.concatenate([y_train, in_bounds(y_new)])
             rounds.append({"round": r,
                            "driver": "noisy expert" if r == 0 else
                            f"clone, expert share {cfg.dagger_beta ** r:.3f}",

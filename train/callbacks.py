@@ -194,10 +194,9 @@ class SeededEvalCallback(EvalCallback):
 class FreezeActorCallback(BaseCallback):
     """Keep the actor's parameters (policy network, action head, log std) out of the
     gradient steps of every rollout that ends within the run's first ``until`` timesteps:
-    PPO's updates then train
-    only the value function, which learns the returns of a started policy (behaviour
-    cloning) before the policy moves. Checked before each rollout's update, so it also holds
-    across ``--resume`` (it reads the model's timestep count)."""
+    PPO's updates then train only the value function, which learns the returns of a started
+    policy (behaviour cloning) before the policy moves. Checked before each rollout's
+    update, so it also holds across ``--resume`` (it reads the model's timestep count)."""
 
     def __init__(self, until: int, verbose: int = 0) -> None:
         super().__init__(verbose)
