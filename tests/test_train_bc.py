@@ -86,17 +86,21 @@ def _env():
     return gym.make(ENV)
 
 
+def _train_from_clone(bc_run, run, timesteps: int, epochs: int, *extra: str) -> None:
+    """A tiny PPO run (one env, 32-step rollouts) started from the clone; it must succeed."""
+    from train.run import cli as train_cli
+
+    assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
+                      "--timesteps", str(timesteps), "--n-envs", "1", "--hp", "n_steps=32",
+                      "--hp", "batch_size=32", "--hp", f"n_epochs={epochs}", "--eval-freq",
+                      "0", "--no-progress-bar", "--verbose", "0", *SMALL, *extra]) == 0
+
+
 def test_a_run_starts_from_the_clone_and_the_frozen_actor_does_not_move(bc_run, tmp_path):
     from stable_baselines3 import PPO
 
-    from train.run import cli as train_cli
-
     run = tmp_path / "ppo"
-    assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
-                      "--timesteps", "64", "--n-envs", "1", "--hp", "n_steps=32",
-                      "--hp", "batch_size=32", "--hp", "n_epochs=2", "--eval-freq", "0",
-                      "--freeze-actor-steps", "64", "--no-progress-bar", "--verbose", "0",
-                      *SMALL]) == 0
+    _train_from_clone(bc_run, run, 64, 2, "--freeze-actor-steps", "64")
     before = PPO.load(bc_run / "final_model.zip", device="cpu").policy.state_dict()
     after = PPO.load(run / "final_model.zip", device="cpu").policy.state_dict()
     actor = [k for k in before if k.startswith(("mlp_extractor.policy_net", "action_net",
@@ -123,15 +127,9 @@ def test_a_run_starts_from_the_clone_and_the_frozen_actor_does_not_move(bc_run, 
 def test_an_unfrozen_run_moves_the_actor(bc_run, tmp_path):
     from stable_baselines3 import PPO
 
-    from train.run import cli as train_cli
-
     run = tmp_path / "ppo"
-    assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
-                      "--timesteps", "32", "--n-envs", "1", "--hp", "n_steps=32",
-                      "--hp", "batch_size=32", "--hp", "n_epochs=1", "--eval-freq", "0",
-                      "--no-progress-bar", "--verbose", "0", *SMALL, "--hp",
-                      "policy_kwargs={net_arch: {pi: [32, 32], vf: [32, 32]}, "
-                      "log_std_init: -3.0}"]) == 0
+    _train_from_clone(bc_run, run, 32, 1, "--hp", "policy_kwargs={net_arch: {pi: [32, 32], "
+                      "vf: [32, 32]}, log_std_init: -3.0}")
     before = PPO.load(bc_run / "final_model.zip", device="cpu").policy.state_dict()
     after = PPO.load(run / "final_model.zip", device="cpu").policy.state_dict()
     assert not torch.equal(after["action_net.weight"], before["action_net.weight"])
@@ -142,14 +140,8 @@ def test_an_unfrozen_run_moves_the_actor(bc_run, tmp_path):
 def test_bc_weight_adds_cloning_steps_between_updates(bc_run, tmp_path):
     import csv
 
-    from train.run import cli as train_cli
-
     run = tmp_path / "ppo"
-    assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
-                      "--timesteps", "96", "--n-envs", "1", "--hp", "n_steps=32",
-                      "--hp", "batch_size=32", "--hp", "n_epochs=1", "--eval-freq", "0",
-                      "--bc-weight", "2.0", "--bc-batches", "3", "--no-progress-bar",
-                      "--verbose", "0", *SMALL]) == 0
+    _train_from_clone(bc_run, run, 96, 1, "--bc-weight", "2.0", "--bc-batches", "3")
     (log,) = run.glob("logs/session_000/progress.csv")
     rows = list(csv.DictReader(log.open()))
     weights = [float(r["train/bc_weight"]) for r in rows if r.get("train/bc_weight")]
