@@ -168,11 +168,11 @@ class MechanicsGripAgent:
         t = np.maximum(self.tensions(), self.last_tension) if self.latched else self.tensions()
         self.latched = self.latched or bool(np.any(t != self.closing))
         if self.fragile:
-            t = self._under_crush_cap(t)
+            t = self.under_crush_cap(t)
         self.last_tension = t
         return (2.0 * t / self.t_max - 1.0).astype(np.float32)
 
-    def _under_crush_cap(self, t: np.ndarray) -> np.ndarray:
+    def under_crush_cap(self, t: np.ndarray) -> np.ndarray:
         """``t`` scaled down by the grip force's excess over :data:`CRUSH_CAP` x the limit."""
         e = self.env.agent_view
         cs = F.hand_object_contacts(e.model, e.data, e.object_geom_mask, e.ids.geom_finger)

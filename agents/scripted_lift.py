@@ -240,8 +240,38 @@ class MarkovLiftAgent(ScriptedLiftAgent):
     * else, on the approach line (lateral error below :data:`MARKOV_ON_LINE` m, angle
       below :data:`MARKOV_ON_LINE_ANGLE`) and not past the pose: **approach**;
     * else **pregrasp**.
-    The grip's own latch (never relax a tendon once gripping) is the only memory left.
+
+    Rules per object kind (:data:`MARKOV_RULES`; the cylinder's are the ones its shipped
+    baseline was cloned from, so they stay as they were):
+
+    * ``ramp_steps``: the tendons rise toward the grip's tensions by at most T_max /
+      ramp_steps per step, starting from the tensions *in the observation* (the previous
+      command), and the lift waits until they have arrived. This is the state-driven
+      form of the clocked reference's fixed close: the observation says how far the
+      closing has come. The grip's latch (never relax a gripping tendon) also reads the
+      observed tensions, so the teacher keeps no memory at all. None: the grip agent's
+      tensions at once, its own latch, lift on the load margin alone.
+    * ``keep_lifted_grip``: an object off the table (more than :data:`MARKOV_LIFTED_RISE`)
+      that the hand still touches counts as gripped even with fewer fingers on it; without
+      this a finger slipping off mid-lift sent the teacher back to pregrasp, opening the
+      hand.
+    * ``close_near_pose``: on the approach line within :data:`MARKOV_TOUCH_ALONG` of the
+      pose: close, the wrist still moving on to the pose while the fingers close. The
+      clocked reference closes after a timeout wherever the hand is; without this rule a
+      hand stopped 2.4 cm short by the wrist's range approached for the rest of the
+      episode.
+    * ``approach_entry_tol``: the lateral error (m) allowed on the approach line farther
+      than :data:`MARKOV_TOUCH_ALONG` from the pose (None: :data:`MARKOV_ON_LINE`
+      everywhere); an approach begun 12 mm off the line clipped the pyramid with a
+      finger and turned it.
     """
+
+    def __init__(self, env: gym.Env, close: bool = True, **grip: float) -> None:
+        super().__init__(env, close, **grip)
+        self.rules = MARKOV_RULES[self.env.agent_view.shape.kind]
+        layout = self.env.obs_layout
+        start = sum(size for name, size in _before(layout, "tendon_tension"))
+        self._tension_obs = slice(start, start + layout["tendon_tension"])
 
     def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
         super().reset(obs, info)
@@ -252,37 +282,50 @@ class MarkovLiftAgent(ScriptedLiftAgent):
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         e = self.env
         view = e.agent_view
+        rules = self.rules
         if self.rest_z is None:
             self.rest_z = float(F.object_pose(view.data, view.ids)[0][2])
         target, palm_rot, toward = self.grasp_pose()
         palm_pos, rot = F.palm_pose(view.data, view.ids)
         tendons = -np.ones(len(view.ids.actuators), dtype=np.float32)
         offset = target - palm_pos
+        distance = float(np.linalg.norm(offset))
         along = float(offset @ toward)  # > 0: the hand is behind the grasp pose
         lateral = float(np.linalg.norm(offset - along * toward))
         angle = float(np.linalg.norm(_rotation_error(palm_rot, rot)))
         cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
                                     view.ids.geom_finger)
-        on_line = lateral < MARKOV_ON_LINE and angle < MARKOV_ON_LINE_ANGLE
-        at_pose = (float(np.linalg.norm(offset)) < MARKOV_AT_POSE and angle < REACHED_ANGLE)
-        gripping = cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
-        touching_near = cs.count > 0 and float(np.linalg.norm(offset)) < MARKOV_TOUCH_ALONG
-        if gripping or at_pose or touching_near:
-            tendons = self.grip.predict(obs) if self.close else tendons
+        rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
+        line_tol = (MARKOV_ON_LINE if rules["approach_entry_tol"] is None
+                    or along < MARKOV_TOUCH_ALONG else rules["approach_entry_tol"])
+        on_line = lateral < line_tol and angle < MARKOV_ON_LINE_ANGLE
+        at_pose = distance < MARKOV_AT_POSE and angle < REACHED_ANGLE
+        gripping = (cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
+                    or (rules["keep_lifted_grip"] and cs.count > 0
+                        and rise > MARKOV_LIFTED_RISE))
+        touching_near = cs.count > 0 and distance < MARKOV_TOUCH_ALONG
+        near_pose = (rules["close_near_pose"] and on_line
+                     and distance < MARKOV_TOUCH_ALONG)
+        if gripping or at_pose or touching_near or near_pose:
+            arrived = True
+            if self.close:
+                tendons, arrived = self._grip_command(obs, gripping)
             weight = view.object.mass * view.model.opt.gravity
             margin = (applied_margins(cs.as_grasp(F.object_com(view.data, view.ids)),
                                       cs.forces, np.r_[weight, np.zeros(3)],
                                       backend="reference")[0]
                       if cs.count else -1.0)
-            rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
-            if (gripping and margin >= MARKOV_LIFT_LOAD_MARGIN
-                    and rise < e.config.lift_height + LIFT_MARGIN):
+            top = e.config.lift_height + LIFT_MARGIN
+            # once the object is off the table the grip has closed: keep rising while the
+            # tensions follow the grip's changing targets
+            closed = arrived or rise > MARKOV_LIFTED_RISE
+            if gripping and margin >= MARKOV_LIFT_LOAD_MARGIN and closed and rise < top:
                 self.phase = "lift"
                 # the resolved-rate step removes POSE_GAIN of the error: this error moves the
                 # hand up at LIFT_SPEED
                 goal = palm_pos + np.array([0.0, 0.0, LIFT_SPEED * e.dt / POSE_GAIN])
             else:
-                self.phase = "close" if rise < e.config.lift_height + LIFT_MARGIN else "lift"
+                self.phase = "close" if rise < top else "lift"
                 # gripping: the object moves with the hand, so hold the hand where it is
                 goal = palm_pos if gripping else target
             a, _, _ = self.wrist_action(goal, rot)
@@ -293,6 +336,31 @@ class MarkovLiftAgent(ScriptedLiftAgent):
             self.phase = "pregrasp"
             a, _, _ = self.wrist_action(target - PREGRASP_BACKOFF * toward, palm_rot)
         return np.r_[a, tendons].astype(np.float32)
+
+    def _grip_command(self, obs: np.ndarray, gripping: bool) -> tuple[np.ndarray, bool]:
+        """Tendon commands of the grip and whether the tensions have arrived at the grip's
+        (always, without a ramp)."""
+        steps = self.rules["ramp_steps"]
+        if steps is None:
+            return self.grip.predict(obs), True
+        t_max = self.grip.t_max
+        previous = np.asarray(obs[self._tension_obs], dtype=float) * t_max
+        wanted = self.grip.tensions()
+        if gripping:
+            wanted = np.maximum(wanted, previous)
+        if self.grip.fragile:
+            wanted = self.grip.under_crush_cap(wanted)
+        rate = t_max / steps
+        gap = wanted - previous
+        t = np.clip(previous + np.clip(gap, -rate, rate), 0.0, t_max)
+        arrived = bool(np.all(np.abs(gap) <= rate * (1.0 + 1e-6)))
+        return (2.0 * t / t_max - 1.0).astype(np.float32), arrived
+
+
+def _before(layout: dict[str, int], name: str) -> list[tuple[str, int]]:
+    """The ``(name, size)`` blocks of an observation layout that come before ``name``."""
+    names = list(layout)
+    return [(n, layout[n]) for n in names[:names.index(name)]]
 
 
 #: The Markov teacher's thresholds: at the grasp pose within this (m); on the approach line
@@ -306,6 +374,20 @@ MARKOV_ON_LINE_ANGLE = 0.15
 #: it off the approach line, and aborting there knocked pyramids over: 12 -> 14 of 20).
 MARKOV_TOUCH_ALONG = 0.03
 MARKOV_LIFT_LOAD_MARGIN = 1.0
+#: An object this far (m) above its resting pose is off the table (the env's lift-off is
+#: higher; this only tells the teacher that the grip, not the table, carries it).
+MARKOV_LIFTED_RISE = 0.005
+#: Rules per object kind (see :class:`MarkovLiftAgent`). The pyramid's, from exploratory
+#: 24-episode probes on the demonstration seeds 2e11 + i (docs/lift.md): the cylinder's rules
+#: 11 / 24; a 15-step ramp 18 / 24; keeping the lifted grip as well: no ramp 20 / 24, 15 steps
+#: 20 / 24, 10 steps 22 / 24 (left: a hand stopped short by the wrist's range, an approach
+#: begun off the line); all four rules: 189 / 200 demonstration episodes (eval.collect).
+MARKOV_RULES: dict[str, dict[str, Any]] = {
+    "cylinder": {"ramp_steps": None, "keep_lifted_grip": False, "close_near_pose": False,
+                 "approach_entry_tol": 0.006},
+    "pyramid": {"ramp_steps": 10, "keep_lifted_grip": True, "close_near_pose": True,
+                "approach_entry_tol": 0.006},
+}
 
 
 def _roll_quat(angle: float) -> np.ndarray:

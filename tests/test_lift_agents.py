@@ -100,3 +100,50 @@ def test_markov_teacher_decides_its_phase_from_the_state():
     fresh = MarkovLiftAgent(env)
     fresh.reset(obs, reset_info)
     np.testing.assert_array_equal(fresh.predict(obs), running.predict(obs))
+
+
+def test_markov_pyramid_teacher_keeps_no_memory():
+    """Under the pyramid rules (tensions ramped from the observed ones, the latch read from
+    the observation) the teacher is a function of the state alone: a fresh one, asked while
+    the fingers are closing and again during the lift, answers exactly as the running one."""
+    from agents.scripted_lift import MARKOV_RULES, MarkovLiftAgent
+
+    assert MARKOV_RULES["pyramid"]["ramp_steps"] is not None
+    env = gym.make(IDS[1])
+    obs, reset_info = env.reset(seed=SEEDS[0])
+    running = MarkovLiftAgent(env)
+    running.reset(obs, reset_info)
+    seen = set()
+    for _ in range(60):
+        action = running.predict(obs)
+        if running.phase in ("close", "lift") and running.phase not in seen:
+            seen.add(running.phase)
+            fresh = MarkovLiftAgent(env)
+            fresh.reset(obs, reset_info)
+            np.testing.assert_array_equal(fresh.predict(obs), action)
+        obs, *_ = env.step(action)
+    assert seen == {"close", "lift"}
+
+
+def test_markov_pyramid_ramp_limits_the_tension_rise():
+    """The ramp: no tendon's tension rises by more than T_max / ramp_steps in one step."""
+    from agents.scripted_lift import MARKOV_RULES, MarkovLiftAgent
+
+    env = gym.make(IDS[1])
+    obs, info = env.reset(seed=SEEDS[1])
+    agent = MarkovLiftAgent(env)
+    agent.reset(obs, info)
+    t_max = env.unwrapped.agent_view.t_max
+    layout = env.unwrapped.obs_layout
+    start = list(layout).index("tendon_tension")
+    start = sum(list(layout.values())[:start])
+    rate = t_max / MARKOV_RULES["pyramid"]["ramp_steps"]
+    previous = np.zeros_like(t_max)
+    rose = False
+    for _ in range(50):
+        obs, *_ = env.step(agent.predict(obs))
+        tension = obs[start:start + len(t_max)] * t_max
+        assert np.all(tension - previous <= rate * (1 + 1e-5) + 1e-4)
+        rose = rose or bool(np.any(tension > previous + 0.5 * rate))
+        previous = tension
+    assert rose
