@@ -260,10 +260,13 @@ class MarkovLiftAgent(ScriptedLiftAgent):
       clocked reference closes after a timeout wherever the hand is; without this rule a
       hand stopped 2.4 cm short by the wrist's range approached for the rest of the
       episode.
-    * ``approach_entry_tol``: the lateral error (m) allowed on the approach line farther
-      than :data:`MARKOV_TOUCH_ALONG` from the pose (None: :data:`MARKOV_ON_LINE`
-      everywhere); an approach begun 12 mm off the line clipped the pyramid with a
-      finger and turned it.
+    * ``funnel_approach``: reach through one continuous field instead of two phases: the
+      goal is the grasp pose backed off along the approach line by :data:`PREGRASP_BACKOFF`
+      times the hand's (clipped, normalised) distance from that line, at a speed limit
+      that grows from :data:`APPROACH_SPEED` as it does. The two-phase rule switches its
+      goal 9 cm at a threshold, so a clone a few mm off the line gets labels from either
+      side of the switch (it oscillated between them); the funnel's labels change
+      smoothly with the pose.
     """
 
     def __init__(self, env: gym.Env, close: bool = True, **grip: float) -> None:
@@ -296,9 +299,7 @@ class MarkovLiftAgent(ScriptedLiftAgent):
         cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
                                     view.ids.geom_finger)
         rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
-        line_tol = (MARKOV_ON_LINE if rules["approach_entry_tol"] is None
-                    or along < MARKOV_TOUCH_ALONG else rules["approach_entry_tol"])
-        on_line = lateral < line_tol and angle < MARKOV_ON_LINE_ANGLE
+        on_line = lateral < MARKOV_ON_LINE and angle < MARKOV_ON_LINE_ANGLE
         at_pose = distance < MARKOV_AT_POSE and angle < REACHED_ANGLE
         gripping = (cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
                     or (rules["keep_lifted_grip"] and cs.count > 0
@@ -329,6 +330,16 @@ class MarkovLiftAgent(ScriptedLiftAgent):
                 # gripping: the object moves with the hand, so hold the hand where it is
                 goal = palm_pos if gripping else target
             a, _, _ = self.wrist_action(goal, rot)
+        elif rules["funnel_approach"]:
+            # back off along the approach line in proportion to how far the hand is off it:
+            # a continuous field (the hand's pose -> command), where the two-phase rule below
+            # switches its goal 9 cm along the line at a threshold
+            off_line = max((lateral - FUNNEL_FREE_POS) / (MARKOV_ON_LINE - FUNNEL_FREE_POS),
+                           (angle - FUNNEL_FREE_ANGLE) / (MARKOV_ON_LINE_ANGLE - FUNNEL_FREE_ANGLE))
+            w = min(max(off_line, 0.0), 1.0)
+            self.phase = "approach" if w < 1.0 else "pregrasp"
+            speed = APPROACH_SPEED / (1.0 - w) if w < 1.0 else math.inf
+            a, _, _ = self.wrist_action(target - w * PREGRASP_BACKOFF * toward, palm_rot, speed)
         elif on_line and along > -MARKOV_AT_POSE:
             self.phase = "approach"
             a, _, _ = self.wrist_action(target, palm_rot, APPROACH_SPEED)
@@ -374,6 +385,11 @@ MARKOV_ON_LINE_ANGLE = 0.15
 #: it off the approach line, and aborting there knocked pyramids over: 12 -> 14 of 20).
 MARKOV_TOUCH_ALONG = 0.03
 MARKOV_LIFT_LOAD_MARGIN = 1.0
+#: The funnel approach: no back-off within this lateral error (m) and angle (rad) of the
+#: approach line, the full :data:`PREGRASP_BACKOFF` at :data:`MARKOV_ON_LINE` /
+#: :data:`MARKOV_ON_LINE_ANGLE`, linear between.
+FUNNEL_FREE_POS = 0.003
+FUNNEL_FREE_ANGLE = 0.05
 #: An object this far (m) above its resting pose is off the table (the env's lift-off is
 #: higher; this only tells the teacher that the grip, not the table, carries it).
 MARKOV_LIFTED_RISE = 0.005
@@ -384,9 +400,9 @@ MARKOV_LIFTED_RISE = 0.005
 #: begun off the line); all four rules: 189 / 200 demonstration episodes (eval.collect).
 MARKOV_RULES: dict[str, dict[str, Any]] = {
     "cylinder": {"ramp_steps": None, "keep_lifted_grip": False, "close_near_pose": False,
-                 "approach_entry_tol": 0.006},
+                 "funnel_approach": False},
     "pyramid": {"ramp_steps": 10, "keep_lifted_grip": True, "close_near_pose": True,
-                "approach_entry_tol": 0.006},
+                "funnel_approach": True},
 }
 
 

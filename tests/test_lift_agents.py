@@ -147,3 +147,26 @@ def test_markov_pyramid_ramp_limits_the_tension_rise():
         rose = rose or bool(np.any(tension > previous + 0.5 * rate))
         previous = tension
     assert rose
+
+
+def test_markov_cylinder_teacher_is_the_one_its_baseline_was_cloned_from():
+    """The cylinder's rules stay as they were when agents/baselines/LiftCylinder-v0 was
+    cloned: the actions of three episodes hash to those recorded with that commit (0caf807)."""
+    import hashlib
+
+    from agents.scripted_lift import MarkovLiftAgent
+
+    env = gym.make(IDS[0])
+    digest = hashlib.sha256()
+    for seed in SEEDS:
+        obs, info = env.reset(seed=seed)
+        agent = MarkovLiftAgent(env)
+        agent.reset(obs, info)
+        while True:
+            action = agent.predict(obs)
+            digest.update(np.asarray(action, np.float32).tobytes())
+            obs, _, term, trunc, info = env.step(action)
+            if term or trunc:
+                break
+    assert digest.hexdigest() == (
+        "9c26160d96aa5308bf54eef440c87010ed20c17e8e41b53e0f69b1ba8d175a05")
