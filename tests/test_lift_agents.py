@@ -170,3 +170,17 @@ def test_markov_cylinder_teacher_is_the_one_its_baseline_was_cloned_from():
                 break
     assert digest.hexdigest() == (
         "9c26160d96aa5308bf54eef440c87010ed20c17e8e41b53e0f69b1ba8d175a05")
+
+
+def test_markov_pyramid_teacher_lifts():
+    """Under the pyramid rules the state-driven teacher lifts (its rate over 200 held-out
+    episodes is in docs/lift.md), through its phases."""
+    from agents.scripted_lift import MarkovLiftAgent
+
+    env = gym.make(IDS[1])
+    outcomes = [_episode(env, MarkovLiftAgent(env), s) for s in SEEDS]
+    assert sum(info["is_success"] for info, _, _ in outcomes) >= 2
+    for info, top, phases in outcomes:
+        assert phases[0] == "pregrasp" and "close" in phases
+        if info["is_success"]:
+            assert top >= env.unwrapped.config.lift_height and phases[-1] == "lift"
