@@ -396,8 +396,8 @@ MARKOV_LIFTED_RISE = 0.005
 #: Rules per object kind (see :class:`MarkovLiftAgent`). The pyramid's, from exploratory
 #: 24-episode probes on the demonstration seeds 2e11 + i (docs/lift.md): the cylinder's rules
 #: 11 / 24; a 15-step ramp 18 / 24; keeping the lifted grip as well: no ramp 20 / 24, 15 steps
-#: 20 / 24, 10 steps 22 / 24 (left: a hand stopped short by the wrist's range, an approach
-#: begun off the line); all four rules: 189 / 200 demonstration episodes (eval.collect).
+#: 20 / 24, 10 steps 22 / 24; all rules with the funnel: 191 / 200 demonstration episodes
+#: (eval.collect), 93.0 % of 200 held-out ones.
 MARKOV_RULES: dict[str, dict[str, Any]] = {
     "cylinder": {"ramp_steps": None, "keep_lifted_grip": False, "close_near_pose": False,
                  "funnel_approach": False},

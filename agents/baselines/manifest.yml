@@ -19,3 +19,6 @@ runs:
   - {env: grasp_env/LiftCylinder-v0, agent: ppo, label: PPO (BC + DAgger start),
      checkpoint: agents/baselines/LiftCylinder-v0, plots: true, video: 1}
   - {env: grasp_env/LiftCylinder-v0, agent: scripted_lift}
+  - {env: grasp_env/LiftPyramid-v0, agent: ppo, label: PPO (BC + DAgger start),
+     checkpoint: agents/baselines/LiftPyramid-v0, plots: true, video: 1}
+  - {env: grasp_env/LiftPyramid-v0, agent: scripted_lift}
