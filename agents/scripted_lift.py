@@ -34,6 +34,7 @@ from agents.policies import register_agent
 from agents.scripted import MechanicsGripAgent
 from grasp_env.envs import features as F
 from grasp_env.envs.lift import WRIST_COMMANDS, LiftEnv
+from grasp_env.envs.observation import observation_slice
 from grasp_env.hand.model import PALM_HALF_THICK_HB
 from grasp_env.hand.scene import GRASP_X_HL, GRASP_Y_HB, PALM_CLEARANCE
 from grasp_env.mechanics import applied_margins
@@ -272,9 +273,7 @@ class MarkovLiftAgent(ScriptedLiftAgent):
     def __init__(self, env: gym.Env, close: bool = True, **grip: float) -> None:
         super().__init__(env, close, **grip)
         self.rules = MARKOV_RULES[self.env.agent_view.shape.kind]
-        layout = self.env.obs_layout
-        start = sum(size for name, size in _before(layout, "tendon_tension"))
-        self._tension_obs = slice(start, start + layout["tendon_tension"])
+        self._tension_obs = observation_slice(self.env.obs_layout, "tendon_tension")
 
     def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
         super().reset(obs, info)
@@ -366,12 +365,6 @@ class MarkovLiftAgent(ScriptedLiftAgent):
         t = np.clip(previous + np.clip(gap, -rate, rate), 0.0, t_max)
         arrived = bool(np.all(np.abs(gap) <= rate * (1.0 + 1e-6)))
         return (2.0 * t / t_max - 1.0).astype(np.float32), arrived
-
-
-def _before(layout: dict[str, int], name: str) -> list[tuple[str, int]]:
-    """The ``(name, size)`` blocks of an observation layout that come before ``name``."""
-    names = list(layout)
-    return [(n, layout[n]) for n in names[:names.index(name)]]
 
 
 #: The Markov teacher's thresholds: at the grasp pose within this (m); on the approach line

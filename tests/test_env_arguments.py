@@ -26,9 +26,9 @@ def _make(env_id: str = CYL, **kwargs):
 
 def _time(env, obs) -> float:
     """The ``time`` entry of an observation."""
-    layout = env.unwrapped.obs_layout
-    names = list(layout)
-    return float(obs[sum(layout[n] for n in names[:names.index("time")])])
+    from grasp_env.envs.observation import observation_slice
+
+    return float(obs[observation_slice(env.unwrapped.obs_layout, "time")][0])
 
 
 # 1. the TimeLimit the caller sets reaches the time observation ------------------------------

@@ -65,3 +65,15 @@ def test_every_step_info_has_the_contract_keys_unstable_step_included(env_id, tm
     _, _, _, trunc, info = env.step(np.zeros(16, np.float32))
     assert trunc and info["sim_unstable"] and set(info) == want
     assert info["released"] is False  # 2 steps into the 5-step settle phase
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_observation_slices_tile_the_documented_layout(cls):
+    from grasp_env.envs.observation import observation_slice
+
+    layout = cls().obs_layout
+    starts = np.cumsum([0] + list(layout.values()))
+    for (name, size), start in zip(layout.items(), starts[:-1], strict=False):
+        assert observation_slice(layout, name) == slice(int(start), int(start) + size)
+    with pytest.raises(KeyError, match="tendon_tensions"):
+        observation_slice(layout, "tendon_tensions")

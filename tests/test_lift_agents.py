@@ -134,15 +134,15 @@ def test_markov_pyramid_ramp_limits_the_tension_rise():
     agent = MarkovLiftAgent(env)
     agent.reset(obs, info)
     t_max = env.unwrapped.agent_view.t_max
-    layout = env.unwrapped.obs_layout
-    start = list(layout).index("tendon_tension")
-    start = sum(list(layout.values())[:start])
+    from grasp_env.envs.observation import observation_slice
+
+    tension_obs = observation_slice(env.unwrapped.obs_layout, "tendon_tension")
     rate = t_max / MARKOV_RULES["pyramid"]["ramp_steps"]
     previous = np.zeros_like(t_max)
     rose = False
     for _ in range(50):
         obs, *_ = env.step(agent.predict(obs))
-        tension = obs[start:start + len(t_max)] * t_max
+        tension = obs[tension_obs] * t_max
         assert np.all(tension - previous <= rate * (1 + 1e-5) + 1e-4)
         rose = rose or bool(np.any(tension > previous + 0.5 * rate))
         previous = tension

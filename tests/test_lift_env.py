@@ -144,9 +144,9 @@ def test_registered_horizon_and_time_observation():
         if term or trunc:
             break
     assert steps == grasp_env.LIFT_EPISODE_STEPS and trunc
-    layout = env.unwrapped.obs_layout
-    time_index = sum(list(layout.values())[:list(layout).index("time")])
-    assert obs[time_index] == pytest.approx(1.0)
+    from grasp_env.envs.observation import observation_slice
+
+    assert obs[observation_slice(env.unwrapped.obs_layout, "time")][0] == pytest.approx(1.0)
     short = gym.make(IDS[0], max_episode_steps=10)
     assert short.unwrapped.time_horizon == 10
 

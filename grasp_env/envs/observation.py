@@ -18,7 +18,8 @@ from grasp_env import constants as C
 from grasp_env.envs import features as F
 from grasp_env.envs.kernels import clipped_float32
 
-__all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "observation_layout"]
+__all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "observation_layout",
+           "observation_slice"]
 
 #: Observation bound: values are clipped to +-OBS_CLIP (only a blown-up simulation reaches it).
 OBS_CLIP = 1e6
@@ -47,6 +48,15 @@ def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_
     if object_props:
         layout["object_props"] = 3
     return layout
+
+
+def observation_slice(layout: dict[str, int], name: str) -> slice:
+    """Where the block ``name`` of an observation layout (``env.unwrapped.obs_layout``) lies."""
+    if name not in layout:
+        raise KeyError(f"no observation block {name!r}; the blocks are {list(layout)}")
+    names = list(layout)
+    start = sum(layout[n] for n in names[:names.index(name)])
+    return slice(start, start + layout[name])
 
 
 OBSERVATION_DOC: dict[str, str] = {
