@@ -8,8 +8,8 @@ recorded action on every step. (Observations are stored as SHA-256 digests of th
 bytes: ``record.pack``.)
 
 Comparison: bitwise (``==``, NaN/inf included) for everything, except the keys listed in
-:data:`REORDERED`, whose computation was rewritten with the same mathematics but another
-order of floating-point operations: those must agree within 1e-12 (absolute + relative).
+:data:`REORDERED`, whose last bits depend on the host (see the reasons there): those must
+agree within 1e-12 (absolute + relative).
 """
 
 from __future__ import annotations
@@ -25,8 +25,19 @@ _SPEC = importlib.util.spec_from_file_location(
 R = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(R)
 
-#: key -> why it is compared within 1e-12 instead of bitwise (empty: all bitwise).
-REORDERED: dict[str, str] = {}
+#: key -> why it is compared within 1e-12 instead of bitwise.
+REORDERED: dict[str, str] = {
+    # Not a code change: on another host CPU (AMD EPYC, 2026-12-23; the recording and every
+    # earlier CI run matched bitwise) with the same package versions (numpy 2.4.6, scipy
+    # 1.17.1, numba 0.68.1, mujoco 4.0.1), the tendon statics' NNLS result differs in its
+    # last bits (at most 9.3e-12 N on tensions of ~10-300 N) while the physics, the
+    # observations, every other info value and the scripted agent's actions stay bitwise
+    # over all 400 episodes. OPENBLAS_CORETYPE (Haswell / Zen / Sandybridge) does not move it,
+    # so the source is not pinned down beyond "host-dependent floating point".
+    "tension_needed": "host-dependent last bits of the statics' NNLS",
+    "reward_effort": "computed from tension_needed",
+    "reward": "sums reward_effort",
+}
 TOL = 1e-12
 
 

@@ -41,6 +41,25 @@ def _v(x: np.ndarray, fmt: str = "{:+.4f}") -> str:
     return "[" + ", ".join(fmt.format(float(a)) for a in np.ravel(x)) + "]"
 
 
+#: Residuals below this are floating-point round-off; their digits depend on the host CPU's
+#: code paths (the same release prints -3.5e-18 on one machine and -1.4e-17 on another), so
+#: the report states the bound instead of the digits.
+ROUND_OFF = 1e-12
+
+
+def _bound(x: float) -> str:
+    """A non-negative error printed, or "< 1e-12" when it is round-off."""
+    return f"< {ROUND_OFF:.0e}" if abs(x) < ROUND_OFF else f"{x:.0e}"
+
+
+def _residual(x: np.ndarray | float) -> str:
+    """A residual vector (or sum) printed, or "0 (|.| < 1e-12, round-off)" when it is."""
+    a = np.ravel(np.asarray(x, dtype=float))
+    if np.all(np.abs(a) < ROUND_OFF):
+        return f"0 (every |entry| < {ROUND_OFF:.0e}, round-off)"
+    return _v(a, "{:+.1e}")
+
+
 def pyramid_section() -> str:
     r = analyse_pyramid()
     g = pyramid_grasp()
@@ -86,7 +105,7 @@ def pyramid_section() -> str:
                      f"{r.lp_normal_forces[i]:.4f} N, angle to normal {ang_s}")
     lines += [
         f"  total normal force {r.lp_total_normal_force:.4f} N (= W / mu)",
-        f"  residual = {_v(r.lp_residual, '{:+.1e}')}",
+        f"  residual = {_residual(r.lp_residual)}",
         f"  force closure: {r.force_closure}; Ferrari-Canny epsilon (m = 8): {r.epsilon:.4f}",
         "",
         "face tilt (inward normals tilted up; < 0 apex up) vs minimum total normal force:",
@@ -148,13 +167,13 @@ def cylinder_section() -> str:
         f"solution: N1 = N3 (distal) = {s.normal_forces[0]:.4f} N, N2 = N4 (medial) = "
         f"{s.normal_forces[1]:.4f} N, T_f = T_t = {s.tension_finger:.4f} N "
         f"(physical: {s.physical})",
-        f"  object wrench residual = {_v(s.residual, '{:+.1e}')}; joint moment residuals = "
-        f"{_v(s.joint_residuals, '{:+.1e}')} N m",
+        f"  object wrench residual = {_residual(s.residual)}; joint moment residuals = "
+        f"{_residual(s.joint_residuals)} N m",
         "  signed terms of the distal-joint balance (N m):",
     ]
     for k, v in s.terms_distal.items():
         lines.append(f"    {k:38s} {v:+.5f}")
-    lines.append(f"    {'sum':38s} {sum(s.terms_distal.values()):+.1e}")
+    lines.append(f"    {'sum':38s} {_residual(sum(s.terms_distal.values()))}")
     lines.append(f"  LP minimum total normal force at the same contacts: "
                  f"{min_normal_force(p):.4f} N (limit friction everywhere needs "
                  f"{2 * (s.normal_forces[0] + s.normal_forces[1]):.4f} N)")
@@ -171,7 +190,9 @@ def cylinder_section() -> str:
     for label, q in (("with springs", p), ("springs off (k = 0)", replace(p, spring_k=0.0)),
                      ("unequal arms (distal 0.8 d)", replace(p, distal_arm_ratio=0.8))):
         lin = linearity(q)
-        parts = [f"{k}: {v.slope:.4f} W {v.intercept:+.4f} (fit err {v.max_fit_error:.0e}, "
+        # "+ 0.0" turns a round-off -0.0000 into +0.0000; the fit error is round-off here
+        parts = [f"{k}: {v.slope:.4f} W {round(v.intercept, 4) + 0.0:+.4f} (fit err "
+                 f"{_bound(v.max_fit_error)}, "
                  f"{'proportional' if v.proportional else 'NOT proportional'})"
                  for k, v in lin.items()]
         lines.append(f"  {label}:")
