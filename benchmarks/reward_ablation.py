@@ -27,6 +27,14 @@ the validation curves with the seeds' band.
     python benchmarks/reward_ablation.py run --env grasp_env/GraspPyramid-v0 --seeds 0 1 2
     python benchmarks/reward_ablation.py report --env grasp_env/GraspPyramid-v0 \\
         --plot docs/img/ablation_GraspPyramid-v0.png
+    python benchmarks/reward_ablation.py archive --env grasp_env/GraspPyramid-v0
+    python benchmarks/reward_ablation.py report --env grasp_env/GraspPyramid-v0 \\
+        --root benchmarks/results/reward_ablation   # the committed runs, no model needed
+
+``archive`` copies each finished run's small files (state, config, command, versions,
+progress logs, cached held-out results) into ``benchmarks/results/reward_ablation``, which is
+committed: the run root itself (models, checkpoints) lives outside git and is lost with the
+machine.
 
 Results and conclusions: docs/reward_ablation.md.
 """
@@ -256,10 +264,42 @@ def _plot(curves: dict[str, list[tuple[np.ndarray, np.ndarray]]], env: str,
     plt.close(fig)
 
 
+#: What ``archive`` keeps of a run folder: everything ``report`` reads (state, progress logs,
+#: the cached held-out results) and what says how the run was made; no model, statistics or
+#: checkpoint (those stay in the run root).
+ARCHIVED = ("state.json", "seed.txt", "config.yaml", "command.txt", "versions.json",
+            "logs/session_*/progress.csv", "heldout_*/results.json")
+
+
+def cmd_archive(args: argparse.Namespace) -> int:
+    """Copy the finished runs' small files into ``--dest`` (committed with the docs), so the
+    report can be rebuilt on another machine: ``report --root DEST`` reads them as it reads
+    the run root (the held-out results are cached there, no model needed)."""
+    root, dest = Path(args.root), Path(args.dest)
+    copied = 0
+    for seed in args.seeds:
+        for arm in args.arms:
+            spec = RunSpec(args.env, arm, seed)
+            src = spec.folder(root)
+            if not finished(src, args.timesteps):
+                continue
+            if not list(src.glob("heldout_*/results.json")):
+                print(f"skip     {arm} s{seed}: no held-out results yet (run report first)")
+                continue
+            for pattern in ARCHIVED:
+                for f in src.glob(pattern):
+                    out = spec.folder(dest) / f.relative_to(src)
+                    out.parent.mkdir(parents=True, exist_ok=True)
+                    out.write_bytes(f.read_bytes())
+            copied += 1
+    print(f"archived {copied} finished run(s) of {args.env} into {dest}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("run", "report"):
+    for name in ("run", "report", "archive"):
         p = sub.add_parser(name)
         p.add_argument("--env", required=True)
         p.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
@@ -267,6 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--timesteps", type=int, default=300_000)
         p.add_argument("--root", default="runs/ablation")
     run_p, report_p = sub.choices["run"], sub.choices["report"]
+    sub.choices["archive"].add_argument("--dest", default="benchmarks/results/reward_ablation")
     run_p.add_argument("--eval-freq", type=int, default=20_000)
     run_p.add_argument("--checkpoint-freq", type=int, default=25_000)
     run_p.add_argument("--n-envs", type=int, default=None)
@@ -276,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     report_p.add_argument("--episodes", type=int, default=100)
     report_p.add_argument("--plot", default=None)
     args = ap.parse_args(argv)
-    return cmd_run(args) if args.cmd == "run" else cmd_report(args)
+    return {"run": cmd_run, "report": cmd_report, "archive": cmd_archive}[args.cmd](args)
 
 
 if __name__ == "__main__":

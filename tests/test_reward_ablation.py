@@ -65,3 +65,19 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert rep.returncode == 0, rep.stdout + rep.stderr
     assert "| sparse | 1/1 |" in rep.stdout and (tmp_path / "c.png").stat().st_size > 0
+    # the archive keeps what the report reads and no model; the report reads it alike
+    dest = tmp_path / "archive"
+    arc = subprocess.run([sys.executable, script, "archive", *common, "--timesteps", "192",
+                          "--dest", str(dest)], env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert arc.returncode == 0 and "archived 1 finished run(s)" in arc.stdout, arc.stdout
+    kept = {p.relative_to(dest).as_posix() for p in dest.rglob("*") if p.is_file()}
+    assert not [p for p in kept if p.endswith((".zip", ".pkl"))], kept
+    assert "GraspPyramid-v0/sparse/s0/heldout_2/results.json" in kept
+    common_arc = [*common[:-1], str(dest)]
+    rep2 = subprocess.run([sys.executable, script, "report", *common_arc, "--timesteps", "192",
+                           "--episodes", "2"], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert rep2.returncode == 0, rep2.stdout + rep2.stderr
+    row = [ln for ln in rep.stdout.splitlines() if ln.startswith("| sparse")]
+    assert row == [ln for ln in rep2.stdout.splitlines() if ln.startswith("| sparse")]
