@@ -8,7 +8,10 @@ the same step budget; only the reward weights differ (env kwargs ``<term>_weight
 * ``hold_only``: approach, contact, hold and drop; no analytic term (closure, force_closure,
   equilibrium, effort at 0);
 * ``no_<term>``: the default minus one analytic term, for each of closure, force_closure,
-  equilibrium and effort.
+  equilibrium and effort;
+* ``hold_effort``: hold_only plus the effort term (excess tension over the statics' need),
+  the redesign candidate: in the first 17 GraspPyramid-v0 runs removing closure,
+  force_closure or equilibrium each sped learning up and removing effort slowed it.
 
 ``run`` trains the (arm, seed) runs in seed-major order (every arm's seed 0 first), one at a
 time, each through ``python -m train`` into ``<root>/<env>/<arm>/s<seed>`` with its own log;
@@ -76,6 +79,9 @@ def _arms() -> dict[str, dict[str, float]]:
     arms["hold_only"] = {t: 0.0 for t in REWARD_TERMS if t not in HOLD_TERMS}
     for t in ANALYTIC_TERMS:
         arms[f"no_{t}"] = {t: 0.0}
+    # the redesign candidate, chosen from the first 17 GraspPyramid-v0 runs before it ran:
+    # each of closure / force_closure / equilibrium slowed learning there, effort helped
+    arms["hold_effort"] = {t: 0.0 for t in REWARD_TERMS if t not in (*HOLD_TERMS, "effort")}
     return arms
 
 

@@ -27,6 +27,8 @@ def test_arms_switch_off_exactly_what_they_say():
     for t in RA.ANALYTIC_TERMS:
         w = RA.weights_of(f"no_{t}")
         assert w[t] == 0.0 and all(w[u] == DEFAULT_WEIGHTS[u] for u in REWARD_TERMS if u != t)
+    redesign = RA.weights_of("hold_effort")
+    assert {t for t in REWARD_TERMS if redesign[t] != 0.0} == {*RA.HOLD_TERMS, "effort"}
     with pytest.raises(KeyError, match="nope"):
         RA.weights_of("nope")
 
