@@ -18,6 +18,8 @@ interval) and crush / drop rates of:
     python benchmarks/trivial_policies.py --episodes 30 --scripted-episodes 60   # quicker
     python benchmarks/trivial_policies.py --probe '{"mass_range": [0.5, 0.6]}'  # scripted only
     python benchmarks/trivial_policies.py --probe '{}' --agent '{"safety": 2.0}'  # agent probe
+    python benchmarks/trivial_policies.py --env pyramid --apex-up \\
+        --kwargs '{"materials": ["rubber"]}' --episodes 30     # the whole table, other rules
 
 Targets (issue 10): every trivial policy <= 20 %, scripted >= 85 %.
 """
@@ -40,7 +42,8 @@ if str(ROOT) not in sys.path:
 
 from agents.scripted import MechanicsGripAgent  # noqa: E402
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
-from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv  # noqa: E402
+from grasp_env.envs.grasp import GraspCylinderEnv, GraspEnv, GraspPyramidEnv  # noqa: E402
+from grasp_env.shapes import Pyramid  # noqa: E402
 
 ENVS = {"cylinder": GraspCylinderEnv, "pyramid": GraspPyramidEnv}
 LEVELS = tuple(round(-1.0 + 0.1 * i, 1) for i in range(21))
@@ -163,14 +166,26 @@ def main(argv: list[str] | None = None) -> None:
                     help="JSON kwargs over the candidate; runs only the scripted agent")
     ap.add_argument("--agent", type=str, default="{}",
                     help="JSON kwargs of the scripted agent (MechanicsGripAgent)")
+    ap.add_argument("--kwargs", type=str, default=None,
+                    help="JSON kwargs over the candidate for the whole table")
+    ap.add_argument("--apex-up", action="store_true",
+                    help="pyramid only: apex up (the anti-wedge) instead of the env's apex down")
     args = ap.parse_args(argv)
     for kind in args.env:
         kwargs = dict(V1_CANDIDATE_KWARGS[kind])
         kwargs.pop("observe_object", None)  # the trivial policies ignore the observation
+        if args.kwargs:
+            kwargs.update(json.loads(args.kwargs))
         if args.probe:
             kwargs.update(json.loads(args.probe))
-        env = ENVS[kind](max_episode_steps_hint=args.horizon, **kwargs)
-        print(f"## {kind}: {kwargs}")
+        if args.apex_up and kind != "pyramid":
+            ap.error("--apex-up is for --env pyramid")
+        if args.apex_up:
+            env = GraspEnv(Pyramid(base=0.06, height=0.08, apex_up=True),
+                           max_episode_steps_hint=args.horizon, **kwargs)
+        else:
+            env = ENVS[kind](max_episode_steps_hint=args.horizon, **kwargs)
+        print(f"## {kind}{' (apex up)' if args.apex_up else ''}: {kwargs}")
         t0 = time.perf_counter()
         held_out = range(HELD_OUT_SEED_BASE, HELD_OUT_SEED_BASE + args.episodes)
         scripted_seeds = range(HELD_OUT_SEED_BASE, HELD_OUT_SEED_BASE + args.scripted_episodes)
