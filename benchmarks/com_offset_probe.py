@@ -31,7 +31,9 @@ from benchmarks import trivial_policies as T  # noqa: E402
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
 from grasp_env.shapes import refresh_body_bvh  # noqa: E402
 
-DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
+#: Body-frame directions of the offset (the object's frame is the world's up to the yaw
+#: jitter): x+ toward the fingertips, y+ away from the palm.
+DIRECTIONS = {"x+": (1.0, 0.0), "x-": (-1.0, 0.0), "y+": (0.0, 1.0), "y-": (0.0, -1.0)}
 
 
 def offset_com(env, offset: np.ndarray) -> None:
