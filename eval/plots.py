@@ -45,9 +45,10 @@ def _num(s: str | None) -> float:
 
 
 def series(cols: dict[str, np.ndarray], key: str) -> tuple[np.ndarray, np.ndarray]:
-    """(timesteps, values) of column ``key`` of :func:`read_progress`, finite rows only."""
-    x, y = cols["time/total_timesteps"], cols.get(key)
-    if y is None:
+    """(timesteps, values) of column ``key`` of :func:`read_progress`, finite rows only
+    (empty for a run that has not logged yet: ``read_progress`` gave ``{}``)."""
+    x, y = cols.get("time/total_timesteps"), cols.get(key)
+    if x is None or y is None:
         return np.array([]), np.array([])
     ok = np.isfinite(x) & np.isfinite(y)
     return x[ok], y[ok]

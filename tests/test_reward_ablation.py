@@ -83,3 +83,14 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     assert rep2.returncode == 0, rep2.stdout + rep2.stderr
     row = [ln for ln in rep.stdout.splitlines() if ln.startswith("| sparse")]
     assert row == [ln for ln in rep2.stdout.splitlines() if ln.startswith("| sparse")]
+
+
+def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
+    """A run stopped before its first progress row (state.json, empty progress.csv) must not
+    break the report: its curve is empty and it counts as not reaching any level."""
+    logs = tmp_path / "logs" / "session_000"
+    logs.mkdir(parents=True)
+    (logs / "progress.csv").write_text("")
+    steps, rates = RA.validation_curve(tmp_path)
+    assert steps.size == 0 and rates.size == 0
+    assert RA.steps_to(steps, rates, 0.5) is None
