@@ -204,6 +204,8 @@ def cmd_report(args: argparse.Namespace) -> int:
             if not (folder / "state.json").exists():
                 continue
             steps, rates = validation_curve(folder)
+            if not steps.size:  # started but stopped before its first validation point
+                continue
             curves.setdefault(arm, []).append((steps, rates))
             s50.append(steps_to(steps, rates, 0.5))
             s80.append(steps_to(steps, rates, 0.8))
