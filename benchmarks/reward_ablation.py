@@ -170,6 +170,20 @@ def steps_to(steps: np.ndarray, rates: np.ndarray, level: float) -> int | None:
     return int(steps[hit[0]]) if hit.size else None
 
 
+def mean_validation(steps: np.ndarray, rates: np.ndarray, budget: int) -> float:
+    """Validation success averaged over training: the area under the curve from 0 to
+    ``budget`` steps (0 % at step 0, linear between validation points) over ``budget``. One
+    number for sample efficiency that uses every validation point, not only the first one
+    that crosses a level (20 validation episodes make single points noisy)."""
+    x = np.concatenate([[0.0], steps.astype(float)])
+    y = np.concatenate([[0.0], rates.astype(float)])
+    keep = x <= budget
+    x, y = x[keep], y[keep]
+    if x[-1] < budget:
+        raise ValueError(f"curve ends at {int(x[-1])} steps, before the budget {budget}")
+    return float(np.sum((x[1:] - x[:-1]) * (y[1:] + y[:-1]) / 2.0) / budget)
+
+
 def held_out(spec: RunSpec, root: Path, episodes: int) -> dict:
     """The final model's held-out results (``python -m eval`` on the env the run trained on,
     reward weights included; cached in the run folder)."""
@@ -198,6 +212,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     rows, curves = [], {}
     for arm in args.arms:
         done, s50, s80, final, tension, ratio, crush, kl = 0, [], [], [], [], [], [], []
+        area: list[float] = []
         for seed in args.seeds:
             spec = RunSpec(args.env, arm, seed)
             folder = spec.folder(root)
@@ -215,6 +230,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             if not finished(folder, args.timesteps):
                 continue
             done += 1
+            area.append(mean_validation(steps, rates, args.timesteps))
             summ = held_out(spec, root, args.episodes)
             final.append(summ["success"])
             m = summ["metrics"]
@@ -227,6 +243,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         cis = " ".join(f"[{100 * f['ci95'][0]:.0f},{100 * f['ci95'][1]:.0f}]" for f in final)
         rows.append(f"| {arm} | {done}/{len(args.seeds)} | {_median_or_dash(s50, n)} | "
                     f"{_median_or_dash(s80, n)} | "
+                    + (f"{100 * np.mean(area):.0f} %" if area else "-") + " | "
                     + (f"{100 * np.mean(rates):.1f} % {cis}" if rates else "-") + " | "
                     + (f"{np.nanmean(tension):.0f} N, {np.nanmean(ratio):.2f}x" if tension
                        else "-") + " | "
@@ -236,10 +253,11 @@ def cmd_report(args: argparse.Namespace) -> int:
                        else "-") + " |")
     print(f"## {args.env}: {args.timesteps:,} steps per run, seeds {args.seeds}, held-out "
           f"{args.episodes} episodes per finished run")
-    print("| arm | runs done | steps to 50 % (median, seeds) | steps to 80 % | final held-out "
+    print("| arm | runs done | steps to 50 % (median, seeds) | steps to 80 % | mean validation "
+          "success over training | final held-out "
           "success (mean; per seed 95 % CI) | applied tension, / needed | crushed | "
           "median approx_kl / clip fraction (worst seed) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     if args.plot and curves:
         _plot(curves, args.env, Path(args.plot))

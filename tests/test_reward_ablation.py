@@ -85,6 +85,16 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     assert row == [ln for ln in rep2.stdout.splitlines() if ln.startswith("| sparse")]
 
 
+def test_mean_validation_is_the_area_under_the_curve_from_zero():
+    steps = np.array([100, 200, 300, 400])
+    rates = np.array([0.2, 0.4, 0.4, 1.0])
+    # trapezoids from (0, 0): 10 + 30 + 40 + 70 = 150 over 400 steps
+    assert RA.mean_validation(steps, rates, 400) == pytest.approx(150 / 400)
+    assert RA.mean_validation(steps, np.ones(4), 400) == pytest.approx(1 - 50 / 400)
+    with pytest.raises(ValueError, match="before the budget 500"):
+        RA.mean_validation(steps, rates, 500)
+
+
 def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
     """A run stopped before its first progress row (state.json, empty progress.csv) must not
     break the report: its curve is empty and it counts as not reaching any level."""
