@@ -224,9 +224,8 @@ def cmd_report(args: argparse.Namespace) -> int:
             curves.setdefault(arm, []).append((steps, rates))
             s50.append(steps_to(steps, rates, 0.5))
             s80.append(steps_to(steps, rates, 0.8))
-            if steps.size:
-                t = trust_region(folder)
-                kl.append((t.kl_median, t.clip_median))
+            t = trust_region(folder)
+            kl.append((t.kl_median, t.clip_median))
             if not finished(folder, args.timesteps):
                 continue
             done += 1

@@ -53,7 +53,8 @@ def _bound(x: float) -> str:
 
 
 def _residual(x: np.ndarray | float) -> str:
-    """A residual vector (or sum) printed, or "0 (|.| < 1e-12, round-off)" when it is."""
+    """A residual vector (or sum) printed, or "0 (every |entry| < 1e-12, round-off)" when
+    every entry is below :data:`ROUND_OFF`."""
     a = np.ravel(np.asarray(x, dtype=float))
     if np.all(np.abs(a) < ROUND_OFF):
         return f"0 (every |entry| < {ROUND_OFF:.0e}, round-off)"
