@@ -125,7 +125,9 @@ def profiled_step(env, action, stats: dict[str, list]):
         n_fingers=ids.n_fingers, epsilon=grasp.epsilon, force_closure=grasp.force_closure,
         residual=summary.residual, released=env._released, held_now=outcome.held_now,
         dropped=failed, applied_tension=applied,
-        tension_needed=grasp.tension_needed, max_tension=env._t_max_sum)
+        tension_needed=grasp.tension_needed, max_tension=env._t_max_sum,
+        load_margin=forces.load_margin,
+        succeeded_at_end=outcome.success and env._step >= env._horizon)
     scaled = R.scale_terms(terms, env.weights)
     reward = float(sum(scaled.values()))
     t8 = ns()

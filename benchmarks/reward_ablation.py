@@ -12,6 +12,11 @@ the same step budget; only the reward weights differ (env kwargs ``<term>_weight
 * ``hold_effort``: hold_only plus the effort term (excess tension over the statics' need),
   the redesign candidate: in the first 17 GraspPyramid-v0 runs removing closure,
   force_closure or equilibrium each sped learning up and removing effort slowed it.
+* ``hold_margin``: hold_only plus the ``margin`` term (the applied forces' spare friction
+  along the weight, ``info["load_margin"]``, saturating at one weight; weight
+  :data:`MARGIN_ARM_WEIGHT`), the second redesign candidate: of the analytic qualities in
+  ``info`` it is the best pre-release predictor of a pyramid hold (docs/metric_validity.md),
+  where epsilon, which ``closure`` rewards, barely predicts.
 
 ``run`` trains the (arm, seed) runs in seed-major order (every arm's seed 0 first), one at a
 time, each through ``python -m train`` into ``<root>/<env>/<arm>/s<seed>`` with its own log;
@@ -70,6 +75,8 @@ HOLD_TERMS = ("approach", "contact", "hold", "drop")
 #: Weight of the sparse arm's success term (the other terms are 0; rewards are normalised by
 #: VecNormalize, so the scale only sets the return's size).
 SPARSE_SUCCESS_WEIGHT = 10.0
+#: Weight of ``margin`` in the hold_margin arm: that of ``closure``, the term it stands in for.
+MARGIN_ARM_WEIGHT = DEFAULT_WEIGHTS["closure"]
 
 
 def _arms() -> dict[str, dict[str, float]]:
@@ -82,6 +89,8 @@ def _arms() -> dict[str, dict[str, float]]:
     # the redesign candidate, chosen from the first 17 GraspPyramid-v0 runs before it ran:
     # each of closure / force_closure / equilibrium slowed learning there, effort helped
     arms["hold_effort"] = {t: 0.0 for t in REWARD_TERMS if t not in (*HOLD_TERMS, "effort")}
+    # the second, chosen from the metric study (session 7) after the 24 v0 runs above
+    arms["hold_margin"] = {**arms["hold_only"], "margin": MARGIN_ARM_WEIGHT}
     return arms
 
 

@@ -29,6 +29,9 @@ def test_arms_switch_off_exactly_what_they_say():
         assert w[t] == 0.0 and all(w[u] == DEFAULT_WEIGHTS[u] for u in REWARD_TERMS if u != t)
     redesign = RA.weights_of("hold_effort")
     assert {t for t in REWARD_TERMS if redesign[t] != 0.0} == {*RA.HOLD_TERMS, "effort"}
+    margin = RA.weights_of("hold_margin")
+    assert {t for t in REWARD_TERMS if margin[t] != 0.0} == {*RA.HOLD_TERMS, "margin"}
+    assert margin["margin"] == DEFAULT_WEIGHTS["closure"] and DEFAULT_WEIGHTS["margin"] == 0.0
     with pytest.raises(KeyError, match="nope"):
         RA.weights_of("nope")
 

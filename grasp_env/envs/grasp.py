@@ -224,6 +224,7 @@ class GraspEnv(RendersScene, gym.Env):
             residual=summary.residual, released=self._released, held_now=outcome.held_now,
             dropped=failed, applied_tension=applied,
             tension_needed=grasp.tension_needed, max_tension=self._t_max_sum,
+            load_margin=forces.load_margin,
             succeeded_at_end=outcome.success and self._step >= self._horizon)
         scaled = R.scale_terms(terms, self.weights)
         reward = float(sum(scaled.values()))

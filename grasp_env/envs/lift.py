@@ -218,7 +218,8 @@ class LiftEnv(RendersScene, gym.Env):
             fingers_in_contact=summary.fingers_in_contact, n_fingers=ids.n_fingers,
             epsilon=grasp.epsilon, force_closure=grasp.force_closure,
             residual=summary.residual, failed=failed, applied_tension=applied,
-            tension_needed=grasp.tension_needed, max_tension=self._t_max_sum)
+            tension_needed=grasp.tension_needed, max_tension=self._t_max_sum,
+            load_margin=forces.load_margin)
         scaled = R.scale_terms(terms, self.weights, LR.LIFT_TERMS)
         reward = float(sum(scaled.values()))
         table = F.geom_object_contacts(d, self.scene.wrist.table_geom, ids.object_geom_mask)

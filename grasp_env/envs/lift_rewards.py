@@ -47,7 +47,7 @@ def lift_reward_terms(*, reach_distance: float, rise: float, lift_height: float,
                       fingers_in_contact: int, n_fingers: int, epsilon: float,
                       force_closure: bool, residual: float, failed: bool,
                       applied_tension: float, tension_needed: float,
-                      max_tension: float) -> dict[str, float]:
+                      max_tension: float, load_margin: float) -> dict[str, float]:
     """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
     ``lifted``: the object has lifted off (rise >= lift_off_height) this episode;
@@ -57,7 +57,7 @@ def lift_reward_terms(*, reach_distance: float, rise: float, lift_height: float,
         tip_gaps=tip_gaps, fingers_in_contact=fingers_in_contact, n_fingers=n_fingers,
         epsilon=epsilon, force_closure=force_closure, residual=residual, released=lifted,
         held_now=at_height, dropped=failed, applied_tension=applied_tension,
-        tension_needed=tension_needed, max_tension=max_tension)
+        tension_needed=tension_needed, max_tension=max_tension, load_margin=load_margin)
     return {
         "reach": -min(reach_distance / REACH_SCALE, 1.0),
         "approach": grasp["approach"],

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 __all__ = ["APPROACH_SCALE", "DEFAULT_WEIGHTS", "DEFINITIONS", "EPSILON_SCALE",
-           "REWARD_TERMS", "RESIDUAL_CAP", "reward_terms", "scale_terms"]
+           "MARGIN_SCALE", "REWARD_TERMS", "RESIDUAL_CAP", "reward_terms", "scale_terms"]
 
 #: Fingertip distance (m) beyond which ``approach`` is at its floor of -1.
 APPROACH_SCALE = 0.05
@@ -21,6 +21,8 @@ APPROACH_SCALE = 0.05
 EPSILON_SCALE = 0.05
 #: Wrench residual at which ``equilibrium`` saturates at -RESIDUAL_CAP.
 RESIDUAL_CAP = 2.0
+#: Load margin (spare friction along the weight, in weights) at which ``margin`` saturates at 1.
+MARGIN_SCALE = 1.0
 
 #: Term name -> (default weight, one-line definition used in the docs).
 _TERMS: dict[str, tuple[float, str]] = {
@@ -36,6 +38,9 @@ _TERMS: dict[str, tuple[float, str]] = {
     "drop": (10.0, "-1 on the step the object leaves the grasp region (terminates)"),
     "success": (0.0, "1 on the episode's last step (the time horizon) if it succeeded, else 0: "
                      "the sparse reward (off by default; issue 12's reward ablation)"),
+    "margin": (0.0, f"clip(load_margin / {MARGIN_SCALE:g}, -1, 1): spare friction of the applied "
+                    "contact forces along the weight, in weights (-1 without contact force; "
+                    "off by default; issue 12's reward redesign arm)"),
 }
 
 REWARD_TERMS: tuple[str, ...] = tuple(_TERMS)
@@ -46,17 +51,20 @@ DEFINITIONS: dict[str, str] = {k: v[1] for k, v in _TERMS.items()}
 def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: int,
                  epsilon: float, force_closure: bool, residual: float, released: bool,
                  held_now: bool, dropped: bool, applied_tension: float,
-                 tension_needed: float, max_tension: float,
+                 tension_needed: float, max_tension: float, load_margin: float,
                  succeeded_at_end: bool = False) -> dict[str, float]:
     """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
     ``tip_gaps``: each fingertip's distance (m) to the object's bounding cylinder;
     ``held_now``: within the success tolerance of the hold pose on this step;
-    ``max_tension``: sum of the tendons' T_max (N); ``succeeded_at_end``: this is the
-    episode's last step and the episode succeeded.
+    ``max_tension``: sum of the tendons' T_max (N); ``load_margin``: the applied forces'
+    spare friction along the weight (``mechanics.applied.load_margin``, in weights; a
+    non-finite value counts as no grip, -1); ``succeeded_at_end``: this is the episode's last
+    step and the episode succeeded.
     """
     dist = float(np.minimum(tip_gaps, APPROACH_SCALE).sum()) / (APPROACH_SCALE * tip_gaps.size)
     excess = max(applied_tension - tension_needed, 0.0) / max_tension
+    margin = load_margin / MARGIN_SCALE if np.isfinite(load_margin) else -1.0
     return {
         "approach": -dist,
         "contact": int(fingers_in_contact) / n_fingers,
@@ -67,6 +75,7 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
         "effort": -min(excess, 1.0),
         "drop": -1.0 if dropped else 0.0,
         "success": 1.0 if succeeded_at_end else 0.0,
+        "margin": min(max(margin, -1.0), 1.0),
     }
 
 
