@@ -20,6 +20,14 @@ dropped by then, for which the outcome is still open). The label is the episode'
 wrong way. 95 % intervals: percentile bootstrap over episodes (``--boot`` resamples).
 Calibration: success rate per decile of each metric (equal-count groups), one PNG per env.
 
+**Per step** (hold envs): every info metric is also recorded on every step from the first to
+the hold start, and the report gives its AUC per step over the episodes not dropped by then
+(which moment, if any, a reading separates the outcomes from). Plus one benchmark-only
+diagnostic that is not an info key, ``lp_utilisation`` (at the two moments): the least
+friction utilisation s with which friction, the applied normal forces held fixed, balances the
+weight *and its moment* (an LP, scipy HiGHS, ~1-2 ms: |t_i| <= s mu_i f_n,i on an inscribed
+8-gon; inf when no friction balances it); lower is better.
+
     MUJOCO_GL=egl .venv/bin/python benchmarks/metric_validity.py --episodes 320
 
 Episode records are cached as JSON under ``--out`` per env (reused when the configuration
@@ -36,6 +44,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from scipy.optimize import linprog
 from scipy.stats import rankdata
 
 import grasp_env  # noqa: F401  (registers the envs)
@@ -58,13 +67,17 @@ METRICS: dict[str, int] = {
     # not analytic qualities, for comparison: how hard it squeezes, how many fingers touch
     "tendon_tension": +1,
     "fingers_in_contact": +1,
+    # the benchmark's own LP (not in info; hold envs, the two moments only): _lp_utilisation
+    "lp_utilisation": -1,
 }
+#: The per-step sweep reads these (info keys, and tension_ratio computed from two of them).
+STEP_METRICS = tuple(k for k in METRICS if k != "lp_utilisation")
 MOMENTS = ("pre_release", "hold_start")
 CALIBRATED = ("epsilon", "min_grip_force", "tension_ratio", "wrench_residual", "load_margin",
               "friction_margin")
 POLICY_BY_SLOT = ("constant",) * 4 + ("scripted",) * 3 + ("random", "max_squeeze",
                                                          "constant_jitter")
-VERSION = 2  # of the record format and the policy mix: a change invalidates the cache
+VERSION = 3  # of the record format and the policy mix: a change invalidates the cache
 
 
 # --------------------------------------------------------------------------- episodes
@@ -85,7 +98,43 @@ def _read(info: dict, env: gym.Env, statics: TendonStatics) -> dict[str, float]:
     out["push"] = float(fn @ (cs.normals @ g)) / (v.object.mass * float(g @ g))
     out["tension_posture"] = float(statics.tensions(
         v.data, v.model.geom_bodyid[cs.hand_geoms], cs.positions, np.zeros((cs.count, 3))).sum())
+    out["lp_utilisation"] = _lp_utilisation(cs, F.object_com(v.data, v.ids), v.object.mass * g)
     return out
+
+
+_LP_SIDES = 8
+
+
+def _lp_utilisation(cs: F.ContactSet, com: np.ndarray, weight: np.ndarray) -> float:
+    """Least s such that friction t_i (tangent plane, inside s x the inscribed 8-gon of
+    contact i's cone at its applied normal force) balances the applied normal forces plus the
+    weight, forces and moments about the com; inf when no s does (or no contact)."""
+    k = cs.count
+    if k == 0:
+        return math.inf
+    n, fn = cs.normals, np.maximum(cs.normal_forces, 0.0)
+    helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    e1 = np.cross(n, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    tangents = np.stack([e1, np.cross(n, e1)], axis=1)  # (k, 2, 3)
+    arm = (cs.positions - com) / 0.05  # moments in N x (5 cm) keep the rows comparable
+    a_eq = np.zeros((6, 2 * k + 1))
+    a_eq[:3, :-1] = tangents.reshape(2 * k, 3).T
+    a_eq[3:, :-1] = np.cross(np.repeat(arm, 2, axis=0), tangents.reshape(2 * k, 3)).T
+    push = fn[:, None] * n
+    b_eq = -np.concatenate([push.sum(0) + weight, np.cross(arm, push).sum(0)])
+    angles = 2 * np.pi * np.arange(_LP_SIDES) / _LP_SIDES
+    a_ub = np.zeros((k * _LP_SIDES, 2 * k + 1))
+    for i in range(k):
+        rows = slice(i * _LP_SIDES, (i + 1) * _LP_SIDES)
+        a_ub[rows, 2 * i] = np.cos(angles)
+        a_ub[rows, 2 * i + 1] = np.sin(angles)
+        a_ub[rows, -1] = -cs.mu[i] * fn[i] * np.cos(np.pi / _LP_SIDES)
+    cost = np.zeros(2 * k + 1)
+    cost[-1] = 1.0
+    res = linprog(cost, A_ub=a_ub, b_ub=np.zeros(k * _LP_SIDES), A_eq=a_eq, b_eq=b_eq,
+                  bounds=[(None, None)] * (2 * k) + [(0.0, None)], method="highs")
+    return float(res.x[-1]) if res.status == 0 else math.inf
 
 
 def _policy(env: gym.Env, slot: str, rng: np.random.Generator):
@@ -133,6 +182,10 @@ def run_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
         while True:
             obs, _, terminated, truncated, info = env.step(act(obs))
             step += 1
+            if step <= hold and not terminated:
+                row = {k: float(info[k]) for k in STEP_METRICS if k in info}
+                row["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+                rec.setdefault("per_step", {})[str(step)] = row
             if step == settle:
                 rec["pre_release"] = _read(info, env, statics)
             if step == hold and not terminated:
@@ -261,6 +314,24 @@ def auc_table(records: list[dict], boot: int, seed: int,
                          "success": float(label.mean()), "auc": auc(score, label),
                          "lo": lo, "hi": hi})
     return rows
+
+
+def per_step_table(records: list[dict]) -> list[str]:
+    """Markdown rows: per step, the episodes not dropped by then, their success rate and each
+    info metric's AUC (point estimates; -inf/inf/nan rank as the worst)."""
+    steps = sorted({int(k) for r in records for k in r.get("per_step", {})})
+    lines = ["| step | n | success | " + " | ".join(STEP_METRICS) + " |",
+             "|---" * (3 + len(STEP_METRICS)) + "|"]
+    for step in steps:
+        rows = [r for r in records if str(step) in r.get("per_step", {})]
+        label = np.array([r["success"] for r in rows], bool)
+        cells = []
+        for metric in STEP_METRICS:
+            score = np.array([r["per_step"][str(step)].get(metric, np.nan) for r in rows])
+            score = np.nan_to_num(score * METRICS[metric], nan=-np.inf)
+            cells.append(f"{auc(score, label):.3f}")
+        lines.append(f"| {step} | {len(rows)} | {label.mean():.0%} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def deciles(score: np.ndarray, label: np.ndarray, groups: int = 10) -> np.ndarray:
@@ -414,6 +485,10 @@ def main(argv: list[str] | None = None) -> int:
         report.append("")
         if env_id not in LIFT_ENV_IDS:
             report += ["    " + line for line in diagnostics(records)]
+            report.append("")
+            report.append("AUC per step (episodes not dropped by that step):")
+            report.append("")
+            report += per_step_table(records)
             report.append("")
         img = args.img / f"metric_validity_{name}.png"
         calibration_plot(env_id, records, img)

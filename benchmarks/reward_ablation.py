@@ -17,6 +17,8 @@ the same step budget; only the reward weights differ (env kwargs ``<term>_weight
   :data:`MARGIN_ARM_WEIGHT`), the second redesign candidate: of the analytic qualities in
   ``info`` it is the best pre-release predictor of a pyramid hold (docs/metric_validity.md),
   where epsilon, which ``closure`` rewards, barely predicts.
+* ``margin_for_closure``: the default with ``closure`` (epsilon) replaced by ``margin`` at
+  the same weight: the analytic reward redesigned around the quality that predicts.
 
 ``run`` trains the (arm, seed) runs in seed-major order (every arm's seed 0 first), one at a
 time, each through ``python -m train`` into ``<root>/<env>/<arm>/s<seed>`` with its own log;
@@ -91,6 +93,7 @@ def _arms() -> dict[str, dict[str, float]]:
     arms["hold_effort"] = {t: 0.0 for t in REWARD_TERMS if t not in (*HOLD_TERMS, "effort")}
     # the second, chosen from the metric study (session 7) after the 24 v0 runs above
     arms["hold_margin"] = {**arms["hold_only"], "margin": MARGIN_ARM_WEIGHT}
+    arms["margin_for_closure"] = {"closure": 0.0, "margin": MARGIN_ARM_WEIGHT}
     return arms
 
 

@@ -61,10 +61,42 @@ def test_lift_episodes_are_read_before_the_lift_and_at_lift_off():
     records = MV.run_lift_episodes("grasp_env/LiftPyramid-v0", 2, seed=0)
     assert [r["policy"] for r in records] == ["grip_perturbed", "grip_perturbed"]
     for r in records:
-        assert "grasped" in r and set(MV.METRICS) - {"tension_ratio"} <= set(r["grasped"])
+        assert "grasped" in r and set(MV.STEP_METRICS) - {"tension_ratio"} <= set(r["grasped"])
         assert ("lift_off" in r) == r["lifted"]
         assert not r["success"] or r["lifted"]
     assert MV.moments_of("grasp_env/LiftPyramid-v0") == ("grasped", "lift_off")
     assert MV.moments_of("grasp_env/GraspPyramid-v0") == ("pre_release", "hold_start")
     rows = MV.auc_table(records, boot=100, seed=0, moments=MV.LIFT_MOMENTS)
     assert {row["moment"] for row in rows} <= set(MV.LIFT_MOMENTS)
+
+
+def _contacts(positions, normals, fn, mu):
+    from grasp_env.envs.features import ContactSet
+
+    positions, normals = np.asarray(positions, float), np.asarray(normals, float)
+    k = len(positions)
+    return ContactSet(positions=positions, normals=normals, mu=np.full(k, mu),
+                      torsion=np.zeros(k), condim=np.full(k, 3), forces=fn * normals,
+                      normal_forces=np.full(k, float(fn)), fingers=np.arange(k),
+                      hand_geoms=np.arange(k))
+
+
+def test_lp_utilisation_of_a_pinch_is_its_closed_form():
+    """Two opposed contacts level with the com carry the weight W by friction alone, half
+    each, along an edge normal of the inscribed 8-gon: s = W / (2 mu f_n cos(pi / 8))."""
+    mu, fn, weight = 0.5, 4.0, np.array([0.0, 0.0, -1.5])
+    cs = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], fn, mu)
+    want = 1.5 / (2 * mu * fn * np.cos(np.pi / 8))
+    assert MV._lp_utilisation(cs, np.zeros(3), weight) == pytest.approx(want, rel=1e-7)
+    # twice the squeeze halves it
+    double = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 2 * fn, mu)
+    assert MV._lp_utilisation(double, np.zeros(3), weight) == pytest.approx(want / 2, rel=1e-7)
+
+
+def test_lp_utilisation_is_inf_when_friction_cannot_balance():
+    weight = np.array([0.0, 0.0, -1.0])
+    assert MV._lp_utilisation(_contacts(np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.5),
+                              np.zeros(3), weight) == np.inf
+    # one contact pushing sideways: nothing balances its normal push
+    one = _contacts([[0.03, 0, 0]], [[-1, 0, 0]], 2.0, 0.5)
+    assert MV._lp_utilisation(one, np.zeros(3), weight) == np.inf

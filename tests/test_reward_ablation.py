@@ -32,6 +32,10 @@ def test_arms_switch_off_exactly_what_they_say():
     margin = RA.weights_of("hold_margin")
     assert {t for t in REWARD_TERMS if margin[t] != 0.0} == {*RA.HOLD_TERMS, "margin"}
     assert margin["margin"] == DEFAULT_WEIGHTS["closure"] and DEFAULT_WEIGHTS["margin"] == 0.0
+    swap = RA.weights_of("margin_for_closure")
+    assert swap["closure"] == 0.0 and swap["margin"] == DEFAULT_WEIGHTS["closure"]
+    assert all(swap[t] == DEFAULT_WEIGHTS[t]
+               for t in REWARD_TERMS if t not in ("closure", "margin"))
     with pytest.raises(KeyError, match="nope"):
         RA.weights_of("nope")
 
