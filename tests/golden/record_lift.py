@@ -1,0 +1,130 @@
+"""Record seeded episodes of the Lift envs: the guard for work on ``LiftEnv.step``.
+
+Per Lift id, ``N_RANDOM`` episodes of seeded uniform actions and ``N_SCRIPTED`` of the
+shipped reference (``agents.scripted_lift.ScriptedLiftAgent``). Per step: the action, reward,
+termination flags and every numeric ``info`` entry (``lift_info.LIFT_STEP_INFO``); per
+episode the final MuJoCo state; observations as SHA-256 digests. Replayed by
+``tests/test_golden_lift.py`` with the recorded actions (the scripted agent's own action
+recomputed beside them).
+
+    python tests/golden/record_lift.py       # writes tests/golden/episodes_lift_v0.npz
+
+Recorded at commit 24e2b2f (session 7), before the Lift step's overhead work.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import grasp_env  # noqa: E402,F401  (registers the envs)
+from grasp_env.envs.lift_info import LIFT_STEP_INFO_KEYS  # noqa: E402
+
+ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
+N_RANDOM = 12
+N_SCRIPTED = 12
+SEED_BASE = 8_000_000
+#: Every numeric step-info key, in the contract's order (reward terms included).
+INFO_KEYS = LIFT_STEP_INFO_KEYS
+PATH = Path(__file__).with_name("episodes_lift_v0.npz")
+
+
+def digest(a: np.ndarray) -> str:
+    a = np.ascontiguousarray(a)
+    return hashlib.sha256(f"{a.dtype.str}{a.shape}".encode() + a.tobytes()).hexdigest()
+
+
+def episode_plan() -> list[tuple[str, str, int]]:
+    plan = []
+    for e, env_id in enumerate(ENV_IDS):
+        plan += [(env_id, "random", SEED_BASE + 10_000 * e + i) for i in range(N_RANDOM)]
+        plan += [(env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i)
+                 for i in range(N_SCRIPTED)]
+    return plan
+
+
+def run_episode(env: gym.Env, policy: str, seed: int,
+                actions: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """One episode; with ``actions``, replay them (the agent's own action kept beside)."""
+    from agents.scripted_lift import ScriptedLiftAgent
+
+    obs, _ = env.reset(seed=seed)
+    agent = ScriptedLiftAgent(env) if policy == "scripted" else None
+    rng = np.random.default_rng(seed)
+    rows: dict[str, list] = {k: [] for k in ("action", "agent_action", "obs", "reward",
+                                             "terminated", "truncated", *INFO_KEYS)}
+    reset_obs = obs
+    t = 0
+    while True:
+        own = (np.asarray(agent.predict(obs), dtype=np.float32) if agent is not None
+               else rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
+        if actions is not None and t >= len(actions):
+            raise AssertionError(f"episode {seed} runs longer than recorded ({t} steps)")
+        act = own if actions is None else actions[t]
+        obs, reward, terminated, truncated, info = env.step(act)
+        for k, v in (("action", act), ("agent_action", own), ("obs", obs), ("reward", reward),
+                     ("terminated", terminated), ("truncated", truncated)):
+            rows[k].append(v)
+        for k in INFO_KEYS:
+            rows[k].append(float(info[k]))
+        t += 1
+        if terminated or truncated:
+            break
+    d = env.unwrapped.data
+    out = {k: np.asarray(v) for k, v in rows.items()}
+    out["obs"] = np.array(digest(out["obs"]))
+    out["reset_obs"] = np.array(digest(np.asarray(reset_obs)))
+    out["final_state"] = np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, [d.time]])
+    return out
+
+
+def record() -> dict[str, np.ndarray]:
+    envs = {env_id: gym.make(env_id) for env_id in ENV_IDS}
+    episodes = [run_episode(envs[e], p, s) for e, p, s in episode_plan()]
+    for env in envs.values():
+        env.close()
+    out = {"steps": np.array([len(e["reward"]) for e in episodes])}
+    for k in episodes[0]:
+        out[k] = (np.array([e[k] for e in episodes]) if k in ("obs", "reset_obs")
+                  else np.concatenate([np.atleast_1d(e[k]) for e in episodes]))
+    return out
+
+
+def unpack(z: dict[str, np.ndarray]) -> list[dict[str, np.ndarray]]:
+    steps = z["steps"]
+    cut = np.cumsum(steps)[:-1]
+    n_state = z["final_state"].size // steps.size
+    episodes = [{} for _ in steps]
+    for k, a in z.items():
+        if k == "steps":
+            continue
+        parts = (list(a) if k in ("obs", "reset_obs")
+                 else np.split(a, np.arange(1, steps.size) * n_state) if k == "final_state"
+                 else np.split(a, cut))
+        for e, v in zip(episodes, parts, strict=True):
+            e[k] = v
+    return episodes
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=PATH)
+    args = p.parse_args(argv)
+    arrays = record()
+    np.savez_compressed(args.out, **arrays)
+    print(f"wrote {args.out} ({arrays['steps'].size} episodes, {arrays['steps'].sum()} steps, "
+          f"{args.out.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
