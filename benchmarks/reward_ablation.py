@@ -40,6 +40,8 @@ the validation curves with the seeds' band.
     python benchmarks/reward_ablation.py archive --env grasp_env/GraspPyramid-v0
     python benchmarks/reward_ablation.py report --env grasp_env/GraspPyramid-v0 \\
         --root benchmarks/results/reward_ablation   # the committed runs, no model needed
+    python benchmarks/reward_ablation.py compare default=87,91,84 hold_only=91,87,90
+        # seed-level mean, 95 % t-interval, Welch difference to --reference (default)
 
 ``archive`` copies each finished run's small files (state, config, command, versions,
 progress logs, cached held-out results) into ``benchmarks/results/reward_ablation``, which is
@@ -61,6 +63,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t as t_dist
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -333,6 +336,61 @@ def cmd_archive(args: argparse.Namespace) -> int:
     return 0
 
 
+def seed_summary(rates: list[float]) -> tuple[float, float, float]:
+    """(mean, 95 % t-interval low, high) of per-seed success rates: the seeds are the sample,
+    so the interval says how well 3 seeds pin the arm's expected end result."""
+    x = np.asarray(rates, float)
+    if x.size < 2:
+        raise ValueError(f"need >= 2 seeds for an interval, got {x.size}")
+    half = float(t_dist.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return float(x.mean()), float(x.mean() - half), float(x.mean() + half)
+
+
+def welch_difference(a: list[float], b: list[float]) -> tuple[float, float, float]:
+    """(mean(a) - mean(b), 95 % Welch interval): the seed-level difference of two arms."""
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if x.size < 2 or y.size < 2:
+        raise ValueError(f"need >= 2 seeds per arm, got {x.size} and {y.size}")
+    vx, vy = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    se = math.sqrt(vx + vy)
+    if se == 0.0:
+        d = float(x.mean() - y.mean())
+        return d, d, d
+    dof = (vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1))
+    d = float(x.mean() - y.mean())
+    half = float(t_dist.ppf(0.975, dof) * se)
+    return d, d - half, d + half
+
+
+def _arm_rates(text: str) -> tuple[str, list[float]]:
+    name, _, values = text.partition("=")
+    try:
+        rates = [float(v) for v in values.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected ARM=R1,R2,... (per-seed rates in %), got {text!r}") from None
+    if not name or len(rates) < 2:
+        raise argparse.ArgumentTypeError(
+            f"expected ARM=R1,R2,... with >= 2 rates, got {text!r}")
+    return name, rates
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    arms = dict(args.rates)
+    if args.reference not in arms:
+        raise SystemExit(f"--reference {args.reference!r} is not among the arms {list(arms)}")
+    ref = arms[args.reference]
+    print(f"| arm | seeds | mean % | 95 % t-interval of the mean | minus {args.reference} "
+          "(95 % Welch) |")
+    print("|---|---|---|---|---|")
+    for name, rates in arms.items():
+        m, lo, hi = seed_summary(rates)
+        d, dlo, dhi = welch_difference(rates, ref)
+        diff = "-" if name == args.reference else f"{d:+.1f} [{dlo:+.1f}, {dhi:+.1f}]"
+        print(f"| {name} | {len(rates)} | {m:.1f} | [{lo:.1f}, {hi:.1f}] | {diff} |")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -353,8 +411,13 @@ def main(argv: list[str] | None = None) -> int:
                             "(every arm gets the same; default: none)")
     report_p.add_argument("--episodes", type=int, default=100)
     report_p.add_argument("--plot", default=None)
+    compare_p = sub.add_parser("compare", help="seed-level means and differences of given "
+                                               "per-seed held-out rates (e.g. the docs' table)")
+    compare_p.add_argument("rates", nargs="+", type=_arm_rates, metavar="ARM=R1,R2,...")
+    compare_p.add_argument("--reference", default="default")
     args = ap.parse_args(argv)
-    return {"run": cmd_run, "report": cmd_report, "archive": cmd_archive}[args.cmd](args)
+    return {"run": cmd_run, "report": cmd_report, "archive": cmd_archive,
+            "compare": cmd_compare}[args.cmd](args)
 
 
 if __name__ == "__main__":

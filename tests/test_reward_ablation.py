@@ -111,3 +111,32 @@ def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
     steps, rates = RA.validation_curve(tmp_path)
     assert steps.size == 0 and rates.size == 0
     assert RA.steps_to(steps, rates, 0.5) is None
+
+
+def test_seed_summary_is_the_t_interval_of_the_mean():
+    # 3 seeds 80 / 85 / 90: mean 85, sd 5, half width t(0.975, 2) * 5 / sqrt(3)
+    m, lo, hi = RA.seed_summary([80, 85, 90])
+    assert m == 85.0 and hi - m == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
+    assert m - lo == pytest.approx(hi - m)
+    with pytest.raises(ValueError, match="got 1"):
+        RA.seed_summary([90])
+
+
+def test_welch_difference_matches_its_closed_form():
+    a, b = [80, 85, 90], [70, 70, 70]  # b has no spread: the interval is a's alone
+    d, lo, hi = RA.welch_difference(a, b)
+    assert d == 15.0 and (hi - lo) / 2 == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
+    assert RA.welch_difference([70, 70], [70, 70]) == (0.0, 0.0, 0.0)
+    # equal spreads, equal sizes: Welch's dof is 2 (n - 1) = 4
+    d, lo, hi = RA.welch_difference([1, 2, 3], [2, 3, 4])
+    assert d == -1.0 and (hi - lo) / 2 == pytest.approx(2.7764451051977987 * np.sqrt(2 / 3))
+
+
+def test_compare_names_a_bad_rate_list(capsys):
+    with pytest.raises(SystemExit):
+        RA.main(["compare", "default=87,x"])
+    assert "ARM=R1,R2" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="nope"):
+        RA.main(["compare", "a=1,2", "b=3,4", "--reference", "nope"])
+    assert RA.main(["compare", "default=87,91,84", "hold_only=91,87,90"]) == 0
+    assert "| hold_only | 3 | 89.3 | [84.2, 94.5] | +2.0 [-5.2, +9.2] |" in capsys.readouterr().out
