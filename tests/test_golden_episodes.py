@@ -25,20 +25,8 @@ _SPEC = importlib.util.spec_from_file_location(
 R = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(R)
 
-#: key -> why it is compared within 1e-12 instead of bitwise.
-REORDERED: dict[str, str] = {
-    # Not a code change: on another host CPU (AMD EPYC, 2026-12-23; the recording and every
-    # earlier CI run matched bitwise) with the same package versions (numpy 2.4.6, scipy
-    # 1.17.1, numba 0.68.1, mujoco 4.0.1), the tendon statics' NNLS result differs in its
-    # last bits (at most 9.3e-12 N on tensions of ~10-300 N) while the physics, the
-    # observations, every other info value and the scripted agent's actions stay bitwise
-    # over all 400 episodes. OPENBLAS_CORETYPE (Haswell / Zen / Sandybridge) does not move it,
-    # so the source is not pinned down beyond "host-dependent floating point".
-    "tension_needed": "host-dependent last bits of the statics' NNLS",
-    "reward_effort": "computed from tension_needed",
-    "reward": "sums reward_effort",
-}
-TOL = 1e-12
+#: key -> why it is compared within 1e-12 instead of bitwise (the reasons: record.py).
+REORDERED: dict[str, str] = R.HOST_DEPENDENT
 
 
 @pytest.fixture(scope="module")
@@ -57,13 +45,7 @@ def envs():
         env.close()
 
 
-def _same(key: str, got: np.ndarray, want: np.ndarray) -> None:
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape, f"{key}: shape {got.shape} != recorded {want.shape}"
-    if key.split("/")[-1] in REORDERED:
-        np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=key)
-    else:
-        np.testing.assert_array_equal(got, want, err_msg=key, strict=True)
+_same = R.same
 
 
 #: Episodes per test case: small chunks so that pytest-xdist spreads the replay over the cores.

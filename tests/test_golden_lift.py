@@ -19,13 +19,6 @@ _SPEC = importlib.util.spec_from_file_location(
 R = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(R)
 
-#: key -> why it is compared within 1e-12 (see tests/test_golden_episodes.py: REORDERED).
-HOST_DEPENDENT = {
-    "tension_needed": "host-dependent last bits of the statics' NNLS",
-    "reward_effort": "computed from tension_needed",
-    "reward": "sums reward_effort",
-}
-TOL = 1e-12
 STEP_KEYS = ("action", "reward", "terminated", "truncated", *R.INFO_KEYS)
 
 
@@ -35,13 +28,7 @@ def recording():
         return R.unpack({k: z[k] for k in z.files})
 
 
-def _same(key: str, got, want) -> None:
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape, f"{key}: shape {got.shape} != recorded {want.shape}"
-    if key.split("/")[-1] in HOST_DEPENDENT:
-        np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=key)
-    else:
-        np.testing.assert_array_equal(got, want, err_msg=key, strict=True)
+_same = R.same  # record.py's comparison: bitwise but for its HOST_DEPENDENT keys
 
 
 @pytest.mark.parametrize("env_id", R.ENV_IDS)

@@ -57,6 +57,40 @@ DIGEST_KEYS = ("obs", "reset_obs")
 PATH = Path(__file__).with_name("episodes_v0.npz")
 
 
+#: key -> why the replays compare it within :data:`TOL` instead of bitwise.
+HOST_DEPENDENT: dict[str, str] = {
+    # Not a code change: on another host CPU (AMD EPYC, 2026-12-23; the recording and every
+    # earlier CI run matched bitwise) with the same package versions (numpy 2.4.6, scipy
+    # 1.17.1, numba 0.68.1, mujoco 4.0.1), the tendon statics' NNLS result differs in its
+    # last bits (at most 9.3e-12 N on tensions of ~10-300 N) while the physics, the
+    # observations, every other info value and the scripted agent's actions stay bitwise
+    # over all 400 episodes. OPENBLAS_CORETYPE (Haswell / Zen / Sandybridge) does not move it,
+    # so the source is not pinned down beyond "host-dependent floating point".
+    "tension_needed": "host-dependent last bits of the statics' NNLS",
+    "reward_effort": "computed from tension_needed",
+    "reward": "sums reward_effort",
+}
+TOL = 1e-12
+
+
+def same(key: str, got: np.ndarray, want: np.ndarray) -> None:
+    """Assert a replayed array equals the recorded one: bitwise (NaN/inf included), or within
+    :data:`TOL` for the :data:`HOST_DEPENDENT` keys (``key``'s last ``/`` part)."""
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape, f"{key}: shape {got.shape} != recorded {want.shape}"
+    if key.split("/")[-1] in HOST_DEPENDENT:
+        np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=key)
+    else:
+        np.testing.assert_array_equal(got, want, err_msg=key, strict=True)
+
+
+def save(arrays: dict[str, np.ndarray], out: Path) -> None:
+    """Write a recording (compressed) and say what was written."""
+    np.savez_compressed(out, **arrays)
+    print(f"wrote {out} ({arrays['steps'].size} episodes, {arrays['steps'].sum()} steps, "
+          f"{out.stat().st_size / 1e6:.2f} MB)")
+
+
 def digest(a: np.ndarray) -> str:
     """SHA-256 of an array's dtype, shape and C-order bytes."""
     a = np.ascontiguousarray(a)
@@ -168,10 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=PATH)
     args = p.parse_args(argv)
-    arrays = record()
-    np.savez_compressed(args.out, **arrays)
-    print(f"wrote {args.out} ({arrays['steps'].size} episodes, {arrays['steps'].sum()} steps, "
-          f"{args.out.stat().st_size / 1e6:.1f} MB)")
+    save(record(), args.out)
     return 0
 
 

@@ -15,7 +15,6 @@ Recorded at commit 24e2b2f (session 7), before the Lift step's overhead work.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
 from pathlib import Path
 
@@ -25,6 +24,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from record import digest, same, save  # noqa: E402,F401  (the hold recording's helpers)
 
 import grasp_env  # noqa: E402,F401  (registers the envs)
 from grasp_env.envs.lift_info import LIFT_STEP_INFO_KEYS  # noqa: E402
@@ -36,11 +39,6 @@ SEED_BASE = 8_000_000
 #: Every numeric step-info key, in the contract's order (reward terms included).
 INFO_KEYS = LIFT_STEP_INFO_KEYS
 PATH = Path(__file__).with_name("episodes_lift_v0.npz")
-
-
-def digest(a: np.ndarray) -> str:
-    a = np.ascontiguousarray(a)
-    return hashlib.sha256(f"{a.dtype.str}{a.shape}".encode() + a.tobytes()).hexdigest()
 
 
 def episode_plan() -> list[tuple[str, str, int]]:
@@ -119,10 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=PATH)
     args = p.parse_args(argv)
-    arrays = record()
-    np.savez_compressed(args.out, **arrays)
-    print(f"wrote {args.out} ({arrays['steps'].size} episodes, {arrays['steps'].sum()} steps, "
-          f"{args.out.stat().st_size / 1e6:.2f} MB)")
+    save(record(), args.out)
     return 0
 
 
