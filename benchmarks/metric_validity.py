@@ -414,6 +414,14 @@ def diagnostics(records: list[dict]) -> list[str]:
     lines.append("  pre-release medians, random episodes / successes: " + ", ".join(
         f"{k} {np.median([r['pre_release'][k] for r in rand]):.2f} / "
         f"{np.median([r['pre_release'][k] for r in pre if r['success']]):.2f}" for k in keys))
+    for moment in MOMENTS:
+        rows = [r for r in records if moment in r]
+        u = np.array([r[moment]["lp_utilisation"] for r in rows])
+        held = np.array([r["success"] for r in rows], bool)
+        lines.append(f"  {moment} lp_utilisation (n={len(rows)}): median {np.median(u[held]):.2f} "
+                     f"held / {np.median(u[~held]):.2f} not; share <= 1 (the applied forces "
+                     f"could carry the weight and its moment) {np.mean(u[held] <= 1):.0%} held "
+                     f"/ {np.mean(u[~held] <= 1):.0%} not")
     const = [r for r in records if r["policy"] == "constant"]
     level = np.array([r["params"]["level"] for r in const])
     for lo, hi in zip(np.linspace(-1, 1, 5)[:-1], np.linspace(-1, 1, 5)[1:], strict=True):
