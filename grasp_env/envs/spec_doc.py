@@ -238,7 +238,9 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
 
     ## Version History
     - v0: initial version (2 ms x 20 physics, point contacts, no disturbances, no crush
-      limit, no upright bound).
+      limit, no upright bound). Later additions that leave every v0 figure unchanged (the
+      golden replay is bitwise): the ``success`` and ``margin`` reward terms, weight 0 by
+      default (issue 12's ablation arms).
 {v1_history}
     """
 
