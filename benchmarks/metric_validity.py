@@ -90,7 +90,7 @@ def _read(info: dict, env: gym.Env, statics: TendonStatics) -> dict[str, float]:
     what ``tension_needed`` falls back to when the grip is infeasible).
     """
     out = {k: float(info[k]) for k in METRICS if k in info}
-    out["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+    out["tension_ratio"] = _tension_ratio(info)
     v = env.unwrapped.agent_view
     cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
     g = v.model.opt.gravity
@@ -100,6 +100,11 @@ def _read(info: dict, env: gym.Env, statics: TendonStatics) -> dict[str, float]:
         v.data, v.model.geom_bodyid[cs.hand_geoms], cs.positions, np.zeros((cs.count, 3))).sum())
     out["lp_utilisation"] = _lp_utilisation(cs, F.object_com(v.data, v.ids), v.object.mass * g)
     return out
+
+
+def _tension_ratio(info: dict) -> float:
+    """tendon_tension / tension_needed (the README's "tension/min")."""
+    return info["tendon_tension"] / max(info["tension_needed"], 1e-9)
 
 
 _LP_SIDES = 8
@@ -184,7 +189,7 @@ def run_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
             step += 1
             if step <= hold and not terminated:
                 row = {k: float(info[k]) for k in STEP_METRICS if k in info}
-                row["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+                row["tension_ratio"] = _tension_ratio(info)
                 rec.setdefault("per_step", {})[str(step)] = row
             if step == settle:
                 rec["pre_release"] = _read(info, env, statics)
@@ -217,7 +222,7 @@ LIFT_POLICY_BY_SLOT = ("grip_perturbed",) * 6 + ("grip_jitter",) * 2 + ("grip_we
 
 def _read_lift(info: dict) -> dict[str, float]:
     out = {k: float(info[k]) for k in METRICS if k in info}
-    out["tension_ratio"] = info["tendon_tension"] / max(info["tension_needed"], 1e-9)
+    out["tension_ratio"] = _tension_ratio(info)
     return out
 
 

@@ -352,13 +352,11 @@ def welch_difference(a: list[float], b: list[float]) -> tuple[float, float, floa
     if x.size < 2 or y.size < 2:
         raise ValueError(f"need >= 2 seeds per arm, got {x.size} and {y.size}")
     vx, vy = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
-    se = math.sqrt(vx + vy)
-    if se == 0.0:
-        d = float(x.mean() - y.mean())
+    d = float(x.mean() - y.mean())
+    if vx + vy == 0.0:
         return d, d, d
     dof = (vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1))
-    d = float(x.mean() - y.mean())
-    half = float(t_dist.ppf(0.975, dof) * se)
+    half = float(t_dist.ppf(0.975, dof) * math.sqrt(vx + vy))
     return d, d - half, d + half
 
 

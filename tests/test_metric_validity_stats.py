@@ -100,3 +100,25 @@ def test_lp_utilisation_is_inf_when_friction_cannot_balance():
     # one contact pushing sideways: nothing balances its normal push
     one = _contacts([[0.03, 0, 0]], [[-1, 0, 0]], 2.0, 0.5)
     assert MV._lp_utilisation(one, np.zeros(3), weight) == np.inf
+
+
+def test_per_step_table_counts_only_the_episodes_still_open_and_ranks_each_step():
+    """Step 1: every episode, epsilon separates perfectly (AUC 1); step 2: the dropped
+    episode has no row, and epsilon there ranks the wrong way (AUC 0); a missing metric
+    ranks as the worst, which here is chance (0.5 with all tied)."""
+    def row(eps):
+        return {k: 0.0 for k in MV.STEP_METRICS} | {"epsilon": eps}
+
+    records = [
+        {"success": True, "per_step": {"1": row(0.9), "2": row(0.1)}},
+        {"success": True, "per_step": {"1": row(0.8), "2": row(0.2)}},
+        {"success": False, "per_step": {"1": row(0.1), "2": row(0.9)}},
+        {"success": False, "per_step": {"1": row(0.2)}},  # dropped after step 1
+    ]
+    lines = MV.per_step_table(records)
+    col = 3 + MV.STEP_METRICS.index("epsilon")
+    one = [c.strip() for c in lines[2].strip("|").split("|")]
+    two = [c.strip() for c in lines[3].strip("|").split("|")]
+    assert one[:3] == ["1", "4", "50%"] and float(one[col]) == 1.0
+    assert two[:3] == ["2", "3", "67%"] and float(two[col]) == 0.0
+    assert float(one[3 + MV.STEP_METRICS.index("load_margin")]) == 0.5

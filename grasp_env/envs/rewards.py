@@ -8,6 +8,7 @@ its weight (constructor kwarg ``<term>_weight``), reports it in ``info`` as
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -64,7 +65,7 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
     """
     dist = float(np.minimum(tip_gaps, APPROACH_SCALE).sum()) / (APPROACH_SCALE * tip_gaps.size)
     excess = max(applied_tension - tension_needed, 0.0) / max_tension
-    margin = load_margin / MARGIN_SCALE if np.isfinite(load_margin) else -1.0
+    margin = load_margin / MARGIN_SCALE if math.isfinite(load_margin) else -1.0
     return {
         "approach": -dist,
         "contact": int(fingers_in_contact) / n_fingers,
