@@ -1,8 +1,9 @@
 """env.step time vs the physics time of the same steps, measured in one run; reset time.
 
-Episodes of two policies - uniform random actions (seeded) and the scripted agent
-(``agents.scripted.MechanicsGripAgent``) - are recorded first, then replayed (the envs are
-deterministic):
+Episodes of two policies - uniform random actions (seeded) and the id's scripted agent
+(``agents.scripted.MechanicsGripAgent`` on the hold ids, ``agents.scripted_lift.
+ScriptedLiftAgent`` on the lift ids), each up to the id's step limit - are recorded first,
+then replayed (the envs are deterministic):
 for each step the state before it is copied into a second MjData; ``env.step`` (reward
 computed, as on every step) is timed on the env and ``mj_step(nstep=frame_skip)`` with the
 same ctrl and mocap is timed on the copy (MuJoCo alone), so both columns cover exactly the
@@ -38,12 +39,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402,F401
-from agents.scripted import MechanicsGripAgent  # noqa: E402
 from benchmarks.physics_choice import (  # noqa: E402
     add_physics_option,
     describe,
+    episode_limit,
     make_env,
     registered_env_ids,
+    scripted_agent,
 )
 
 POLICIES = ("scripted", "random")
@@ -57,7 +59,7 @@ def record_actions(env_id: str, episodes: int, policy: str = "scripted",
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
     env = make_env(env_id, physics, wrapped=True)
-    agent = MechanicsGripAgent(env) if policy == "scripted" else None
+    agent = scripted_agent(env) if policy == "scripted" else None
     out = []
     for ep in range(episodes):
         obs, info = env.reset(seed=10_000 + ep)
@@ -65,7 +67,7 @@ def record_actions(env_id: str, episodes: int, policy: str = "scripted",
         if agent is not None:
             agent.reset(obs, info)
         acts = []
-        for _ in range(grasp_env.MAX_EPISODE_STEPS):
+        for _ in range(episode_limit(env_id)):
             a = (agent.predict(obs) if agent is not None
                  else rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
             acts.append(a)

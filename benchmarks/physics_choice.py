@@ -51,3 +51,30 @@ def make_env(env_id: str, physics: str = "v0", wrapped: bool = False) -> gym.Env
     if setting is not None:
         apply_physics(made.unwrapped, setting)
     return made if wrapped else made.unwrapped
+
+
+def is_lift(env: gym.Env) -> bool:
+    """Whether ``env`` (wrapped or not) is a lift task (wrist commands first in its action)."""
+    from grasp_env.envs.lift import LiftEnv
+
+    return isinstance(env.unwrapped, LiftEnv)
+
+
+def scripted_agent(env: gym.Env):
+    """The id's privileged scripted agent: the mechanics grip (hold ids) or the scripted
+    reach-close-lift (lift ids); both take ``reset(obs, info)`` and ``predict(obs)``."""
+    if is_lift(env):
+        from agents.scripted_lift import ScriptedLiftAgent
+
+        return ScriptedLiftAgent(env)
+    from agents.scripted import MechanicsGripAgent
+
+    return MechanicsGripAgent(env)
+
+
+def episode_limit(env_id: str) -> int:
+    """The id's registered step limit (``max_episode_steps``)."""
+    steps = gym.spec(env_id).max_episode_steps
+    if steps is None:
+        raise ValueError(f"{env_id} is registered without max_episode_steps")
+    return int(steps)

@@ -1,12 +1,14 @@
 """Where one env step's time goes: MuJoCo's stage timers and our overhead by part.
 
-For every registered env id and three policies (uniform random actions, the scripted
-``agents.scripted.MechanicsGripAgent``, max squeeze = every tendon at T_max) this runs seeded
-episodes through :func:`profiled_step`, a copy of ``GraspEnv.step`` with a
-``time.perf_counter_ns`` stamp between its parts. It calls the same functions in the same
-order, and every step's observation, reward, flags and info are checked bitwise (``==``)
-against a second env stepped with the real ``env.step`` on the same actions, so the profile
-cannot drift from the step it describes (a mismatch raises).
+For every registered env id (hold and lift) and three policies (uniform random actions, the
+id's scripted agent - ``MechanicsGripAgent`` on the hold ids, ``ScriptedLiftAgent`` on the
+lift ids - and max squeeze = every tendon at T_max, the wrist still) this runs seeded episodes
+through the env's own ``env.step``. While a step runs, the functions it calls are wrapped by
+timers (:data:`PARTS`: module functions of ``envs.features`` and the reward modules, and the
+methods of the env's scene, mechanics, trackers and observation builder), so the profile
+describes exactly the step users run, with no copy of it to drift; a part's time includes
+whatever it calls (nested wrapped calls count once, in the outermost part), and ``glue`` is
+the step's time outside every part (the step's own lines, dict and dataclass building).
 
 Columns, per env step (frame_skip MuJoCo steps), means over all steps:
 
@@ -16,24 +18,27 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
   solver); ``adv`` (integrator);
 * ``ncon`` (all contacts) and ``hand`` (hand-object contacts with constraint rows) per
   MuJoCo step, ``iter``: ``data.solver_niter[0]`` per MuJoCo step (mean and max);
-* our parts (us per env step, wall clock): ``tens`` (action -> tensions -> ctrl),
-  ``phys`` (``mj_step`` wall time, the part MuJoCo's ``step`` timer covers),
-  ``unst`` (instability check), ``cont`` (contact extraction), ``summ`` (contact metrics),
-  ``mech`` (mechanics: epsilon, LP, statics, with the cache), ``appl`` (applied-force
-  margins), ``rew`` (outcome, crush + reward
-  terms), ``info``, ``obs``; ``over`` = (sum of our parts + phys) / phys; ``recomp`` = the
-  fraction of steps on which the mechanics cache missed.
+* our parts (us per env step, wall clock): ``act`` (action checks -> tensions, wrist target),
+  ``cmd`` (tensions and wrist target -> ctrl/mocap, disturbance push), ``phys`` (``mj_step``
+  wall time, the part MuJoCo's ``step`` timer covers), ``unst`` (instability check),
+  ``cont`` (hand-object contact extraction), ``summ`` (contact metrics), ``mech`` (mechanics:
+  epsilon, LP, statics, with the cache), ``appl`` (applied-force margins), ``outc`` (object
+  and palm pose, outcome tracker, crush monitor), ``rew`` (reward terms and their scaling),
+  ``table`` (lift: table-object contacts), ``info``, ``obs``, ``glue``; ``over`` = (the whole
+  ``env.step``) / ``phys``; ``recomp`` = the fraction of steps on which the mechanics cache
+  missed. The timers themselves add ~0.3 us per wrapped call (~15 per step) to ``over``.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5 --physics v1
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --warm   # our part alone
 
-``--warm`` times ``env.step`` with ``mj_step`` stubbed out on a held grasp, with the mechanics
-cached or recomputed, after 0/1/8/20 MuJoCo steps of another MjData (how much of our part's
-in-place cost is the caches a real step leaves behind).
+``--warm`` times ``env.step`` with ``mj_step`` stubbed out on a held grasp (hold ids), with
+the mechanics cached or recomputed, after 0/1/8/20 MuJoCo steps of another MjData (how much
+of our part's in-place cost is the caches a real step leaves behind).
 
 Physics runs one MuJoCo step at a time here (``mj_step(nstep=1)`` x frame_skip, bitwise
-the same as ``nstep=frame_skip``) to read the contacts and solver iterations of every
+the same as ``nstep=frame_skip``; ``tests/test_bench_physics_choice.py`` checks the profiled
+episodes equal unprofiled ones) to read the contacts and solver iterations of every
 substep; MuJoCo's own timers are unaffected by that.
 """
 
@@ -43,7 +48,10 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -51,156 +59,201 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import grasp_env  # noqa: E402
-from agents.scripted import ConstantTensionAgent, MechanicsGripAgent  # noqa: E402
-from benchmarks.physics_choice import add_physics_option, make_env, registered_env_ids  # noqa: E402
+import grasp_env  # noqa: E402,F401
+from agents.scripted import ConstantTensionAgent  # noqa: E402
+from benchmarks.physics_choice import (  # noqa: E402
+    add_physics_option,
+    episode_limit,
+    is_lift,
+    make_env,
+    registered_env_ids,
+    scripted_agent,
+)
 from grasp_env.envs import features as F  # noqa: E402
+from grasp_env.envs import lift as lift_module  # noqa: E402
+from grasp_env.envs import lift_rewards as LR  # noqa: E402
 from grasp_env.envs import rewards as R  # noqa: E402
-from grasp_env.envs.disturbance import NO_PULSES  # noqa: E402
-from grasp_env.envs.grasp import _NO_PUSH  # noqa: E402
-from grasp_env.envs.success import Outcome  # noqa: E402
+from grasp_env.envs.lift import WRIST_COMMANDS  # noqa: E402
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
-PARTS = ("tens", "phys", "unst", "cont", "summ", "mech", "appl", "rew", "info", "obs")
+#: part -> what it wraps: (owner, attribute) pairs; an owner string names an attribute path
+#: of the env ("scene" = env.scene), a module object is patched as it is.
+PARTS: dict[str, tuple[tuple[Any, str], ...]] = {
+    "act": (("", "_tensions"), (lift_module, "checked_action"),
+            (lift_module, "command_to_tension")),
+    "cmd": (("scene", "command"), ("scene", "push_object")),
+    "phys": ((mujoco, "mj_step"),),
+    "unst": ((F, "warning_counts"), (F, "sim_is_unstable")),
+    "cont": ((F, "hand_object_contacts"),),
+    "summ": ((F, "contact_summary"),),
+    "mech": (("_mechanics", "evaluate"),),
+    "appl": (("_mechanics", "applied"),),
+    "outc": ((F, "object_pose"), (F, "object_com"), (F, "palm_pose"), ("_tracker", "update"),
+             ("_tracker", "fail"), ("_crush", "update")),
+    "rew": ((R, "reward_terms"), (LR, "lift_reward_terms"), (R, "scale_terms")),
+    "table": ((F, "geom_object_contacts"),),
+    "info": (("", "_step_info"),),
+    "obs": (("", "_observation"),),
+}
+COLUMNS = (*PARTS, "glue")
 _T = mujoco.mjtTimer
 TIMERS = {"step": _T.mjTIMER_STEP, "pos": _T.mjTIMER_POSITION, "broad": _T.mjTIMER_COL_BROAD,
           "narrow": _T.mjTIMER_COL_NARROW, "make": _T.mjTIMER_POS_MAKE,
           "vel": _T.mjTIMER_VELOCITY, "act": _T.mjTIMER_ACTUATION,
           "solve": _T.mjTIMER_CONSTRAINT, "adv": _T.mjTIMER_ADVANCE}
 SEED_BASE = 20_000
+_UNSET = object()
 
 
-def profiled_step(env, action, stats: dict[str, list]):
-    """``GraspEnv.step`` of ``env`` (unwrapped) part by part, each part timed into ``stats``.
+class StepProfile:
+    """Per-step part times (us) and contact / solver counts, filled by :func:`timed_parts`."""
 
-    Mirrors ``grasp_env.envs.grasp.GraspEnv.step``; equality with it is checked by the caller.
-    """
-    ns = time.perf_counter_ns
-    t0 = ns()
-    tension = env._tensions(action)
-    m, d, ids, obj = env.model, env.data, env.ids, env.obj
-    if not env._released and env._step >= env._settle_steps:
-        env._release()
-    env.scene.command(tension)
-    env._tension = tension
-    push = _NO_PUSH
-    if env._pulses is not NO_PULSES:
-        push = env._pulses.at(env._step + 1)
-        env.scene.push_object(push)
-    before = F.warning_counts(d)
-    t1 = ns()
-    ncon, niter = [], []
-    for _ in range(env.frame_skip):
-        mujoco.mj_step(m, d)
-        ncon.append(d.ncon)
-        niter.append(int(d.solver_niter[0]))
-    t2 = ns()
-    env._step += 1
-    if F.sim_is_unstable(d, before):
-        return env._unstable_step()
-    t3 = ns()
-    contacts = F.hand_object_contacts(m, d, ids.object_geom_mask, ids.geom_finger)
-    t4 = ns()
-    summary = F.contact_summary(d, ids, contacts, obj.mass, env._gravity, env._length,
-                                env._half_width, 0.5 * obj.shape.height)
-    t5 = ns()
-    key_before = env._mechanics.metrics
-    com = F.object_com(d, ids)
-    grasp = env._mechanics.evaluate(d, contacts, com, summary.p_local, summary.n_local,
-                                    env._weight_force, env._length)
-    t6 = ns()
-    forces = env._mechanics.applied(contacts, com, env._weight_force)
-    t7 = ns()
-    pos, quat = F.object_pose(d, ids)
-    outcome = env._tracker.update(env._step, env._released, pos, quat)
-    grip_force, crushed = env._crush.update(float(contacts.normal_forces.sum()))
-    if crushed:
-        env._tracker.fail()
-        outcome = Outcome(held_now=False, dropped=outcome.dropped, success=False)
-    failed = outcome.dropped or crushed
-    applied = float(tension.sum())
-    terms = R.reward_terms(
-        tip_gaps=summary.tip_gaps, fingers_in_contact=summary.fingers_in_contact,
-        n_fingers=ids.n_fingers, epsilon=grasp.epsilon, force_closure=grasp.force_closure,
-        residual=summary.residual, released=env._released, held_now=outcome.held_now,
-        dropped=failed, applied_tension=applied,
-        tension_needed=grasp.tension_needed, max_tension=env._t_max_sum,
-        load_margin=forces.load_margin,
-        succeeded_at_end=outcome.success and env._step >= env._horizon)
-    scaled = R.scale_terms(terms, env.weights)
-    reward = float(sum(scaled.values()))
-    t8 = ns()
-    info = env._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
-                          grasp, forces, outcome, applied, scaled, push, grip_force, crushed)
-    t9 = ns()
-    obs = env._observation()
-    t10 = ns()
-    stamps = (t0, t1, t2, t3, t4, t5, t6, t7, t8, t9, t10)
-    for name, a, b in zip(PARTS, stamps[:-1], stamps[1:], strict=True):
-        stats[name].append((b - a) * 1e-3)
-    stats["ncon"].extend(ncon)
-    stats["iter"].extend(niter)
-    stats["hand"].append(contacts.count)
-    stats["recomp"].append(float(env._mechanics.metrics is not key_before))
-    return obs, reward, failed, False, info
+    def __init__(self) -> None:
+        self.parts: dict[str, list[float]] = {k: [] for k in COLUMNS}
+        self.total: list[float] = []
+        self.ncon: list[int] = []
+        self.niter: list[int] = []
+        self.hand: list[int] = []
+        self.recomp: list[float] = []
+        self._now: dict[str, float] = {}
+        self._depth = 0
+
+    def begin(self) -> None:
+        self._now = dict.fromkeys(PARTS, 0.0)
+
+    def end(self, total_us: float) -> None:
+        inside = sum(self._now.values())
+        for k, v in self._now.items():
+            self.parts[k].append(v)
+        self.parts["glue"].append(total_us - inside)
+        self.total.append(total_us)
+
+    def wrap(self, part: str, fn):
+        def timed(*args, **kwargs):
+            if self._depth:  # nested in another part: billed to the outer one
+                return fn(*args, **kwargs)
+            self._depth += 1
+            t0 = time.perf_counter_ns()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self._now[part] += (time.perf_counter_ns() - t0) * 1e-3
+                self._depth -= 1
+        return timed
+
+
+def _owner(env, owner):
+    if not isinstance(owner, str):
+        return owner
+    obj = env
+    for name in filter(None, owner.split(".")):
+        obj = getattr(obj, name)
+    return obj
+
+
+def _substeps(prof: StepProfile, real_step):
+    """``mj_step`` one MuJoCo step at a time, recording contacts and solver iterations."""
+    def step(m, d, nstep=1):
+        for _ in range(nstep):
+            real_step(m, d)
+            prof.ncon.append(d.ncon)
+            prof.niter.append(int(d.solver_niter[0]))
+    return step
+
+
+@contextmanager
+def timed_parts(env, prof: StepProfile) -> Iterator[None]:
+    """While inside: every function of :data:`PARTS` reached from ``env`` (unwrapped) is
+    timed into ``prof``; everything is restored on exit."""
+    saved = []
+    try:
+        for part, targets in PARTS.items():
+            for owner, name in targets:
+                obj = _owner(env, owner)
+                if not hasattr(obj, name):
+                    continue  # e.g. the hold env has no lift-only function
+                is_instance = not isinstance(obj, type(sys)) and name not in vars(obj)
+                saved.append((obj, name, _UNSET if is_instance else getattr(obj, name)))
+                fn = getattr(obj, name)
+                if obj is mujoco:
+                    fn = _substeps(prof, fn)
+                setattr(obj, name, prof.wrap(part, fn))
+        yield
+    finally:
+        for obj, name, old in reversed(saved):
+            if old is _UNSET:
+                delattr(obj, name)  # the instance attribute hid the class's method
+            else:
+                setattr(obj, name, old)
+
+
+def profiled_step(env, action, prof: StepProfile):
+    """One ``env.step`` of ``env`` (unwrapped) with its parts timed into ``prof``."""
+    mech = env._mechanics
+    before = mech.metrics
+    with timed_parts(env, prof):
+        prof.begin()
+        t0 = time.perf_counter_ns()
+        out = env.step(action)
+        prof.end((time.perf_counter_ns() - t0) * 1e-3)
+    prof.hand.append(int(out[4]["contact_count"]))
+    prof.recomp.append(float(mech.metrics is not before))
+    return out
 
 
 def _policy(name: str, env):
     if name == "scripted":
-        return MechanicsGripAgent(env)
+        return scripted_agent(env)
     if name == "max_squeeze":
-        return ConstantTensionAgent(env, fraction=1.0)
+        return _MaxSqueeze(env) if is_lift(env) else ConstantTensionAgent(env, fraction=1.0)
     return None
 
 
-def _same(a, b) -> bool:
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    return np.array_equal(np.asarray(a), np.asarray(b))
+class _MaxSqueeze:
+    """Lift ids: every tendon at T_max, wrist commands 0 (the wrist stays where it is)."""
+
+    def __init__(self, env) -> None:
+        self.action = np.ones(env.action_space.shape, np.float32)
+        self.action[:WRIST_COMMANDS] = 0.0
+
+    def predict(self, obs):
+        return self.action
 
 
 def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dict[str, float]:
     """Means per env step over ``episodes`` seeded episodes (see the module docstring)."""
     env = make_env(env_id, physics)
-    ref = make_env(env_id, physics)  # stepped with the real env.step: the equality check
-    stats: dict[str, list] = {k: [] for k in (*PARTS, "ncon", "iter", "hand", "recomp")}
+    prof = StepProfile()
     timers = {k: 0.0 for k in TIMERS}
     steps = 0
     for ep in range(episodes):
         seed = SEED_BASE + ep
         obs, info = env.reset(seed=seed)
-        ref.reset(seed=seed)
         agent = _policy(policy, env)
         if hasattr(agent, "reset"):
             agent.reset(obs, info)
         rng = np.random.default_rng(seed)
         # timers accumulate per MjData (reset() clears them): read differences
         start = {k: env.data.timer[int(v)].duration for k, v in TIMERS.items()}
-        for _ in range(grasp_env.MAX_EPISODE_STEPS):
+        for _ in range(episode_limit(env_id)):
             a = (rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
                  if agent is None else agent.predict(obs))
-            got = profiled_step(env, a, stats)
-            want = ref.step(a)
-            if not all(_same(g, w) for g, w in zip(got, want, strict=True)):
-                raise AssertionError(f"{env_id} {policy} seed {seed}: profiled_step differs "
-                                     "from env.step (update it to mirror GraspEnv.step)")
-            obs = got[0]
+            obs, _, term, trunc, _ = profiled_step(env, a, prof)
             steps += 1
-            if got[2] or got[3]:
+            if term or trunc:
                 break
         for k, v in TIMERS.items():
             timers[k] += env.data.timer[int(v)].duration - start[k]
     out = {k: 1e6 * v / steps for k, v in timers.items()}
-    for k in PARTS:
-        out[k] = float(np.mean(stats[k]))
-    out["ncon"] = float(np.mean(stats["ncon"]))
-    out["hand"] = float(np.mean(stats["hand"]))
-    out["iter"] = float(np.mean(stats["iter"]))
-    out["iter_max"] = float(np.max(stats["iter"]))
-    out["recomp"] = float(np.mean(stats["recomp"]))
-    ours = sum(out[k] for k in PARTS if k != "phys")
-    out["over"] = (ours + out["phys"]) / out["phys"]
+    for k in COLUMNS:
+        out["part_" + k] = float(np.mean(prof.parts[k]))
+    out["ncon"] = float(np.mean(prof.ncon))
+    out["hand"] = float(np.mean(prof.hand))
+    out["iter"] = float(np.mean(prof.niter))
+    out["iter_max"] = float(np.max(prof.niter))
+    out["recomp"] = float(np.mean(prof.recomp))
+    out["over"] = float(np.mean(prof.total)) / out["part_phys"]
     out["steps"] = steps
     return out
 
@@ -240,26 +293,36 @@ def warm_overhead(env_id: str, pollute: int, recompute: bool, physics: str = "v0
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5, help="per env and policy")
+    parser.add_argument("--envs", nargs="+", default=None,
+                        help="env ids (default: every registered grasp_env/ id)")
+    parser.add_argument("--policies", nargs="+", choices=POLICIES, default=list(POLICIES))
     parser.add_argument("--warm", action="store_true",
                         help="only env.step with mj_step stubbed (see warm_overhead)")
     add_physics_option(parser)
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    env_ids = ENV_IDS if args.envs is None else tuple(args.envs)
+    unknown = [e for e in env_ids if e not in ENV_IDS]
+    if unknown:
+        parser.error(f"--envs: not registered grasp_env ids: {unknown}")
     if args.warm:
-        print("env.step with mj_step stubbed, median us (held grasp); pollute = MuJoCo steps "
-              "of another MjData before each step")
+        hold = [e for e in env_ids if not is_lift(make_env(e))]
+        print("env.step with mj_step stubbed, median us (held grasp, hold ids); pollute = "
+              "MuJoCo steps of another MjData before each step")
         print("| env | mechanics | pollute 0 | 1 | 8 | 20 |")
         print("|---|---|---|---|---|---|")
-        for env_id in ENV_IDS:
+        for env_id in hold:
             for recompute in (False, True):
                 cells = [warm_overhead(env_id, p, recompute, args.physics)
                          for p in (0, 1, 8, 20)]
                 print(f"| {env_id.split('/')[-1]} | {'recomputed' if recompute else 'cached'} | "
                       + " | ".join(f"{c:.0f}" for c in cells) + " |")
         return 0
-    for env_id in ENV_IDS:  # warm-up: numba kernels and caches, not timed
+    for env_id in env_ids:  # warm-up: numba kernels and caches, not timed
         profile(env_id, "scripted", 1, args.physics)
     rows = [(e, p, profile(e, p, args.episodes, args.physics))
-            for e in ENV_IDS for p in POLICIES]
+            for e in env_ids for p in args.policies]
     mj_cols = list(TIMERS)
     print("MuJoCo timers, us per env step (frame_skip MuJoCo steps); contacts and solver "
           "iterations per MuJoCo step")
@@ -271,11 +334,12 @@ def main(argv: list[str] | None = None) -> int:
               + " | ".join(f"{r[c]:.0f}" for c in mj_cols)
               + f" | {r['ncon']:.1f} | {r['hand']:.1f} | {r['iter']:.2f}/{r['iter_max']:.0f} |")
     print()
-    print("env.step by part, us per env step (wall clock); over = (ours + phys) / phys")
-    print("| env | policy | " + " | ".join(PARTS) + " | over | recomp |")
-    print("|---" * (2 + len(PARTS) + 2) + "|")
+    print("env.step by part, us per env step (wall clock); over = env.step / phys")
+    print("| env | policy | " + " | ".join(COLUMNS) + " | over | recomp |")
+    print("|---" * (2 + len(COLUMNS) + 2) + "|")
     for e, p, r in rows:
-        print(f"| {e.split('/')[-1]} | {p} | " + " | ".join(f"{r[c]:.0f}" for c in PARTS)
+        print(f"| {e.split('/')[-1]} | {p} | "
+              + " | ".join(f"{r['part_' + c]:.0f}" for c in COLUMNS)
               + f" | {r['over']:.3f} | {r['recomp']:.2f} |")
     return 0
 
