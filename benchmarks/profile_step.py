@@ -70,7 +70,6 @@ from benchmarks.physics_choice import (  # noqa: E402
     scripted_agent,
 )
 from grasp_env.envs import features as F  # noqa: E402
-from grasp_env.envs import lift as lift_module  # noqa: E402
 from grasp_env.envs import lift_rewards as LR  # noqa: E402
 from grasp_env.envs import rewards as R  # noqa: E402
 from grasp_env.envs.lift import WRIST_COMMANDS  # noqa: E402
@@ -80,8 +79,7 @@ POLICIES = ("random", "scripted", "max_squeeze")
 #: part -> what it wraps: (owner, attribute) pairs; an owner string names an attribute path
 #: of the env ("scene" = env.scene), a module object is patched as it is.
 PARTS: dict[str, tuple[tuple[Any, str], ...]] = {
-    "act": (("", "_tensions"), (lift_module, "checked_action"),
-            (lift_module, "command_to_tension")),
+    "act": (("", "_tensions"), ("", "_commands")),
     "cmd": (("scene", "command"), ("scene", "push_object")),
     "phys": ((mujoco, "mj_step"),),
     "unst": ((F, "warning_counts"), (F, "sim_is_unstable")),

@@ -139,3 +139,120 @@ def test_within_is_the_max_abs_difference_test():
             b[rng.integers(k), rng.integers(3)] = np.nan
         for ta, tc in ((1e-3, 0.02), (-1.0, 0.02), (1e-3, -1.0), (0.0, 0.0), (np.inf, np.inf)):
             assert within(a, b, ta, c, d, tc) == ref(a, b, ta, c, d, tc)
+
+
+def test_lift_action_is_numpy_bit_for_bit():
+    """The lift step's compiled command map against its ``envs.actions`` reference."""
+    from grasp_env.envs.actions import checked_action, command_to_tension
+    from grasp_env.envs.kernels import lift_action
+
+    rng = np.random.default_rng(6)
+    n_wrist, n = 6, 22
+    t_max = rng.uniform(5.0, 60.0, n - n_wrist)
+    lo, hi = -rng.uniform(0.05, 1.0, n_wrist), rng.uniform(0.05, 1.0, n_wrist)
+    step = rng.uniform(1e-3, 0.05, n_wrist)
+    edge = np.array([-0.0, 0.0, -1.0, 1.0, -2.0, 2.0, 1e-300, -1e-300, 0.5, -0.5, 1e300,
+                     -1e300, np.nextafter(1.0, 2.0), -0.999, 0.3, 0.7, 1.0, -1.0, 0.1, 0.2,
+                     -0.3, 0.9])
+    for k in range(60):
+        a = edge if k == 0 else rng.uniform(-1.5, 1.5, n)
+        if k % 3 == 1:
+            a = a.astype(np.float32).astype(np.float64)
+        target = rng.uniform(lo - 0.01, hi + 0.01)  # near and past the joint limits
+        if k == 2:
+            target = hi.copy()
+        bad, got_target, got_tension = lift_action(a, n_wrist, target, step, lo, hi, t_max)
+        c = checked_action(a, (n,))
+        want_target = np.clip(target + c[:n_wrist] * step, lo, hi)
+        want_tension = command_to_tension(c[n_wrist:], t_max)
+        assert bad == 0
+        for got, want in ((got_target, want_target), (got_tension, want_tension)):
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+            assert np.array_equal(np.signbit(got), np.signbit(want))
+    a = rng.uniform(-1, 1, n)
+    a[[1, 15]] = [np.inf, np.nan]
+    assert lift_action(a, n_wrist, np.zeros(n_wrist), step, lo, hi, t_max)[0] == 2
+
+
+def _lift_observation_reference(u) -> np.ndarray:
+    """The lift observation as numpy assembled it before it was compiled: the hold
+    builder's vector, then the extras clipped and cast on their own."""
+    from grasp_env.envs.observation import ObservationBuilder
+
+    d, ids, o = u.data, u.ids, u._outcome
+    hold = ObservationBuilder(ids).build(d, ids, u._tension / u._t_max,
+                                         1.0 if o.lifted else 0.0, u._step / u._horizon,
+                                         u._obj_dims)
+    w = u.scene.wrist
+    quat = d.xquat[ids.object_body]
+    e = np.r_[d.qpos[w.qpos], d.qvel[w.dof], u._target, d.xpos[ids.object_body],
+              quat if quat[0] >= 0.0 else -quat, o.rise]
+    if not np.all(np.isfinite(e)):
+        np.nan_to_num(e, copy=False, nan=0.0)
+    return np.concatenate([hold, np.clip(e, -OBS_CLIP, OBS_CLIP).astype(np.float32)])
+
+
+def _table_contacts_reference(d, table: int, mask: np.ndarray) -> int:
+    n = d.ncon
+    if n == 0:
+        return 0
+    con = d.contact
+    g = con.geom[:n]
+    active = (con.exclude[:n] == 0) & (con.efc_address[:n] >= 0)
+    pair = ((g[:, 0] == table) & mask[g[:, 1]]) | ((g[:, 1] == table) & mask[g[:, 0]])
+    return int(np.count_nonzero(pair & active))
+
+
+@pytest.mark.parametrize("env_id", ["grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0"])
+def test_lift_observation_and_table_contacts_match_numpy(env_id):
+    from agents.scripted_lift import ScriptedLiftAgent
+
+    env = gym.make(env_id)
+    u = env.unwrapped
+    obs, info = env.reset(seed=2)
+    agent = ScriptedLiftAgent(env)
+    agent.reset(obs, info)
+    assert np.array_equal(obs, _lift_observation_reference(u))
+    tables = set()
+    for _ in range(125):
+        obs, _, term, trunc, info = env.step(agent.predict(obs))
+        assert np.array_equal(obs, _lift_observation_reference(u))
+        want = _table_contacts_reference(u.data, u.scene.wrist.table_geom,
+                                         u.ids.object_geom_mask)
+        assert info["table_contact_count"] == want
+        tables.add(want)
+        if term or trunc:
+            break
+    assert u._outcome.lifted and 0 in tables and max(tables) > 0  # on the table, then lifted
+    u.data.qvel[0] = np.nan  # a non-finite state reads 0, as on the hold tasks
+    assert np.isfinite(u._observation()).all()
+
+
+def test_instability_is_the_warning_and_finite_test():
+    from grasp_env.envs.features import _WARN_IDX
+    from grasp_env.envs.kernels import instability
+
+    rng = np.random.default_rng(7)
+    numbers = rng.integers(0, 5, 8).astype(np.int32)
+    before = numbers[_WARN_IDX].astype(np.int64)
+
+    def ref(num, qpos, qvel):
+        if (num[_WARN_IDX].astype(np.int64) != before).any():
+            return True
+        with np.errstate(over="ignore", invalid="ignore"):
+            return not (math.isfinite(float(qpos @ qpos)) and math.isfinite(float(qvel @ qvel)))
+
+    qpos, qvel = rng.normal(size=30), rng.normal(size=28)
+    cases = [(numbers, qpos, qvel)]
+    for i, bad in ((3, np.nan), (0, np.inf), (5, -np.inf), (7, 1e200), (2, -1e160)):
+        for which in (0, 1):
+            q = [qpos.copy(), qvel.copy()]
+            q[which][i] = bad
+            cases.append((numbers, *q))
+    for k in range(len(numbers)):
+        moved = numbers.copy()
+        moved[k] += 1  # only the instability warnings count
+        cases.append((moved, qpos, qvel))
+    for num, qp, qv in cases:
+        assert instability(num, _WARN_IDX, before, qp, qv) == ref(num, qp, qv)
+    assert sum(instability(n, _WARN_IDX, before, p, v) for n, p, v in cases) == 10 + 4

@@ -22,7 +22,6 @@ Conventions (checked by ``tests/test_env_features.py``):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -30,7 +29,12 @@ import mujoco
 import numba
 import numpy as np
 
-from grasp_env.envs.kernels import contact_metrics, fill_observation
+from grasp_env.envs.kernels import (
+    contact_metrics,
+    fill_observation,
+    instability,
+    pair_contact_count,
+)
 from grasp_env.mechanics import Grasp
 
 __all__ = [
@@ -382,13 +386,12 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     """True if an instability warning fired since ``counts_before`` or the state is not finite.
 
     MuJoCo resets the data itself when it detects a bad qacc, so checking only for
-    NaN would miss the blow-up; the warning counters catch it.
+    NaN would miss the blow-up; the warning counters catch it. Not finite: any NaN/inf in
+    qpos or qvel, or a sum of their squares that overflows (one compiled pass,
+    ``kernels.instability``).
     """
-    if (warning_counts(data) != counts_before).any():
-        return True
-    # one dot product per vector: any NaN/inf (or overflow) makes it non-finite
-    return not (math.isfinite(float(data.qpos @ data.qpos))
-                and math.isfinite(float(data.qvel @ data.qvel)))
+    return bool(instability(data.warning.number, _WARN_IDX, counts_before, data.qpos,
+                            data.qvel))
 
 
 def object_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
@@ -459,13 +462,9 @@ def deepest_hand_contact(data: mujoco.MjData,
 
 
 def geom_object_contacts(data: mujoco.MjData, geom: int, object_geom_mask: np.ndarray) -> int:
-    """Number of active contacts between ``geom`` (e.g. the table) and the object's geoms."""
-    con = data.contact
-    n = data.ncon
-    if n == 0:
+    """Number of active contacts (not excluded, with constraint rows) between ``geom`` (e.g.
+    the table) and the object's geoms (compiled: ``kernels.pair_contact_count``)."""
+    if data.ncon == 0:
         return 0
-    g = con.geom[:n]
-    active = (con.exclude[:n] == 0) & (con.efc_address[:n] >= 0)
-    pair = ((g[:, 0] == geom) & object_geom_mask[g[:, 1]]) | (
-        (g[:, 1] == geom) & object_geom_mask[g[:, 0]])
-    return int(np.count_nonzero(pair & active))
+    con = data.contact
+    return pair_contact_count(con.geom, con.exclude, con.efc_address, geom, object_geom_mask)

@@ -12,7 +12,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["action_tensions", "clipped_float32", "contact_metrics", "fill_observation", "within"]
+__all__ = ["action_tensions", "clipped_float32", "contact_metrics", "fill_lift_extra",
+           "fill_observation", "instability", "lift_action", "pair_contact_count", "within"]
 
 
 @numba.njit(cache=True)
@@ -163,6 +164,94 @@ def action_tensions(action, t_max):
             a = 1.0
         out[i] = 0.5 * (a + 1.0) * t_max[i]
     return bad, out
+
+
+@numba.njit(cache=True)
+def lift_action(action, n_wrist, target, wrist_step, lo, hi, t_max):
+    """(non-finite count, wrist target, tensions) of a lift action, element by element as
+    numpy evaluates the reference (``envs.actions``): ``a = clip(action, -1, 1)``, target
+    ``clip(target + a[:n_wrist] * wrist_step, lo, hi)``, tensions ``0.5 * (a[n_wrist:] + 1)
+    * t_max``; the count > 0 means the caller must raise (the outputs are then meaningless)."""
+    new_target = np.empty(n_wrist)
+    tension = np.empty(action.shape[0] - n_wrist)
+    bad = 0
+    for i in range(action.shape[0]):
+        a = action[i]
+        if not math.isfinite(a):
+            bad += 1
+            continue
+        if a < -1.0:
+            a = -1.0
+        elif a > 1.0:
+            a = 1.0
+        if i < n_wrist:
+            x = target[i] + a * wrist_step[i]
+            if x < lo[i]:  # np.clip = minimum(maximum(x, lo), hi)
+                x = lo[i]
+            if x > hi[i]:
+                x = hi[i]
+            new_target[i] = x
+        else:
+            tension[i - n_wrist] = 0.5 * (a + 1.0) * t_max[i - n_wrist]
+    return bad, new_target, tension
+
+
+@numba.njit(cache=True)
+def pair_contact_count(geom, exclude, efc_address, other, obj_mask):
+    """Active contacts (not excluded, with constraint rows) between geom ``other`` and any
+    geom in ``obj_mask`` (``features.geom_object_contacts``)."""
+    n = 0
+    for i in range(geom.shape[0]):
+        if exclude[i] != 0 or efc_address[i] < 0:
+            continue
+        g1, g2 = geom[i, 0], geom[i, 1]
+        if (g1 == other and obj_mask[g2]) or (g2 == other and obj_mask[g1]):
+            n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def fill_lift_extra(buf, start, qpos, wrist_qpos, qvel, wrist_dof, target, xpos, xquat, body,
+                    rise):
+    """Write the lift observation's extra blocks (``lift_observation._EXTRA``) into ``buf``
+    from index ``start``: wrist qpos, qvel and target, the object's frame origin and
+    quaternion (w >= 0), its rise."""
+    j = start
+    for i in range(wrist_qpos.shape[0]):
+        buf[j] = qpos[wrist_qpos[i]]
+        j += 1
+    for i in range(wrist_dof.shape[0]):
+        buf[j] = qvel[wrist_dof[i]]
+        j += 1
+    for i in range(target.shape[0]):
+        buf[j] = target[i]
+        j += 1
+    for q in range(3):
+        buf[j] = xpos[body, q]
+        j += 1
+    s = 1.0 if xquat[body, 0] >= 0.0 else -1.0
+    for q in range(4):
+        buf[j] = s * xquat[body, q]
+        j += 1
+    buf[j] = rise
+    return j + 1
+
+
+@numba.njit(cache=True)
+def instability(numbers, idx, before, qpos, qvel):
+    """True if a warning count ``numbers[idx[i]]`` moved from ``before[i]`` or the state is
+    not finite: a NaN/inf entry, or a sum of squares that overflows (``features.
+    sim_is_unstable``'s test, where ``q @ q`` is not finite)."""
+    for i in range(idx.shape[0]):
+        if numbers[idx[i]] != before[i]:
+            return True
+    for q in (qpos, qvel):
+        s = 0.0
+        for i in range(q.shape[0]):
+            s += q[i] * q[i]
+        if not math.isfinite(s):
+            return True
+    return False
 
 
 @numba.njit(cache=True)

@@ -24,7 +24,7 @@ import numpy as np
 from grasp_env.envs import features as F
 from grasp_env.envs import lift_rewards as LR
 from grasp_env.envs import rewards as R
-from grasp_env.envs.actions import checked_action, command_to_tension
+from grasp_env.envs.actions import as_action_array, non_finite_error
 from grasp_env.envs.config import RENDER_MODES
 from grasp_env.envs.fragility import CrushMonitor, crush_limit
 from grasp_env.envs.grasp_mechanics import (
@@ -34,6 +34,7 @@ from grasp_env.envs.grasp_mechanics import (
     GraspMetrics,
 )
 from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.envs.kernels import lift_action
 from grasp_env.envs.lift_config import LiftConfig
 from grasp_env.envs.lift_observation import LiftObservationBuilder
 from grasp_env.envs.lift_scene import LiftScene, WristIds
@@ -92,6 +93,8 @@ class LiftEnv(RendersScene, gym.Env):
         speeds = np.r_[np.full(3, MAX_LINEAR_SPEED), np.full(3, MAX_ANGULAR_SPEED)]
         self.wrist_step = speeds * self.dt
         self.wrist_step.flags.writeable = False
+        self._wrist_lo = np.ascontiguousarray(w.ranges[:, 0])
+        self._wrist_hi = np.ascontiguousarray(w.ranges[:, 1])
         self._renderer = None if self.render_mode is None else SceneRenderer(
             m, self.render_mode, cfg.camera, cfg.width, cfg.height, self.scene.writer.mesh)
         self.obj: SceneObject | None = None
@@ -179,11 +182,8 @@ class LiftEnv(RendersScene, gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.obj is None:
             raise RuntimeError("call reset() before step()")
-        a = checked_action(action, self.action_space.shape)
+        self._target, tension = self._commands(action)
         m, d, ids, obj = self.model, self.data, self.ids, self.obj
-        lo, hi = self.scene.wrist.ranges.T
-        self._target = np.clip(self._target + a[:WRIST_COMMANDS] * self.wrist_step, lo, hi)
-        tension = command_to_tension(a[WRIST_COMMANDS:], self._t_max)
         self._tension = tension
         self.scene.command(tension, self._target)
         before = F.warning_counts(d)
@@ -230,6 +230,19 @@ class LiftEnv(RendersScene, gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, reward, failed, False, info
+
+    def _commands(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Action in [-1, 1]^(6 + 16) (clipped) -> the new wrist target (moved by at most
+        ``wrist_step``, within the joint ranges) and tendon tensions in [0, T_max] (N)."""
+        a = as_action_array(action, self.action_space.shape)
+        # the compiled twin of the envs.actions reference (tested equal):
+        # a = checked_action(a); clip(target + a[:6] * wrist_step, lo, hi),
+        # command_to_tension(a[6:], T_max)
+        bad, target, tension = lift_action(a, WRIST_COMMANDS, self._target, self.wrist_step,
+                                           self._wrist_lo, self._wrist_hi, self._t_max)
+        if bad:
+            raise non_finite_error(a)
+        return target, tension
 
     def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
                    grasp: GraspMetrics, forces: AppliedMetrics, outcome: LiftOutcome,

@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from grasp_env.envs import features as F
+from grasp_env.envs.kernels import clipped_float32, fill_lift_extra
 from grasp_env.envs.observation import OBS_CLIP, OBSERVATION_DOC, ObservationBuilder
 
 __all__ = ["LIFT_OBSERVATION_DOC", "LiftObservationBuilder", "lift_observation_layout"]
@@ -42,30 +43,27 @@ def lift_observation_layout(hold_layout: OrderedDict[str, int]) -> OrderedDict[s
 
 
 class LiftObservationBuilder:
-    """The lift observation space of one scene and its assembly."""
+    """The lift observation space of one scene and a reusable buffer to assemble it in."""
 
     def __init__(self, ids: F.SceneIds, wrist_qpos: np.ndarray, wrist_dof: np.ndarray) -> None:
-        self._hold = ObservationBuilder(ids)
-        self.layout = lift_observation_layout(self._hold.layout)
+        hold = ObservationBuilder(ids)
+        self.layout = lift_observation_layout(hold.layout)
         self.size = sum(self.layout.values())
         self.space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.size,), np.float32)
         self._wrist_qpos, self._wrist_dof = wrist_qpos, wrist_dof
-        self._extra = np.zeros(sum(_EXTRA.values()))
+        self._buf = np.zeros(self.size)
+        self._hold_size = hold.size
+        self._hold_buf = self._buf[:hold.size]  # a view: the hold blocks are written in place
 
     def build(self, data: mujoco.MjData, ids: F.SceneIds, tension_fraction: np.ndarray,
               lifted: float, time: float, dims: np.ndarray, wrist_target: np.ndarray,
               rise: float) -> np.ndarray:
-        """A new float32 observation, finite and within the bounds."""
-        hold = self._hold.build(data, ids, tension_fraction, lifted, time, dims)
-        e = self._extra
-        e[0:6] = data.qpos[self._wrist_qpos]
-        e[6:12] = data.qvel[self._wrist_dof]
-        e[12:18] = wrist_target
-        pos, quat = F.object_pose(data, ids)
-        e[18:21] = pos
-        e[21:25] = quat if quat[0] >= 0.0 else -quat
-        e[25] = rise
-        if not np.all(np.isfinite(e)):
-            np.nan_to_num(e, copy=False, nan=0.0)
-        extra = np.clip(e, -OBS_CLIP, OBS_CLIP).astype(np.float32)
-        return np.concatenate([hold, extra])
+        """A new float32 observation (never sharing memory), finite and within the bounds:
+        the hold blocks (``features.observation_into``), then the extras
+        (``kernels.fill_lift_extra``); NaN reads 0 and +-inf the bound, as in the hold
+        tasks."""
+        d = data
+        F.observation_into(self._hold_buf, d, ids, tension_fraction, lifted, time, dims)
+        fill_lift_extra(self._buf, self._hold_size, d.qpos, self._wrist_qpos, d.qvel,
+                        self._wrist_dof, wrist_target, d.xpos, d.xquat, ids.object_body, rise)
+        return clipped_float32(self._buf, OBS_CLIP)

@@ -21,17 +21,21 @@ import numpy as np
 __all__ = ["HoldTracker", "Outcome", "axis_tilt"]
 
 
-def _rotation(quat: np.ndarray) -> np.ndarray:
+def _z_axis(quat: np.ndarray) -> tuple[float, float, float]:
+    """The z axis (world) of a unit quaternion's rotation: its matrix's third column."""
     rot = np.empty(9)
     mujoco.mju_quat2Mat(rot, quat)
-    return rot
+    return float(rot[2]), float(rot[5]), float(rot[8])
+
+
+def _angle(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
+    c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    return math.acos(max(-1.0, min(1.0, c)))
 
 
 def axis_tilt(quat_now: np.ndarray, quat_ref: np.ndarray) -> float:
     """Angle (rad) between the z axes of two orientations (unit quaternions, w first)."""
-    a, b = _rotation(quat_now), _rotation(quat_ref)
-    c = float(a[2] * b[2] + a[5] * b[5] + a[8] * b[8])
-    return math.acos(max(-1.0, min(1.0, c)))
+    return _angle(_z_axis(quat_now), _z_axis(quat_ref))
 
 
 @dataclass(frozen=True)
@@ -60,12 +64,14 @@ class HoldTracker:
         self._hold_pos = np.zeros(3)
         self._hold_quat = np.array([1.0, 0.0, 0.0, 0.0])
         self._start_quat = self._hold_quat.copy()
+        self._start_axis = self._hold_axis = _z_axis(self._hold_quat)
         self._held = True
 
     def start(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """A new episode with the object at ``pos`` (world) and orientation ``quat``."""
         self._start = pos.copy()
         self._start_quat = quat.copy()
+        self._start_axis = _z_axis(quat)
         self.set_hold_pose(pos, quat)
         self._held = True
 
@@ -73,6 +79,7 @@ class HoldTracker:
         """Measure the hold from this pose (the env also sets it at release)."""
         self._hold_pos = pos.copy()
         self._hold_quat = quat.copy()
+        self._hold_axis = _z_axis(quat)  # the reference axis, computed once
 
     def fail(self) -> None:
         """The episode failed otherwise (the object was crushed): no success from now on."""
@@ -80,7 +87,7 @@ class HoldTracker:
 
     def tilt_from_start(self, quat: np.ndarray) -> float:
         """Tilt (rad) of the object's axis from its orientation at reset."""
-        return axis_tilt(quat, self._start_quat)
+        return _angle(_z_axis(quat), self._start_axis)  # = axis_tilt(quat, start quat)
 
     def update(self, step: int, released: bool, pos: np.ndarray, quat: np.ndarray) -> Outcome:
         """The outcome after env step ``step`` with the object at ``pos`` / ``quat``."""
@@ -92,10 +99,12 @@ class HoldTracker:
                 self.set_hold_pose(pos, quat)
             if step >= self.hold_step:
                 off = pos - self._hold_pos
-                within = (math.sqrt(float(off @ off)) <= self.success_distance
-                          and axis_tilt(quat, self._hold_quat) <= self.success_angle
-                          and (self.upright_angle is None
-                               or self.tilt_from_start(quat) <= self.upright_angle))
+                within = math.sqrt(float(off @ off)) <= self.success_distance
+                if within:  # = axis_tilt(quat, hold quat) and tilt_from_start(quat) bounds
+                    axis = _z_axis(quat)
+                    within = (_angle(axis, self._hold_axis) <= self.success_angle
+                              and (self.upright_angle is None
+                                   or _angle(axis, self._start_axis) <= self.upright_angle))
             else:
                 within = True
             self._held = self._held and within and not dropped
