@@ -195,10 +195,13 @@ def hand_object_contacts(
     if int(model.opt.cone) == _ELLIPTIC:
         # elliptic cones: the constraint force rows ARE the contact-frame force (what
         # mj_contactForce copies), so the whole extraction compiles
-        out = _elliptic_contacts(con.geom, con.exclude, con.efc_address, con.dim, con.frame,
-                                 con.friction, con.pos, data.efc_force, object_geom_mask,
-                                 geom_finger)
-        return ContactSet(*out) if out[0].shape[0] else _empty_contacts()
+        geom, efc_address = con.geom, con.efc_address
+        rows = _hand_contact_rows(geom, con.exclude, efc_address, object_geom_mask, geom_finger)
+        if rows.shape[0] == 0:  # the common case before a grasp: skip the other fields
+            return _empty_contacts()
+        return ContactSet(*_elliptic_contacts(rows, geom, efc_address, con.dim, con.frame,
+                                              con.friction, con.pos, data.efc_force,
+                                              object_geom_mask, geom_finger))
     geom = con.geom
     g1, g2 = geom[:, 0], geom[:, 1]
     obj1 = object_geom_mask[g1]
@@ -244,9 +247,8 @@ def hand_object_contacts(
 
 
 @numba.njit(cache=True)
-def _elliptic_contacts(geom, exclude, efc_address, dim, frame, friction, pos, efc_force,
-                       obj_mask, geom_finger):
-    """Compiled hand_object_contacts for elliptic cones (same conventions, see above)."""
+def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
+    """Indices of the active (not excluded, with constraint rows) hand-object contacts."""
     n = geom.shape[0]
     sel = np.empty(n, dtype=np.int64)
     k = 0
@@ -257,6 +259,15 @@ def _elliptic_contacts(geom, exclude, efc_address, dim, frame, friction, pos, ef
         if (obj_mask[g1] and geom_finger[g2] >= 0) or (obj_mask[g2] and geom_finger[g1] >= 0):
             sel[k] = i
             k += 1
+    return sel[:k]
+
+
+@numba.njit(cache=True)
+def _elliptic_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
+                       geom_finger):
+    """Compiled hand_object_contacts for elliptic cones, over the contacts ``sel`` of
+    :func:`_hand_contact_rows` (same conventions, see above)."""
+    k = sel.shape[0]
     positions = np.empty((k, 3))
     normals = np.empty((k, 3))
     mu = np.zeros(k)
