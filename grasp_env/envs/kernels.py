@@ -196,7 +196,16 @@ def lift_action(action, n_wrist, target, wrist_step, lo, hi, t_max):
     return bad, new_target, tension
 
 
-@numba.njit(cache=True)
+# One explicit signature ('A' layouts, read-only mask): MuJoCo's contact fields are strided
+# views, C-contiguous only when ncon == 1, so a lazily typed kernel would compile a second
+# variant mid-episode whenever a step has exactly one contact (the warm-up cannot know)
+_CONTACT_I2 = numba.types.Array(numba.types.int32, 2, "A", readonly=True)
+_CONTACT_I1 = numba.types.Array(numba.types.int32, 1, "A", readonly=True)
+_MASK = numba.types.Array(numba.types.boolean, 1, "A", readonly=True)
+
+
+@numba.njit(numba.types.int64(_CONTACT_I2, _CONTACT_I1, _CONTACT_I1, numba.types.int64, _MASK),
+            cache=True)
 def pair_contact_count(geom, exclude, efc_address, other, obj_mask):
     """Active contacts (not excluded, with constraint rows) between geom ``other`` and any
     geom in ``obj_mask`` (``features.geom_object_contacts``)."""
