@@ -78,6 +78,22 @@ def contact_metrics(positions, forces, normals, fingers, n_fingers, xipos, xmat,
 
 
 @numba.njit(cache=True)
+def _gather(buf, j, src, idx):
+    """``buf[j:j + n] = src[idx]``; returns the index after the block."""
+    for i in range(idx.shape[0]):
+        buf[j + i] = src[idx[i]]
+    return j + idx.shape[0]
+
+
+@numba.njit(cache=True)
+def _copy(buf, j, src):
+    """``buf[j:j + n] = src``; returns the index after the block."""
+    for i in range(src.shape[0]):
+        buf[j + i] = src[i]
+    return j + src.shape[0]
+
+
+@numba.njit(cache=True)
 def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, tension_frac,
                      site_xpos, tip_sites, xpos, xmat, xquat, palm, obj, obj_dof,
                      sensordata, touch_adr, phase, time, dims):
@@ -86,19 +102,10 @@ def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, 
     Object velocities come from the free joint's qvel (linear: world frame at the body
     origin; angular: body frame), rotated into the palm frame.
     """
-    j = 0
-    for i in range(hand_qpos.shape[0]):
-        buf[j] = qpos[hand_qpos[i]]
-        j += 1
-    for i in range(hand_dof.shape[0]):
-        buf[j] = qvel[hand_dof[i]]
-        j += 1
-    for i in range(tendons.shape[0]):
-        buf[j] = ten_length[tendons[i]]
-        j += 1
-    for i in range(tension_frac.shape[0]):
-        buf[j] = tension_frac[i]
-        j += 1
+    j = _gather(buf, 0, qpos, hand_qpos)
+    j = _gather(buf, j, qvel, hand_dof)
+    j = _gather(buf, j, ten_length, tendons)
+    j = _copy(buf, j, tension_frac)
     rp = xmat[palm].reshape(3, 3)
     pp = xpos[palm]
     for s in range(tip_sites.shape[0]):
@@ -146,6 +153,16 @@ def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, 
 
 
 @numba.njit(cache=True)
+def _unit_clip(a):
+    """``np.clip(a, -1, 1)`` of one finite command (-0.0 stays -0.0)."""
+    if a < -1.0:
+        return -1.0
+    if a > 1.0:
+        return 1.0
+    return a
+
+
+@numba.njit(cache=True)
 def action_tensions(action, t_max):
     """(non-finite count, tensions): ``0.5 * (clip(action, -1, 1) + 1) * t_max`` element by
     element, as numpy evaluates it (the env's ``_tensions``); the count > 0 means the caller
@@ -158,11 +175,7 @@ def action_tensions(action, t_max):
         if not math.isfinite(a):
             bad += 1
             continue
-        if a < -1.0:
-            a = -1.0
-        elif a > 1.0:
-            a = 1.0
-        out[i] = 0.5 * (a + 1.0) * t_max[i]
+        out[i] = 0.5 * (_unit_clip(a) + 1.0) * t_max[i]
     return bad, out
 
 
@@ -180,10 +193,7 @@ def lift_action(action, n_wrist, target, wrist_step, lo, hi, t_max):
         if not math.isfinite(a):
             bad += 1
             continue
-        if a < -1.0:
-            a = -1.0
-        elif a > 1.0:
-            a = 1.0
+        a = _unit_clip(a)
         if i < n_wrist:
             x = target[i] + a * wrist_step[i]
             if x < lo[i]:  # np.clip = minimum(maximum(x, lo), hi)
@@ -225,16 +235,9 @@ def fill_lift_extra(buf, start, qpos, wrist_qpos, qvel, wrist_dof, target, xpos,
     """Write the lift observation's extra blocks (``lift_observation._EXTRA``) into ``buf``
     from index ``start``: wrist qpos, qvel and target, the object's frame origin and
     quaternion (w >= 0), its rise."""
-    j = start
-    for i in range(wrist_qpos.shape[0]):
-        buf[j] = qpos[wrist_qpos[i]]
-        j += 1
-    for i in range(wrist_dof.shape[0]):
-        buf[j] = qvel[wrist_dof[i]]
-        j += 1
-    for i in range(target.shape[0]):
-        buf[j] = target[i]
-        j += 1
+    j = _gather(buf, start, qpos, wrist_qpos)
+    j = _gather(buf, j, qvel, wrist_dof)
+    j = _copy(buf, j, target)
     for q in range(3):
         buf[j] = xpos[body, q]
         j += 1
