@@ -143,3 +143,16 @@ def test_instability_detected_from_warning_or_nan(tmp_path, monkeypatch):
     d2 = mujoco.MjData(m)
     d2.qpos[0] = np.nan
     assert F.sim_is_unstable(d2, F.warning_counts(d2))
+
+
+def test_instability_accepts_counts_as_any_integer_sequence():
+    xml = """<mujoco><worldbody><body><freejoint/><geom size="0.01"/></body></worldbody>
+    </mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    counts = F.warning_counts(d)
+    for before in (counts, counts.astype(np.int32), counts.tolist()):
+        assert not F.sim_is_unstable(d, before)
+    moved = counts.copy()
+    moved[1] += 1
+    assert F.sim_is_unstable(d, moved.tolist())

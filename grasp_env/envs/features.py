@@ -401,8 +401,8 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     qpos or qvel, or a sum of their squares that overflows (one compiled pass,
     ``kernels.instability``).
     """
-    return bool(instability(data.warning.number, _WARN_IDX, counts_before, data.qpos,
-                            data.qvel))
+    before = np.asarray(counts_before, dtype=np.int64)  # no copy for warning_counts' own
+    return bool(instability(data.warning.number, _WARN_IDX, before, data.qpos, data.qvel))
 
 
 def object_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
