@@ -30,6 +30,7 @@ import numba
 import numpy as np
 
 from grasp_env.envs.kernels import (
+    contact_array,
     contact_metrics,
     fill_observation,
     instability,
@@ -246,7 +247,13 @@ def hand_object_contacts(
     )
 
 
-@numba.njit(cache=True)
+_I32, _I64, _F64 = numba.types.int32, numba.types.int64, numba.types.float64
+_CONTACT_I2, _CONTACT_I1 = contact_array(_I32, 2), contact_array(_I32, 1)
+_CONTACT_F2, _CONTACT_F1 = contact_array(_F64, 2), contact_array(_F64, 1)
+_IDS, _MASK = contact_array(_I64, 1), contact_array(numba.types.boolean, 1)
+
+
+@numba.njit((_CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _MASK, _IDS), cache=True)
 def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
     """Indices of the active (not excluded, with constraint rows) hand-object contacts."""
     n = geom.shape[0]
@@ -262,7 +269,8 @@ def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
     return sel[:k]
 
 
-@numba.njit(cache=True)
+@numba.njit((_IDS, _CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _CONTACT_F2, _CONTACT_F2, _CONTACT_F2,
+             _CONTACT_F1, _MASK, _IDS), cache=True)
 def _elliptic_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
                        geom_finger):
     """Compiled hand_object_contacts for elliptic cones, over the contacts ``sel`` of

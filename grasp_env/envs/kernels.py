@@ -12,7 +12,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["action_tensions", "clipped_float32", "contact_metrics", "fill_lift_extra",
+__all__ = ["action_tensions", "clipped_float32", "contact_array", "contact_metrics",
+           "fill_lift_extra",
            "fill_observation", "instability", "lift_action", "pair_contact_count", "within"]
 
 
@@ -206,16 +207,23 @@ def lift_action(action, n_wrist, target, wrist_step, lo, hi, t_max):
     return bad, new_target, tension
 
 
-# One explicit signature ('A' layouts, read-only mask): MuJoCo's contact fields are strided
-# views, C-contiguous only when ncon == 1, so a lazily typed kernel would compile a second
-# variant mid-episode whenever a step has exactly one contact (the warm-up cannot know)
-_CONTACT_I2 = numba.types.Array(numba.types.int32, 2, "A", readonly=True)
-_CONTACT_I1 = numba.types.Array(numba.types.int32, 1, "A", readonly=True)
-_MASK = numba.types.Array(numba.types.boolean, 1, "A", readonly=True)
+def contact_array(dtype: numba.types.Type, ndim: int) -> numba.types.Array:
+    """The argument type of a kernel over MuJoCo's contact fields: any layout, read-only.
+
+    Why: ``data.contact`` fields are strided views, C-contiguous only when ``ncon == 1``, so
+    a lazily typed kernel compiles a second variant mid-episode the first time a step has
+    exactly one contact (which the warm-up cannot provoke on every id). Kernels taking
+    contact fields declare their signature with this type: every layout and writability
+    converts to it, so one compiled variant serves all."""
+    return numba.types.Array(dtype, ndim, "A", readonly=True)
 
 
-@numba.njit(numba.types.int64(_CONTACT_I2, _CONTACT_I1, _CONTACT_I1, numba.types.int64, _MASK),
-            cache=True)
+_I32, _I64, _F64, _BOOL = (numba.types.int32, numba.types.int64, numba.types.float64,
+                           numba.types.boolean)
+
+
+@numba.njit(_I64(contact_array(_I32, 2), contact_array(_I32, 1), contact_array(_I32, 1), _I64,
+                 contact_array(_BOOL, 1)), cache=True)
 def pair_contact_count(geom, exclude, efc_address, other, obj_mask):
     """Active contacts (not excluded, with constraint rows) between geom ``other`` and any
     geom in ``obj_mask`` (``features.geom_object_contacts``)."""

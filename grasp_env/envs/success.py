@@ -62,15 +62,12 @@ class HoldTracker:
         self.hold_step = hold_step
         self._start = np.zeros(3)
         self._hold_pos = np.zeros(3)
-        self._hold_quat = np.array([1.0, 0.0, 0.0, 0.0])
-        self._start_quat = self._hold_quat.copy()
-        self._start_axis = self._hold_axis = _z_axis(self._hold_quat)
+        self._start_axis = self._hold_axis = (0.0, 0.0, 1.0)  # z axes of reset / hold pose
         self._held = True
 
     def start(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """A new episode with the object at ``pos`` (world) and orientation ``quat``."""
         self._start = pos.copy()
-        self._start_quat = quat.copy()
         self._start_axis = _z_axis(quat)
         self.set_hold_pose(pos, quat)
         self._held = True
@@ -78,7 +75,6 @@ class HoldTracker:
     def set_hold_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Measure the hold from this pose (the env also sets it at release)."""
         self._hold_pos = pos.copy()
-        self._hold_quat = quat.copy()
         self._hold_axis = _z_axis(quat)  # the reference axis, computed once
 
     def fail(self) -> None:
