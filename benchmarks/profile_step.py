@@ -32,9 +32,10 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5 --physics v1
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --warm   # our part alone
 
-``--warm`` times ``env.step`` with ``mj_step`` stubbed out on a held grasp (hold ids), with
-the mechanics cached or recomputed, after 0/1/8/20 MuJoCo steps of another MjData (how much
-of our part's in-place cost is the caches a real step leaves behind).
+``--warm`` times ``env.step`` with ``mj_step`` stubbed out after 12 steps of tendon command
+0.2 (hold ids: a held grasp; lift ids: the wrist still, so the hand is still away from the
+object), with the mechanics cached or recomputed, after 0/1/8/20 MuJoCo steps of another
+MjData (how much of our part's in-place cost is the caches a real step leaves behind).
 
 Physics runs one MuJoCo step at a time here (``mj_step(nstep=1)`` x frame_skip, bitwise
 the same as ``nstep=frame_skip``; ``tests/test_bench_physics_choice.py`` checks the profiled
@@ -61,6 +62,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402,F401
 from agents.scripted import ConstantTensionAgent  # noqa: E402
+from agents.scripted_lift import FrozenWristAgent  # noqa: E402
 from benchmarks.physics_choice import (  # noqa: E402
     add_physics_option,
     episode_limit,
@@ -72,7 +74,6 @@ from benchmarks.physics_choice import (  # noqa: E402
 from grasp_env.envs import features as F  # noqa: E402
 from grasp_env.envs import lift_rewards as LR  # noqa: E402
 from grasp_env.envs import rewards as R  # noqa: E402
-from grasp_env.envs.lift import WRIST_COMMANDS  # noqa: E402
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
@@ -203,20 +204,10 @@ def profiled_step(env, action, prof: StepProfile):
 def _policy(name: str, env):
     if name == "scripted":
         return scripted_agent(env)
-    if name == "max_squeeze":
-        return _MaxSqueeze(env) if is_lift(env) else ConstantTensionAgent(env, fraction=1.0)
+    if name == "max_squeeze":  # lift ids: the wrist still, every tendon at T_max
+        return (FrozenWristAgent(env, tendon=1.0) if is_lift(env)
+                else ConstantTensionAgent(env, fraction=1.0))
     return None
-
-
-class _MaxSqueeze:
-    """Lift ids: every tendon at T_max, wrist commands 0 (the wrist stays where it is)."""
-
-    def __init__(self, env) -> None:
-        self.action = np.ones(env.action_space.shape, np.float32)
-        self.action[:WRIST_COMMANDS] = 0.0
-
-    def predict(self, obs):
-        return self.action
 
 
 def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dict[str, float]:
@@ -259,12 +250,16 @@ def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dic
 def warm_overhead(env_id: str, pollute: int, recompute: bool, physics: str = "v0",
                   n: int = 300) -> float:
     """Median wall time (us) of ``env.step`` with MuJoCo's step stubbed out: our part alone,
-    on a held grasp (12 steps at action 0.2, seed 1). ``pollute``: MuJoCo steps of a second
-    MjData before each timed step (what a real step leaves in the caches; 0: warm caches);
-    ``recompute``: the mechanics cache is cleared first (the random-action case)."""
+    after 12 steps at tendon command 0.2 (seed 1; the lift's wrist commands 0). ``pollute``:
+    MuJoCo steps of a second MjData before each timed step (what a real step leaves in the
+    caches; 0: warm caches); ``recompute``: the mechanics cache is cleared first (the
+    random-action case)."""
     env = make_env(env_id, physics)
     env.reset(seed=1)
-    action = np.full(env.action_space.shape, 0.2, np.float32)
+    if is_lift(env):
+        action = FrozenWristAgent(env, tendon=0.2).predict(None)
+    else:
+        action = np.full(env.action_space.shape, 0.2, np.float32)
     for _ in range(12):
         env.step(action)
     env.set_time_horizon(10**9)  # the stubbed steps never end the episode
@@ -305,12 +300,12 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f"--envs: not registered grasp_env ids: {unknown}")
     if args.warm:
-        hold = [e for e in env_ids if not is_lift(make_env(e))]
-        print("env.step with mj_step stubbed, median us (held grasp, hold ids); pollute = "
-              "MuJoCo steps of another MjData before each step")
+        print("env.step with mj_step stubbed, median us (hold ids: a held grasp; lift ids: "
+              "the hand away from the object); pollute = MuJoCo steps of another MjData "
+              "before each step")
         print("| env | mechanics | pollute 0 | 1 | 8 | 20 |")
         print("|---|---|---|---|---|---|")
-        for env_id in hold:
+        for env_id in env_ids:
             for recompute in (False, True):
                 cells = [warm_overhead(env_id, p, recompute, args.physics)
                          for p in (0, 1, 8, 20)]

@@ -125,3 +125,52 @@ def test_profile_step_script_prints_every_part():
     header = next(line for line in out.splitlines() if line.startswith("| env | policy | act"))
     assert "| table |" in header and "| glue |" in header
     assert any(line.startswith("| LiftCylinder-v0 | random |") for line in out.splitlines())
+
+
+def test_bench_env_summary_takes_medians_per_commit_and_reproduces_the_readme():
+    from pathlib import Path
+
+    from benchmarks import bench_env_summary as S
+
+    log = """== aaa round 1
+env policy wrappers steps env.step ms physics ms ratio(mean) ratio(med) reset ms
+GraspPyramid-v0 random none 55 1.000 0.800 1.250 1.200 0.99
+GraspPyramid-v0 random make 55 9.000 0.800 9.000 9.000 0.99
+== bbb round 1
+GraspPyramid-v0 random none 55 0.900 0.800 1.120 1.100 0.99
+== aaa round 2
+GraspPyramid-v0 random none 55 3.000 0.800 1.450 1.400 0.99
+== bbb round 2
+GraspPyramid-v0 random none 55 0.950 0.850 1.130 1.120 0.99
+""".splitlines()
+    commits, rows = S.parse(log)
+    assert commits == ["aaa", "bbb"]
+    assert S.table(commits, rows).splitlines()[2] == (
+        "| GraspPyramid-v0 | random | 2.000 / 0.925 | 0.800 / 0.825 | 1.350 | 1.125 | 1.300 "
+        "| 1.110 |")  # medians of the unwrapped rows only
+    with pytest.raises(ValueError, match="two commits"):
+        S.table(["aaa"], rows)
+    root = Path(__file__).resolve().parents[1]
+    with open(root / "benchmarks/results/bench_env_vs_commit_session8.log") as f:
+        readme_rows = S.table(*S.parse(f)).splitlines()[2:]
+    readme = (root / "README.md").read_text()
+    assert len(readme_rows) == 8 and all(row in readme for row in readme_rows)
+
+
+def test_matvec_bits_loops_are_the_products_and_the_script_runs():
+    from benchmarks import matvec_bits as M
+
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        r, x = rng.normal(size=(3, 3)), rng.normal(size=3)
+        mv, vm = M._loops(r, x)
+        np.testing.assert_allclose(mv, r @ x, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(vm, x @ r, rtol=1e-14, atol=1e-14)
+    out = _script("benchmarks/matvec_bits.py", "--trials", "50")
+    assert out.startswith("50 random draws: R @ x differs from the loop in ")
+
+
+def test_profile_step_warm_covers_the_lift_ids():
+    out = _script("benchmarks/profile_step.py", "--warm", "--envs", "grasp_env/LiftCylinder-v0")
+    rows = [line for line in out.splitlines() if line.startswith("| LiftCylinder-v0 |")]
+    assert [r.split("|")[2].strip() for r in rows] == ["cached", "recomputed"]
