@@ -3,7 +3,7 @@
 Importing ``agents`` is light (NumPy + Gymnasium): SB3/torch are imported only when a PPO
 checkpoint is loaded, and env-specific agents live in their own modules, imported on demand
 by :func:`agents.policies.available_agents`. The train/eval command-line plumbing lives in
-``cli_toolbox``.
+``run_tools``.
 """
 
 from agents.policies import Agent, available_agents, make_agent, register_agent

@@ -32,14 +32,14 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
-from cli_toolbox.checkpoints import (
+from run_tools.checkpoints import (
     CheckpointFiles,
     check_spaces,
     load_ppo,
     load_vecnormalize,
     resolve_checkpoint,
 )
-from cli_toolbox.errors import CheckpointError, UsageError
+from run_tools.errors import CheckpointError, UsageError
 
 
 @runtime_checkable

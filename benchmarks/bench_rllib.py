@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from cli_toolbox.runtime import set_torch_threads  # noqa: E402
+from run_tools.runtime import set_torch_threads  # noqa: E402
 
 ENV_ID = "grasp_env/GraspPyramid-v0"
 BATCH = 2048
@@ -47,7 +47,7 @@ def _sb3(env_id: str, workers: int) -> tuple[Any, Any]:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from cli_toolbox.envs import make_vec_env
+    from run_tools.envs import make_vec_env
     from train.hyperparams import load_hyperparams, resolve_hyperparams
 
     hp = resolve_hyperparams(load_hyperparams("agents/hyperparams/ppo.yml", env_id))

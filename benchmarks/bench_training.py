@@ -46,7 +46,8 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from benchmarks.physics_choice import registered_env_ids  # noqa: E402  (registers the ids)
-from cli_toolbox.runtime import set_torch_threads  # noqa: E402
+
+from run_tools.runtime import set_torch_threads  # noqa: E402
 
 GR_ID = "HandManipulateBlock-v1"
 DEFAULT_GR_PATH = "/tmp/gr"

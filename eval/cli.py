@@ -18,16 +18,16 @@ from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values  # noqa: E402
-from cli_toolbox.atomic import atomic_write_text  # noqa: E402
-from cli_toolbox.checkpoints import read_state  # noqa: E402
-from cli_toolbox.envs import make_env  # noqa: E402
-from cli_toolbox.errors import UsageError, run_cli  # noqa: E402
-from cli_toolbox.provenance import collect_versions  # noqa: E402
-from cli_toolbox.runtime import route_mujoco_warnings, set_torch_threads  # noqa: E402
-from cli_toolbox.seeds import check_seed, eval_episode_seeds  # noqa: E402
 from eval.config import EvalConfig  # noqa: E402
 from eval.training_env import check_training_env, trained_env  # noqa: E402
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values  # noqa: E402
+from run_tools.atomic import atomic_write_text  # noqa: E402
+from run_tools.checkpoints import read_state  # noqa: E402
+from run_tools.envs import make_env  # noqa: E402
+from run_tools.errors import UsageError, run_cli  # noqa: E402
+from run_tools.provenance import collect_versions  # noqa: E402
+from run_tools.runtime import route_mujoco_warnings, set_torch_threads  # noqa: E402
+from run_tools.seeds import check_seed, eval_episode_seeds  # noqa: E402
 
 #: MuJoCo's warnings during the evaluation (instead of MUJOCO_LOG.TXT in the cwd).
 MUJOCO_LOG = "mujoco_warnings.log"

@@ -30,9 +30,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless, before anything imports m
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values  # noqa: E402
-from cli_toolbox.errors import UsageError, run_cli  # noqa: E402
-from cli_toolbox.provenance import REPO_ROOT, collect_versions  # noqa: E402
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values  # noqa: E402
+from run_tools.errors import UsageError, run_cli  # noqa: E402
+from run_tools.provenance import REPO_ROOT, collect_versions  # noqa: E402
 
 __all__ = ["CollectConfig", "InfoRecord", "collect", "main"]
 
@@ -123,7 +123,7 @@ def collect(cfg: CollectConfig) -> Any:
     from minari import DataCollector, StepDataCallback
 
     from agents.policies import make_agent
-    from cli_toolbox.envs import ensure_env_registered
+    from run_tools.envs import ensure_env_registered
 
     cfg.validate()
     env_id = ensure_env_registered(cfg.env)

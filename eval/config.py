@@ -7,7 +7,7 @@ from dataclasses import field
 from pathlib import Path
 from typing import Any
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 
 def _help(text: str, **extra: Any) -> dict[str, Any]:

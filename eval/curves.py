@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cli_toolbox.errors import UsageError, run_cli
+from run_tools.errors import UsageError, run_cli
 
 
 def main(argv: list[str]) -> int:

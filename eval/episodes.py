@@ -11,8 +11,8 @@ import gymnasium as gym
 import numpy as np
 
 from agents.policies import Agent
-from cli_toolbox.info_scalars import info_scalars, scalar_metric
 from grasp_env.envs.info import REWARD_PREFIX
+from run_tools.info_scalars import info_scalars, scalar_metric
 
 
 @dataclasses.dataclass

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from cli_toolbox.errors import CheckpointError
+from run_tools.errors import CheckpointError
 
 #: Written into every file; a reader refuses any other value.
 FORMAT = "grasp_env.exported_policy/1"
@@ -213,7 +213,7 @@ def rllib_policy_file(checkpoint: str | Path | None, which: str = "auto") -> Pat
     """
     import yaml
 
-    from cli_toolbox.checkpoints import read_state
+    from run_tools.checkpoints import read_state
 
     if checkpoint is None:
         return None
@@ -248,7 +248,7 @@ class ExportedPolicyAgent:
     """An exported policy with what ``python -m eval`` records about where it came from."""
 
     def __init__(self, policy: ExportedPolicy, run_dir: Path | None) -> None:
-        from cli_toolbox.checkpoints import CheckpointFiles
+        from run_tools.checkpoints import CheckpointFiles
 
         self.policy = policy
         self.files = CheckpointFiles(policy.path, None, run_dir)

@@ -27,9 +27,9 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.atomic import atomic_write_text
-from cli_toolbox.errors import UsageError, run_cli
 from eval.config import EvalConfig
+from run_tools.atomic import atomic_write_text
+from run_tools.errors import UsageError, run_cli
 
 _FIELDS = {f.name for f in dataclasses.fields(EvalConfig)} - {"out"}
 

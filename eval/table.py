@@ -12,9 +12,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from cli_toolbox.atomic import atomic_write_text
-from cli_toolbox.errors import UsageError, run_cli
 from eval.report import TABLE_COLUMNS, markdown_table, table_row
+from run_tools.atomic import atomic_write_text
+from run_tools.errors import UsageError, run_cli
 
 
 def load_results(path: Path) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 #: gym.make arguments that change how an episode is shown or cut, not the task.
 PRESENTATION_KWARGS = ("render_mode", "width", "height", "camera_name", "camera_id")

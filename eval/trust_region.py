@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cli_toolbox.errors import UsageError, run_cli
 from eval.plots import read_progress, series
+from run_tools.errors import UsageError, run_cli
 
 
 @dataclass(frozen=True)

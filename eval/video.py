@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 
 def ffmpeg_available() -> bool:

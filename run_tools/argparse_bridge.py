@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 
 def parse_key_values(items: Iterable[str], arg: str) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from cli_toolbox.errors import CheckpointError, UsageError
+from run_tools.errors import CheckpointError, UsageError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,13 +128,25 @@ def _zero(_progress: float) -> float:
     return 0.0
 
 
+#: Modules that pickled statistics files may name under an earlier package name (the
+#: shipped lift baselines' files hold ``cli_toolbox.normalization.FrozenRunningMeanStd``).
+RENAMED_MODULES = {"cli_toolbox.normalization": "run_tools.normalization"}
+
+
+class RenamingUnpickler(pickle.Unpickler):
+    """An unpickler that finds classes of :data:`RENAMED_MODULES` under their new module."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        return super().find_class(RENAMED_MODULES.get(module, module), name)
+
+
 def load_vecnormalize(path: Path) -> Any:
     """Unpickle VecNormalize statistics (without a venv) for normalising observations."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     try:
         with open(path, "rb") as fh:
-            obj = pickle.load(fh)
+            obj = RenamingUnpickler(fh).load()
     except Exception as exc:
         msg = str(exc).replace("\n", " ")[:300]
         raise CheckpointError(

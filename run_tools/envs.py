@@ -9,9 +9,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from cli_toolbox.errors import UsageError
-from cli_toolbox.runtime import ignore_interrupts_in_worker, route_mujoco_warnings
-from cli_toolbox.seeds import check_n_envs
+from run_tools.errors import UsageError
+from run_tools.runtime import ignore_interrupts_in_worker, route_mujoco_warnings
+from run_tools.seeds import check_n_envs
 
 
 def ensure_env_registered(env_id: str, arg: str = "--env") -> str:

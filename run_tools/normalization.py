@@ -20,7 +20,7 @@ __all__ = ["FrozenRunningMeanStd"]
 
 class FrozenRunningMeanStd(RunningMeanStd):
     """A :class:`RunningMeanStd` whose updates do nothing (it pickles like its parent, so
-    VecNormalize files holding it load wherever ``cli_toolbox`` is importable)."""
+    VecNormalize files holding it load wherever ``run_tools`` is importable)."""
 
     @classmethod
     def of(cls, stats: RunningMeanStd) -> FrozenRunningMeanStd:

@@ -8,7 +8,7 @@ import signal
 from pathlib import Path
 from types import FrameType, TracebackType
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 INTERRUPT_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 MAX_SEED = 100_000  # exclusive; keeps the seed blocks below disjoint
 MAX_ENVS = 100  # workers per session (ranks 0..99 fit in a session's block of 100)

@@ -270,7 +270,7 @@ AGENTS_RUN = """
     from agents.policies import available_agents, make_agent
     from grasp_env import _numba_cache, warmup
 
-    from cli_toolbox.errors import UsageError
+    from run_tools.errors import UsageError
 
     names = sorted(n for n, e in available_agents().items() if not e.needs_checkpoint)
     ran = set()

@@ -321,8 +321,8 @@ def test_video_is_rendered_headless(tmp_path: Path) -> None:
 
 
 def test_suite_runs_a_manifest_into_one_table(run_dir: Path, tmp_path: Path) -> None:
-    from cli_toolbox.errors import UsageError
     from eval.suite import run_suite
+    from run_tools.errors import UsageError
 
     manifest = tmp_path / "suite.yml"
     manifest.write_text(f"""

@@ -6,8 +6,8 @@ import csv
 
 import pytest
 
-from cli_toolbox.errors import UsageError
 from eval.trust_region import main, trust_region
+from run_tools.errors import UsageError
 
 
 def _run(tmp_path, rows, session="session_000"):

@@ -32,7 +32,7 @@ def test_recorded_dataset_loads_and_replays_to_the_same_observations(datasets, c
     dataset = minari.load_dataset(DATASET)
     meta = dataset.storage.metadata
     assert meta["algorithm_name"] == "scripted_lift" and "tests" in meta["author"]
-    from cli_toolbox.provenance import collect_versions
+    from run_tools.provenance import collect_versions
 
     assert collect_versions()["git_commit"] in meta["code_permalink"]
     env = dataset.recover_environment()

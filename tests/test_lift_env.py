@@ -350,7 +350,7 @@ def test_soft_finger_contacts_reach_the_grasp_metrics():
 
 def test_agents_refuse_the_other_family():
     from agents.policies import make_agent
-    from cli_toolbox.errors import UsageError
+    from run_tools.errors import UsageError
 
     lift, hold = gym.make(IDS[0]), gym.make("grasp_env/GraspCylinder-v0")
     for name in ("scripted_lift", "lift_no_close", "lift_frozen"):

@@ -1,7 +1,7 @@
 """``agents/hyperparams/ppo.yml`` runs unchanged in rl-baselines3-zoo (``rl_zoo3``).
 
 The zoo evaluates ``policy_kwargs`` strings as Python, ``python -m train`` parses the same
-text without evaluating it (tests/test_cli_toolbox.py); here the zoo trains a few hundred
+text without evaluating it (tests/test_run_tools.py); here the zoo trains a few hundred
 steps on the pyramid with the file as shipped (only the rollout size is overridden, as the
 zoo's ``-params`` allows) and the policy it built is checked against the file.
 """

@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from cli_toolbox.errors import CheckpointError, UsageError
+from run_tools.errors import CheckpointError, UsageError
 
 REPO = Path(__file__).resolve().parents[1]
 ENV_ID = "grasp_env/GraspPyramid-v0"

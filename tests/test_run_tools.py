@@ -1,4 +1,4 @@
-"""Tests of the train/eval CLI toolbox (``cli_toolbox``), hyperparameter parsing and the agent
+"""Tests of the train/eval CLI toolbox (``run_tools``), hyperparameter parsing and the agent
 registry."""
 
 from __future__ import annotations
@@ -16,19 +16,19 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from cli_toolbox import argparse_bridge, checkpoints, envs, errors, provenance, seeds
-from cli_toolbox.argparse_bridge import parse_key_values
-from cli_toolbox.atomic import (
+from run_tools import argparse_bridge, checkpoints, envs, errors, provenance, seeds
+from run_tools.argparse_bridge import parse_key_values
+from run_tools.atomic import (
     atomic_write,
     atomic_write_text,
     save_model_atomic,
     save_vecnormalize_atomic,
 )
-from cli_toolbox.checkpoints import check_spaces
-from cli_toolbox.envs import ensure_env_registered
-from cli_toolbox.errors import CheckpointError
-from cli_toolbox.info_scalars import info_scalars
-from cli_toolbox.seeds import eval_episode_seeds, train_env_seed, validation_seed
+from run_tools.checkpoints import check_spaces
+from run_tools.envs import ensure_env_registered
+from run_tools.errors import CheckpointError
+from run_tools.info_scalars import info_scalars
+from run_tools.seeds import eval_episode_seeds, train_env_seed, validation_seed
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -67,7 +67,7 @@ def test_atomic_write_survives_a_kill_mid_write(tmp_path: Path) -> None:
     script = textwrap.dedent(f"""
         import os, signal, sys
         sys.path.insert(0, {str(REPO)!r})
-        from cli_toolbox.atomic import atomic_write
+        from run_tools.atomic import atomic_write
         def write(fh):
             fh.write(b"partial")
             fh.flush()
@@ -378,7 +378,7 @@ _MUJOCO_WARNING_SCRIPT = """
 import logging, sys
 import mujoco
 sys.path.insert(0, {repo!r})
-from cli_toolbox.runtime import route_mujoco_warnings
+from run_tools.runtime import route_mujoco_warnings
 records = []
 handler = logging.Handler()
 handler.emit = records.append
@@ -416,7 +416,7 @@ def test_env_factory_in_a_worker_ignores_interrupts_and_routes_mujoco_warnings(
         sys.path.insert(0, %r)
 
         def worker(q):
-            from cli_toolbox.envs import EnvFactory
+            from run_tools.envs import EnvFactory
             import mujoco
             EnvFactory("Pendulum-v1")().close()
             q.put((signal.getsignal(signal.SIGINT) is signal.SIG_IGN,
@@ -424,7 +424,7 @@ def test_env_factory_in_a_worker_ignores_interrupts_and_routes_mujoco_warnings(
                    mujoco.get_mju_user_warning() is not None))
 
         if __name__ == "__main__":
-            from cli_toolbox.envs import EnvFactory
+            from run_tools.envs import EnvFactory
             before = signal.getsignal(signal.SIGINT)  # SIG_IGN when started in the background
             EnvFactory("Pendulum-v1")().close()  # in the main process: handlers untouched
             main_ok = signal.getsignal(signal.SIGINT) is before
@@ -444,7 +444,7 @@ def test_env_factory_in_a_worker_ignores_interrupts_and_routes_mujoco_warnings(
 
 
 def test_check_device_names_the_flag() -> None:
-    from cli_toolbox.runtime import check_device
+    from run_tools.runtime import check_device
 
     assert check_device("cpu") == "cpu" and check_device("auto") == "auto"
     with pytest.raises(errors.UsageError, match="--device: 'bogus' is not a torch device"):
@@ -454,3 +454,16 @@ def test_check_device_names_the_flag() -> None:
     if not torch.cuda.is_available():
         with pytest.raises(errors.UsageError, match="CUDA is not available"):
             check_device("cuda:0")
+
+
+def test_statistics_pickled_under_the_old_package_name_still_load():
+    """The shipped lift baselines' statistics were pickled when the package was named
+    cli_toolbox; they load with the class under its current module."""
+    from run_tools.checkpoints import load_vecnormalize
+    from run_tools.normalization import FrozenRunningMeanStd
+
+    path = Path(__file__).resolve().parents[1] / "agents/baselines/LiftCylinder-v0"
+    raw = (path / "best_vecnormalize.pkl").read_bytes()
+    assert b"cli_toolbox.normalization" in raw
+    stats = load_vecnormalize(path / "best_vecnormalize.pkl")
+    assert isinstance(stats.obs_rms, FrozenRunningMeanStd)

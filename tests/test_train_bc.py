@@ -63,7 +63,7 @@ def test_cloning_fits_the_demonstrations(bc_run, dataset):
 
     from stable_baselines3 import PPO
 
-    from cli_toolbox.checkpoints import load_vecnormalize
+    from run_tools.checkpoints import load_vecnormalize
 
     model = PPO.load(bc_run / "final_model.zip", device="cpu")
     stats = load_vecnormalize(bc_run / "vecnormalize.pkl")
@@ -113,11 +113,11 @@ def test_a_run_starts_from_the_clone_and_the_frozen_actor_does_not_move(bc_run, 
         torch.testing.assert_close(after[k], before[k], rtol=0, atol=0)
     torch.testing.assert_close(after["log_std"], torch.full_like(after["log_std"], -2.0))
     assert any(not torch.equal(after[k], before[k]) for k in critic)
-    from cli_toolbox.checkpoints import load_vecnormalize
+    from run_tools.checkpoints import load_vecnormalize
 
     started = load_vecnormalize(bc_run / "vecnormalize.pkl").obs_rms
     trained = load_vecnormalize(run / "vecnormalize.pkl").obs_rms
-    # the clone's observation statistics stay as they were (cli_toolbox.normalization)
+    # the clone's observation statistics stay as they were (run_tools.normalization)
     np.testing.assert_array_equal(trained.mean, started.mean)
     np.testing.assert_array_equal(trained.var, started.var)
     assert trained.count == started.count

@@ -141,7 +141,7 @@ def test_train_writes_complete_run_folder(run_dir: Path) -> None:
     assert not list(run_dir.rglob("*.tmp")), "atomic writes left temporary files"
     state = json.loads((run_dir / "state.json").read_text())
     assert state["num_timesteps"] == 128 and state["finished"] is True
-    from cli_toolbox.atomic import current_umask
+    from run_tools.atomic import current_umask
 
     mode = 0o666 & ~current_umask()  # what open() gives; the subprocess inherits the umask
     for name in ("state.json", "config.yaml", "final_model.zip", "vecnormalize.pkl"):
@@ -165,7 +165,7 @@ def test_train_logs_success_reward_terms_and_metrics(run_dir: Path) -> None:
 
 def test_checkpoints_load_and_fit_the_env(run_dir: Path) -> None:
     from agents.policies import load_sb3_agent
-    from cli_toolbox.envs import make_env
+    from run_tools.envs import make_env
 
     env = make_env(FAKE_ENV)
     for path in (run_dir, run_dir / "final_model.zip",
@@ -302,7 +302,7 @@ def test_bad_hyperparameters_in_process(tmp_path: Path, capsys) -> None:
 def test_help_documents_every_field() -> None:
     import dataclasses
 
-    from cli_toolbox.argparse_bridge import dataclass_parser
+    from run_tools.argparse_bridge import dataclass_parser
     from train.config import TrainConfig
 
     text = dataclass_parser(TrainConfig, "python -m train", "").format_help()
@@ -350,7 +350,7 @@ def test_killed_run_leaves_only_complete_files_and_resumes(tmp_path: Path) -> No
 
 def test_export_makes_a_self_contained_baseline(run_dir: Path, tmp_path: Path) -> None:
     from agents.policies import load_sb3_agent
-    from cli_toolbox.envs import make_env
+    from run_tools.envs import make_env
     from train.export import export_run
 
     out = export_run(run_dir, tmp_path / "baseline", "best")

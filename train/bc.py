@@ -41,13 +41,13 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values
-from cli_toolbox.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
-from cli_toolbox.envs import make_env
-from cli_toolbox.errors import UsageError, run_cli
-from cli_toolbox.provenance import collect_versions
-from cli_toolbox.runtime import set_torch_threads
-from cli_toolbox.seeds import check_seed, set_global_seed
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values
+from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
+from run_tools.envs import make_env
+from run_tools.errors import UsageError, run_cli
+from run_tools.provenance import collect_versions
+from run_tools.runtime import set_torch_threads
+from run_tools.seeds import check_seed, set_global_seed
 from train.hyperparams import DEFAULT_HYPERPARAMS, load_hyperparams, resolve_hyperparams
 from train.policy_parts import actor_parameters, mean_action
 
@@ -288,7 +288,7 @@ def _labelled_rollouts(cloner: _Cloner, env_id: str, env_kwargs: dict[str, Any],
     round >= 1 is DAgger (the cloned policy drives). Return the observations, the expert's
     clean actions and each episode's success."""
     from agents.policies import make_agent
-    from cli_toolbox.seeds import dagger_episode_seed
+    from run_tools.seeds import dagger_episode_seed
 
     env = make_env(env_id, env_kwargs)
     rng = np.random.default_rng([cfg.seed, round_])

@@ -10,8 +10,8 @@ from typing import Any
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from cli_toolbox.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
-from cli_toolbox.info_scalars import info_scalars
+from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
+from run_tools.info_scalars import info_scalars
 from train.policy_parts import actor_parameters, mean_action
 
 STATE_FILE = "state.json"

@@ -7,8 +7,8 @@ import math
 from dataclasses import field
 from typing import Any
 
-from cli_toolbox.errors import UsageError
-from cli_toolbox.seeds import check_n_envs
+from run_tools.errors import UsageError
+from run_tools.seeds import check_n_envs
 from train.hyperparams import DEFAULT_HYPERPARAMS
 
 

@@ -16,9 +16,9 @@ import shutil
 import sys
 from pathlib import Path
 
-from cli_toolbox.atomic import atomic_write_text
-from cli_toolbox.checkpoints import read_state, resolve_checkpoint
-from cli_toolbox.errors import UsageError, run_cli
+from run_tools.atomic import atomic_write_text
+from run_tools.checkpoints import read_state, resolve_checkpoint
+from run_tools.errors import UsageError, run_cli
 
 RUN_FILES = ("config.yaml", "command.txt", "versions.json", "seed.txt", "state.json")
 

@@ -11,7 +11,7 @@ import os
 import socket
 from typing import Any
 
-from cli_toolbox.errors import UsageError
+from run_tools.errors import UsageError
 
 #: Ray starts its workers at nice 15 (so that its daemons stay responsive); on a machine
 #: shared with other jobs nice-15 env runners lose the CPU to everything else, so a local

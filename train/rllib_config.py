@@ -6,8 +6,8 @@ import dataclasses
 from dataclasses import field
 from typing import Any
 
-from cli_toolbox.errors import UsageError
-from cli_toolbox.seeds import MAX_ENVS
+from run_tools.errors import UsageError
+from run_tools.seeds import MAX_ENVS
 from train.config import check_run_flags
 from train.hyperparams import DEFAULT_HYPERPARAMS
 

@@ -1,10 +1,10 @@
 """What runs inside RLlib's env runners: the env creator, its seeding, the info metrics.
 
 The gymnasium registry does not travel to Ray workers, so the creator is a picklable object
-that imports the env's package (``cli_toolbox.envs.make_env`` does ``import grasp_env``) in
+that imports the env's package (``run_tools.envs.make_env`` does ``import grasp_env``) in
 whichever process builds the env - on this machine or on any node of a cluster.
 
-Seeds follow :mod:`cli_toolbox.seeds`: env ``rank`` of a session starts from
+Seeds follow :mod:`run_tools.seeds`: env ``rank`` of a session starts from
 ``train_env_seed(seed, session) + rank``, rank = ``(worker_index - 1) * envs_per_runner +
 vector_index`` (worker 0, the driver's own runner, samples only with ``num_env_runners=0``).
 RLlib itself resets vector env ``i`` of runner ``w`` with ``config.seed + w + i``, which
@@ -24,8 +24,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from cli_toolbox.info_scalars import info_scalars
 from grasp_env.envs.info import REWARD_PREFIX
+from run_tools.info_scalars import info_scalars
 
 
 def env_rank(worker_index: int, vector_index: int, envs_per_runner: int) -> int:
@@ -72,8 +72,8 @@ class EnvCreator:
         self.clip_reward = clip_reward
 
     def __call__(self, env_context: Any) -> gym.Env:
-        from cli_toolbox.envs import make_env
-        from cli_toolbox.runtime import route_mujoco_warnings
+        from run_tools.envs import make_env
+        from run_tools.runtime import route_mujoco_warnings
 
         route_mujoco_warnings(self.mujoco_log)
         env = make_env(self.env_id, self.env_kwargs)

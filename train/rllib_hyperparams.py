@@ -16,9 +16,9 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.errors import UsageError
-from cli_toolbox.provenance import REPO_ROOT
-from cli_toolbox.seeds import check_n_envs
+from run_tools.errors import UsageError
+from run_tools.provenance import REPO_ROOT
+from run_tools.seeds import check_n_envs
 from train.hyperparams import _check_range, _schedule
 
 #: The top-level key of the YAML file that holds the RLlib entries.

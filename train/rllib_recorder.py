@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cli_toolbox.atomic import atomic_write_text
+from run_tools.atomic import atomic_write_text
 
 BACKEND = "rllib"
 STATE_FILE = "state.json"

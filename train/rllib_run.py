@@ -33,14 +33,14 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values
-from cli_toolbox.atomic import atomic_write_text
-from cli_toolbox.checkpoints import read_state
-from cli_toolbox.envs import ensure_env_registered, make_env
-from cli_toolbox.errors import CheckpointError, Interrupted, UsageError, run_cli
-from cli_toolbox.provenance import collect_versions
-from cli_toolbox.runtime import InterruptFlag, route_mujoco_warnings, set_torch_threads
-from cli_toolbox.seeds import check_n_envs, check_seed, set_global_seed, train_env_seed
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values
+from run_tools.atomic import atomic_write_text
+from run_tools.checkpoints import read_state
+from run_tools.envs import ensure_env_registered, make_env
+from run_tools.errors import CheckpointError, Interrupted, UsageError, run_cli
+from run_tools.provenance import collect_versions
+from run_tools.runtime import InterruptFlag, route_mujoco_warnings, set_torch_threads
+from run_tools.seeds import check_n_envs, check_seed, set_global_seed, train_env_seed
 from train.rllib_config import RUN_IDENTITY_FIELDS, RllibTrainConfig
 from train.rllib_hyperparams import (
     RllibHyperparams,

@@ -31,19 +31,19 @@ from typing import Any
 
 import yaml
 
-from cli_toolbox.argparse_bridge import parse_dataclass, parse_key_values
-from cli_toolbox.atomic import atomic_write_text
-from cli_toolbox.checkpoints import check_spaces, load_ppo, read_state
-from cli_toolbox.envs import ensure_env_registered, make_env
-from cli_toolbox.errors import CheckpointError, Interrupted, UsageError, run_cli
-from cli_toolbox.provenance import collect_versions
-from cli_toolbox.runtime import (
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values
+from run_tools.atomic import atomic_write_text
+from run_tools.checkpoints import check_spaces, load_ppo, read_state
+from run_tools.envs import ensure_env_registered, make_env
+from run_tools.errors import CheckpointError, Interrupted, UsageError, run_cli
+from run_tools.provenance import collect_versions
+from run_tools.runtime import (
     InterruptFlag,
     check_device,
     route_mujoco_warnings,
     set_torch_threads,
 )
-from cli_toolbox.seeds import (
+from run_tools.seeds import (
     check_n_envs,
     check_seed,
     set_global_seed,
@@ -78,7 +78,7 @@ def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, 
     overrides = parse_key_values(cfg.hp, "--hp")
     raw = load_hyperparams(cfg.hyperparams, cfg.env, overrides)
     if cfg.init_policy is not None:
-        from cli_toolbox.checkpoints import resolve_checkpoint
+        from run_tools.checkpoints import resolve_checkpoint
 
         resolve_checkpoint(cfg.init_policy, "auto", arg="--init-policy")
         if cfg.bc_weight > 0:
@@ -213,7 +213,7 @@ MUJOCO_LOG = Path("logs") / "mujoco_warnings.log"
 def _load_resume_point(run_dir: Path, state: dict[str, Any], hp: Any, device: str,
                        start: int) -> tuple[Any, Any]:
     """The checkpointed model and VecNormalize statistics that a resume continues from."""
-    from cli_toolbox.checkpoints import load_vecnormalize
+    from run_tools.checkpoints import load_vecnormalize
 
     ckpt = run_dir / state["checkpoint"]
     custom = {"learning_rate": hp.ppo_kwargs.get("learning_rate", 3e-4),
@@ -239,7 +239,7 @@ def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], sess
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from cli_toolbox.envs import make_vec_env
+    from run_tools.envs import make_vec_env
 
     mujoco_log = run_dir / MUJOCO_LOG
     venv = make_vec_env(cfg.env, n_envs, env_kwargs, cfg.vec_env,
@@ -300,13 +300,13 @@ def _demonstrations_of(init_policy: str) -> Path:
 def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str) -> None:
     """Copy a saved policy's weights but its log std (which stays the run's
     ``log_std_init``), and its VecNormalize observation statistics, which then stay fixed
-    (``cli_toolbox.normalization``), into a new PPO model: the start of a run from behaviour
+    (``run_tools.normalization``), into a new PPO model: the start of a run from behaviour
     cloning. The spaces and every network tensor's name and shape must match
     (UsageError / CheckpointError naming the file)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from cli_toolbox.checkpoints import load_vecnormalize, resolve_checkpoint
-    from cli_toolbox.normalization import FrozenRunningMeanStd
+    from run_tools.checkpoints import load_vecnormalize, resolve_checkpoint
+    from run_tools.normalization import FrozenRunningMeanStd
 
     files = resolve_checkpoint(path, "auto", arg="--init-policy")
     source = load_ppo(files.model, device=device)
