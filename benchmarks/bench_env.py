@@ -20,7 +20,7 @@ reset time, per env and policy::
 
 Env ids: every registered ``grasp_env/`` id (``--envs`` to pick); ``--physics v1`` writes the
 5 ms x 8 physics of the ``-v1`` ids into each env, ``v1-soft`` also soft-finger contacts
-(``benchmarks/physics_choice.py``).
+(``benchmarks/bench_setup.py``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: E402,F401
-from benchmarks.physics_choice import (  # noqa: E402
+from benchmarks.bench_setup import (  # noqa: E402
     add_physics_option,
     describe,
     episode_limit,

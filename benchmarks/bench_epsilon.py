@@ -8,8 +8,8 @@ Draws ``--n`` random grasps spread over the groups k = 3..8 contacts x m = 4, 8 
 ``grasp_env.mechanics.primitive_wrenches`` and, per group, prints the median / p90 time of
 
 * ``qhull``: ``ConvexHull(W)`` and the smallest facet offset (the plain reference),
-* ``fast``: ``fast_hull.epsilon_fast(W)``,
-* ``fc``: ``fast_hull.is_force_closure_fast(W)``,
+* ``fast``: ``hull_epsilon.epsilon_fast(W)``,
+* ``fc``: ``hull_epsilon.is_force_closure_fast(W)``,
 
 the ratio of medians (also over the force-closure grasps alone, where the kernel cannot stop
 early), the largest |fast - qhull| over certified answers, the fraction certified
@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from grasp_env.mechanics import Grasp, ferrari_canny, is_force_closure, primitive_wrenches
-from grasp_env.mechanics.fast_hull import epsilon_fast, is_force_closure_fast
+from grasp_env.mechanics.hull_epsilon import epsilon_fast, is_force_closure_fast
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import grasp_samplers as G  # noqa: E402  (test-only samplers and the plain-qhull oracle)
@@ -52,7 +52,7 @@ COLD_SNIPPET = """
 import time
 t0 = time.perf_counter()
 import numpy as np
-from grasp_env.mechanics.fast_hull import epsilon_fast
+from grasp_env.mechanics.hull_epsilon import epsilon_fast
 w = np.random.default_rng(0).normal(size=(40, 6))
 t1 = time.perf_counter()
 eps, ok = epsilon_fast(w)

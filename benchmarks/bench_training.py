@@ -45,8 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from benchmarks.physics_choice import registered_env_ids  # noqa: E402  (registers the ids)
-
+from benchmarks.bench_setup import registered_env_ids  # noqa: E402  (registers the ids)
 from run_tools.runtime import set_torch_threads  # noqa: E402
 
 GR_ID = "HandManipulateBlock-v1"

@@ -63,7 +63,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import grasp_env  # noqa: E402,F401
 from agents.scripted import ConstantTensionAgent  # noqa: E402
 from agents.scripted_lift import FrozenWristAgent  # noqa: E402
-from benchmarks.physics_choice import (  # noqa: E402
+from benchmarks.bench_setup import (  # noqa: E402
     add_physics_option,
     episode_limit,
     is_lift,

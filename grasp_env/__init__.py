@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import gymnasium
 
-from grasp_env._after_import import run_after_import
+from grasp_env.post_import_hooks import run_after_import
 
 #: Logger that receives MuJoCo's warnings once MuJoCo loads (``grasp_env._mujoco_log``); defined
 #: before the hooks below, which may run at once when MuJoCo is already imported.

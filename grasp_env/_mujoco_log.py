@@ -10,7 +10,7 @@ user installed first is left in place. MuJoCo still counts the warnings in ``mjD
 (the envs' instability check reads those counters, not the handler).
 
 Importing this module applies it; ``grasp_env/__init__.py`` imports it as soon as mujoco is
-imported (``_after_import``).
+imported (``post_import_hooks``).
 """
 
 from __future__ import annotations

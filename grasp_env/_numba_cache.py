@@ -21,7 +21,7 @@ otherwise changed):
   that finds a kernel missing waits for the one compiling it and then loads it from the cache.
 
 Importing this module applies it; ``grasp_env/__init__.py`` imports it as soon as numba is
-imported (``_after_import``). A ``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's
+imported (``post_import_hooks``). A ``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's
 locator list and with it all of this.
 """
 

@@ -29,9 +29,9 @@ def run_after_import(module_name: str, installer: str) -> None:
     if module_name in sys.modules:
         _import_installer(installer, module_name)
         return
-    if not any(isinstance(f, _AfterImportFinder) and f.key == (module_name, installer)
+    if not any(isinstance(f, AfterImportFinder) and f.key == (module_name, installer)
                for f in sys.meta_path):
-        sys.meta_path.insert(0, _AfterImportFinder(module_name, installer))
+        sys.meta_path.insert(0, AfterImportFinder(module_name, installer))
 
 
 def _import_installer(installer: str, module_name: str) -> None:
@@ -45,7 +45,7 @@ def _import_installer(installer: str, module_name: str) -> None:
             type(exc).__name__, exc)
 
 
-class _AfterImportFinder(importlib.abc.MetaPathFinder):
+class AfterImportFinder(importlib.abc.MetaPathFinder):
     """Finds nothing itself: wraps the real loader's ``exec_module`` for one module, once."""
 
     def __init__(self, module_name: str, installer: str) -> None:

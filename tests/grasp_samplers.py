@@ -1,4 +1,4 @@
-"""Grasp samplers and a plain-qhull oracle for testing and benchmarking ``fast_hull``.
+"""Grasp samplers and a plain-qhull oracle for testing and benchmarking ``hull_epsilon``.
 
 Why here (not in the package): only the tests and ``benchmarks/bench_epsilon.py`` use them; both
 must draw the same grasps and compare with the same oracle. Wrenches come from the library's

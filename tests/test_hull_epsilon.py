@@ -1,4 +1,4 @@
-"""fast_hull: certified expanding-polytope epsilon vs plain qhull, edge cases, fresh process."""
+"""hull_epsilon: certified expanding-polytope epsilon vs plain qhull, edge cases, fresh process."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
-from grasp_env.mechanics.fast_hull import (
+from grasp_env.mechanics.hull_epsilon import (
     epsilon_fast,
     epsilon_fast_stats,
     is_force_closure_fast,
@@ -264,7 +264,7 @@ def test_works_in_a_fresh_process():
     code = textwrap.dedent(
         """
         import numpy as np
-        from grasp_env.mechanics.fast_hull import epsilon_fast, is_force_closure_fast
+        from grasp_env.mechanics.hull_epsilon import epsilon_fast, is_force_closure_fast
         w = np.vstack([np.eye(6), -np.eye(6)])
         eps, ok = epsilon_fast(w)
         print(repr(eps), ok, is_force_closure_fast(w))

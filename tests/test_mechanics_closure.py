@@ -358,7 +358,7 @@ def grasp_stub():
 @pytest.mark.parametrize("s", [1e-9, 2e-9, 5e-9])
 def test_auto_zeroes_a_certified_tiny_epsilon_of_a_rank_deficient_set(s, rank_calls):
     from grasp_env.mechanics.closure import ORIGIN_TOL, RANK_TOL
-    from grasp_env.mechanics.fast_hull import epsilon_fast
+    from grasp_env.mechanics.hull_epsilon import epsilon_fast
 
     calls, feed = rank_calls
     w = heavy_flat_cross(s, 10_000)
@@ -383,7 +383,7 @@ def test_auto_zeroes_a_certified_tiny_epsilon_of_a_rank_deficient_set(s, rank_ca
 
 @pytest.mark.parametrize("factor", [0.6, 0.99, 1.01, 3.0])
 def test_auto_skips_the_svd_exactly_above_the_threshold(factor, rank_calls):
-    from grasp_env.mechanics.fast_hull import epsilon_fast
+    from grasp_env.mechanics.hull_epsilon import epsilon_fast
 
     calls, feed = rank_calls
     k = 1000

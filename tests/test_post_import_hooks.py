@@ -1,4 +1,4 @@
-"""grasp_env._after_import: installers run when their module is imported, in either order.
+"""grasp_env.post_import_hooks: installers run when their module is imported, in either order.
 
 In-process on throwaway modules, plus one subprocess for the real numba order (~1 s).
 """
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from grasp_env._after_import import _AfterImportFinder, run_after_import
+from grasp_env.post_import_hooks import AfterImportFinder, run_after_import
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -27,7 +27,7 @@ def modules(tmp_path, monkeypatch):
     yield tmp_path
     for name in set(sys.modules) - before:
         del sys.modules[name]
-    sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, _AfterImportFinder)
+    sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, AfterImportFinder)
                         or not f.key[0].startswith("ai_")]
 
 
@@ -42,7 +42,7 @@ def test_installer_runs_after_the_module_executes(modules):
     import ai_target  # noqa: F401
 
     assert sys.modules["ai_installer"].SAW_READY is True
-    assert not any(isinstance(f, _AfterImportFinder) and f.key[0] == "ai_target"
+    assert not any(isinstance(f, AfterImportFinder) and f.key[0] == "ai_target"
                    for f in sys.meta_path)  # one shot
     assert "exec_module" not in vars(sys.modules["ai_target"].__spec__.loader)  # restored
 

@@ -29,7 +29,8 @@ import numpy as np
 
 from grasp_env.envs.features import ContactSet
 from grasp_env.envs.kernels import within
-from grasp_env.mechanics import applied_kernels, applied_margins
+from grasp_env.mechanics import applied_compiled as applied_kernels
+from grasp_env.mechanics import applied_margins
 from grasp_env.mechanics.assess import assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
 

@@ -14,7 +14,7 @@ friction. Only the load's force part is used (the moment balance is not modelled
 
 :func:`load_margin` and :func:`friction_margin` are the numpy references;
 :func:`applied_margins` gives both, through the compiled twin
-(``applied_kernels.applied_margins``, equal to 1e-12) or the references.
+(``applied_compiled.applied_margins``, equal to 1e-12) or the references.
 """
 
 from __future__ import annotations
@@ -100,17 +100,17 @@ def applied_margins(grasp: Grasp, forces: object, load: object,
         f, w = forces, load
         if (type(f) is np.ndarray and f.dtype == np.float64 and f.shape == (grasp.count, 3)
                 and type(w) is np.ndarray and w.dtype == np.float64 and w.shape == (6,)):
-            kernels = _compiled()
-            status, load_m, spare = kernels.applied_margins(
+            twin = _compiled()
+            status, load_m, spare = twin.applied_margins(
                 grasp.normals, grasp.mu, np.ascontiguousarray(f), np.ascontiguousarray(w[:3]))
-            if status == kernels.OK:
+            if status == twin.OK:
                 return load_m, spare
     # the reference: also what raises the documented errors the kernel only flags
     return load_margin(grasp, forces, load), friction_margin(grasp, forces)
 
 
 def _compiled():
-    """``applied_kernels`` (imported on first use: it imports numba)."""
-    from grasp_env.mechanics import applied_kernels
+    """``applied_compiled`` (imported on first use: it imports numba)."""
+    from grasp_env.mechanics import applied_compiled
 
-    return applied_kernels
+    return applied_compiled

@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from grasp_env.mechanics import closure, fast_hull
+from grasp_env.mechanics import closure, hull_epsilon
 from grasp_env.mechanics.applied import friction_margin, load_margin
-from grasp_env.mechanics.backend import check_backend, compiled_kernels
+from grasp_env.mechanics.backend import check_backend, compiled_twin
 from grasp_env.mechanics.checks import as_point, check_num_edges
 from grasp_env.mechanics.closure import ferrari_canny
 from grasp_env.mechanics.contacts import edge_trig
@@ -157,15 +157,15 @@ def assess_contacts(
 
     Why: on a per-step grasp the Python between the compiled kernels (building the Grasp,
     the wrenches, the epsilon, grip and statics calls) costs about as much as the kernels;
-    here one compiled call (``kernels.assess_pass``) runs them all, and only the answers'
+    here one compiled call (``assess_compiled.assess_pass``) runs them all, and only the answers'
     post-processing (``closure.certified_epsilon``, the NNLS of ``statics.solve_tensions``)
     is Python. Anything off the common case (k = 0, other dtypes or layouts, a value the
     checks doubt, a kernel that cannot certify or needs a larger workspace) goes to
     :func:`assess`, which raises the documented errors.
     """
-    kernels = compiled_kernels()
+    twin = compiled_twin("assess")
     k = positions.shape[0] if type(positions) is np.ndarray and positions.ndim == 2 else 0
-    if (kernels is None or k == 0 or closure._hull_kernel is not fast_hull
+    if (twin is None or k == 0 or closure._hull_kernel is not hull_epsilon
             or statics is None or data is None or statics.compiled_unsupported is not None
             or type(model) is not str or model not in MODELS or model == "frictionless"
             or not _plain(positions, (k, 3)) or not _plain(normals, (k, 3))
@@ -181,17 +181,17 @@ def assess_contacts(
     ca, sa = edge_trig(m)
     need_eps = k >= MIN_CONTACTS_FOR_CLOSURE[model]
     per = m if model == "point" else m + 2
-    status, w, eps_status, grip_status, lam, normal, forces, b = kernels.assess_pass(
-        positions, normals, center, mu, torsion, kernels.MODEL_CODES[model], torque_scale,
-        ca, sa, need_eps, load, *fast_hull.workspace_args(k * per), bodies,
+    status, w, eps_status, grip_status, lam, normal, forces, b = twin.assess_pass(
+        positions, normals, center, mu, torsion, twin.MODEL_CODES[model], torque_scale,
+        ca, sa, need_eps, load, *hull_epsilon.workspace_args(k * per), bodies,
         *statics.kernel_inputs(data))
-    if status != kernels.ASSESS_OK:
+    if status != twin.ASSESS_OK:
         return _slow(positions, normals, mu, torsion, center, load, model, torque_scale,
                      statics, data, bodies, num_edges)
     epsilon = 0.0
-    if eps_status == kernels.EPA_POSITIVE:
-        epsilon = float(closure.certified_epsilon(fast_hull.kernel_epsilon(), w))
-    elif eps_status == kernels.EPA_UNCERTAIN:
+    if eps_status == twin.EPA_POSITIVE:
+        epsilon = float(closure.certified_epsilon(hull_epsilon.kernel_epsilon(), w))
+    elif eps_status == twin.EPA_UNCERTAIN:
         epsilon = float(closure.uncertified_epsilon(w))
     grip = compiled_grip_result(grip_status, lam, normal, forces, m)
     tensions = statics.solve_tensions(b)

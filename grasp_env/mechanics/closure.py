@@ -2,7 +2,7 @@
 
 * ``epsilon_from_wrenches(W)``: Q1 epsilon of a wrench set, the distance from the origin to
   the boundary of conv(W) (0.0 unless the origin is strictly inside). The reference is scipy's
-  qhull; a compiled kernel (``grasp_env.mechanics.fast_hull.epsilon_fast``, when importable)
+  qhull; a compiled kernel (``grasp_env.mechanics.hull_epsilon.epsilon_fast``, when importable)
   is tried first under ``method="auto"``/``"fast"`` and qhull is the fallback for whatever it
   cannot certify.
 * ``ferrari_canny``: Q1 (L1, sum of normal forces <= 1) of a grasp; ``ferrari_canny_linf``:
@@ -30,7 +30,7 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
-from grasp_env.mechanics import fast_hull
+from grasp_env.mechanics import hull_epsilon
 from grasp_env.mechanics.backend import check_backend
 from grasp_env.mechanics.checks import as_per_contact, as_point, as_vectors
 from grasp_env.mechanics.contacts import primitive_wrenches
@@ -54,12 +54,12 @@ LP_TOL = 1e-9
 this (weights sum to 1)."""
 METHODS = ("auto", "qhull", "fast")
 
-_hull_kernel = fast_hull
+_hull_kernel = hull_epsilon
 """The certified kernel's module (None: qhull/LP only; the tests set it so)."""
 
 
 def _call_kernel(name: str, w: np.ndarray) -> tuple | None:
-    """Run ``fast_hull.<name>`` on w; None when the kernel is absent or fails (qhull/LP then).
+    """Run ``hull_epsilon.<name>`` on w; None when the kernel is absent or fails (qhull/LP then).
 
     A failure (not merely an uncertified answer) is reported as a RuntimeWarning, since it
     means a broken install (no numba) or kernel rather than a hard input.
@@ -69,7 +69,7 @@ def _call_kernel(name: str, w: np.ndarray) -> tuple | None:
     try:
         return getattr(_hull_kernel, name)(np.ascontiguousarray(w))
     except Exception as exc:  # any kernel failure falls back to the reference
-        warnings.warn(f"fast_hull.{name} failed ({exc!r}); using the reference", RuntimeWarning,
+        warnings.warn(f"hull_epsilon.{name} failed ({exc!r}); using the reference", RuntimeWarning,
                       stacklevel=3)
         return None
 

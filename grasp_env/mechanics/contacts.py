@@ -17,7 +17,7 @@ Conventions (see docs/mechanics.md; tests and users rely on them):
   grasp's torque scale.
 
 ``primitive_wrenches(..., backend="compiled")`` (the default) returns the same array bit for bit
-through ``kernels.primitive_wrenches`` in ~1-2 us instead of ~20 us; see ``backend``.
+through ``contacts_compiled.primitive_wrenches`` in ~1-2 us instead of ~20 us; see ``backend``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import functools
 
 import numpy as np
 
-from grasp_env.mechanics.backend import check_backend, compiled_kernels
+from grasp_env.mechanics.backend import check_backend, compiled_twin
 from grasp_env.mechanics.checks import as_per_contact, as_point, check_num_edges
 from grasp_env.mechanics.grasp import Grasp, grasp_call, squared_norms, unit_normals
 
@@ -150,13 +150,13 @@ def primitive_wrenches(grasp: Grasp, num_edges: int = 8, backend: str = "compile
     check_backend(backend)
     m = 1 if grasp.model == "frictionless" else check_num_edges(num_edges)
     if backend == "compiled" and grasp.count:
-        kernels = compiled_kernels()
-        if kernels is not None:
+        twin = compiled_twin("contacts")
+        if twin is not None:
             ca, sa = edge_trig(m) if grasp.model != "frictionless" else (_EMPTY, _EMPTY)
-            status, w = kernels.primitive_wrenches(
+            status, w = twin.primitive_wrenches(
                 grasp.positions, grasp.normals, grasp.center, grasp.mu, grasp.torsion, ca, sa,
-                kernels.MODEL_CODES[grasp.model], grasp.torque_scale)
-            if status == kernels.OK:
+                twin.MODEL_CODES[grasp.model], grasp.torque_scale)
+            if status == twin.OK:
                 return w
     return _reference_wrenches(grasp, m)
 
@@ -166,7 +166,7 @@ _EMPTY = np.empty(0)
 
 @functools.lru_cache(maxsize=64)
 def edge_trig(num_edges: int) -> tuple[np.ndarray, np.ndarray]:
-    """cos a_j, sin a_j (contiguous (m,) copies of :func:`_edge_trig`) for the kernels."""
+    """cos a_j, sin a_j (contiguous (m,) copies of :func:`_edge_trig`) for the compiled twins."""
     ca, sa = _edge_trig(num_edges)  # copies: writeable, so numba sees one array type
     return ca.reshape(-1).copy(), sa.reshape(-1).copy()
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from grasp_env.mechanics.backend import compiled_kernels
+from grasp_env.mechanics.backend import compiled_twin
 from grasp_env.mechanics.checks import as_per_contact, as_point, as_vectors
 
 MODELS = ("frictionless", "point", "soft")
@@ -216,11 +216,11 @@ def _compiled_fields(positions, normals, mu, center, model, torsion, torque_scal
         return None
     k = p.shape[0]
     mu_args, tor_args = _coefficient(mu, k), _coefficient(torsion, k)
-    kernels = compiled_kernels()
-    if mu_args is None or tor_args is None or kernels is None:
+    twin = compiled_twin("grasp")
+    if mu_args is None or tor_args is None or twin is None:
         return None
-    status, un, mu_a, tor, rho = kernels.checked_grasp(p, n, c, *mu_args, *tor_args, rho_in)
-    if status != kernels.OK:
+    status, un, mu_a, tor, rho = twin.checked_grasp(p, n, c, *mu_args, *tor_args, rho_in)
+    if status != twin.OK:
         return None
     p, c = p.copy(), c.copy()
     for a in (p, un, mu_a, tor, c):

@@ -1,7 +1,7 @@
 """Minimum grip forces (LP over linearised cones) and the seed's equilibrium residual.
 
 ``min_grip_forces`` has two backends (``grasp_env.mechanics.backend``): HiGHS through scipy
-(the reference, ~1.5 ms) and the compiled dense simplex of ``kernels.min_grip`` (~10-50 us).
+(the reference, ~1.5 ms) and the compiled dense simplex of ``grip_compiled.min_grip`` (~10-50 us).
 They solve the same LP with the same cone edges; their optima agree (tested to 1e-6
 relative). Where the optimum is not unique (symmetric grasps, a load one contact can carry
 in several ways) each returns one optimal vertex and the two may differ in the per-contact
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from grasp_env.mechanics.backend import check_backend, require_kernels
+from grasp_env.mechanics.backend import check_backend, require_compiled_twin
 from grasp_env.mechanics.checks import as_point, as_vectors, check_num_edges
 from grasp_env.mechanics.contacts import cone_edges, edge_trig
 from grasp_env.mechanics.grasp import Grasp, grasp_call
@@ -100,21 +100,21 @@ def _infeasible(k: int, m: int, status: int, message: str) -> GripResult:
 
 
 def _compiled_grip(grasp: Grasp, ext: np.ndarray, m: int) -> GripResult:
-    """min_grip_forces through ``kernels.min_grip`` (same LP, dense simplex)."""
-    kernels = require_kernels()
+    """min_grip_forces through ``grip_compiled.min_grip`` (same LP, dense simplex)."""
+    twin = require_compiled_twin("grip")
     ca, sa = edge_trig(m)
-    status, lam, normal, forces = kernels.min_grip(grasp.positions, grasp.normals, grasp.center,
-                                                   grasp.mu, ext, ca, sa)
-    if status == kernels.GRIP_OVERFLOW:
+    status, lam, normal, forces = twin.min_grip(grasp.positions, grasp.normals, grasp.center,
+                                                grasp.mu, ext, ca, sa)
+    if status == twin.GRIP_OVERFLOW:
         raise ValueError(_OVERFLOW)
     return compiled_grip_result(status, lam, normal, forces, m)
 
 
 def compiled_grip_result(status: int, lam: np.ndarray, normal: np.ndarray, forces: np.ndarray,
                          num_edges: int) -> GripResult:
-    """The GripResult of ``kernels.min_grip``'s outputs (status feasible or infeasible)."""
-    kernels = require_kernels()
-    if status != kernels.GRIP_FEASIBLE:
+    """The GripResult of ``grip_compiled.min_grip``'s outputs (status feasible or
+    infeasible)."""
+    if status != require_compiled_twin("grip").GRIP_FEASIBLE:
         return _infeasible(normal.shape[0], num_edges, int(status),
                            "infeasible (compiled simplex)")
     return GripResult(True, forces, normal, float(normal.sum()), lam, 0,

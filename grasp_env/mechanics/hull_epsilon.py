@@ -3,17 +3,18 @@
 Why: the plain route - ``scipy.spatial.ConvexHull`` of all primitive wrenches, then the smallest
 facet offset - builds every facet of the hull (about 1700 for 5 contacts x 8 edges) although
 epsilon is the distance to the *nearest* one only.  Here an expanding-polytope search (see
-:mod:`grasp_env.mechanics._fast_epa`) grows an inner polytope from a simplex of input points
-towards the origin and stops at the nearest facet, touching a small part of the hull.
+:mod:`grasp_env.mechanics.hull_epsilon_compiled`) grows an inner polytope from a simplex of
+input points towards the origin and stops at the nearest facet, touching a small part of the
+hull.
 
-Both functions return ``(value, certified)``.  ``certified`` is True when the kernel proved its
+Both functions return ``(value, certified)``. ``certified`` is True when the kernel proved its
 answer: for epsilon, a lower bound (the nearest facet of the inner polytope, a closed surface
 around the origin whose facets' vertex residuals are checked) and an upper bound (the support
 function ``max_i a.w_i`` in a facet's unit normal, valid for any unit direction) that agree to
-2e-13 times the largest wrench norm (the reasoning is in ``_fast_epa``'s docstring).  When
-``certified`` is False (numerical degeneracy, a sliver facet, an inconsistent horizon, extreme
-magnitudes) the value is ``nan`` and the caller must fall back to qhull.  On the tests' and the
-benchmark's grasps that happens for about 1 set in 1500 of the most degenerate family
+2e-13 times the largest wrench norm (the reasoning is in ``hull_epsilon_compiled``'s docstring).
+When ``certified`` is False (numerical degeneracy, a sliver facet, an inconsistent horizon,
+extreme magnitudes) the value is ``nan`` and the caller must fall back to qhull. On the tests'
+and the benchmark's grasps that happens for about 1 set in 1500 of the most degenerate family
 (axis-aligned box-face contacts with 4 cone edges and mu near 1) and not otherwise.
 
 Conventions: ``wrenches`` is ``(N, 6)`` (rows ``[f, tau / rho]``); epsilon is the radius of the
@@ -50,7 +51,7 @@ _kernel_mod = None
 _local = threading.local()
 _MIN_CAP = 256
 _MAX_CAP = 1 << 22
-# status codes of the kernel (mirrored from _fast_epa so this module imports without numba)
+# status codes of the kernel (mirrored from hull_epsilon_compiled: this module imports no numba)
 _ST_POSITIVE, _ST_ZERO, _ST_UNCERTAIN, _ST_CAPACITY, _ST_FC_TRUE, _ST_NONFINITE = range(6)
 
 
@@ -77,10 +78,11 @@ class EpaStats:
 def _kernel():
     global _kernel_mod
     if _kernel_mod is None:
-        from grasp_env.mechanics import _fast_epa
+        from grasp_env.mechanics import hull_epsilon_compiled
 
-        assert (_fast_epa.ST_CAPACITY, _fast_epa.ST_NONFINITE) == (_ST_CAPACITY, _ST_NONFINITE)
-        _kernel_mod = _fast_epa
+        assert (hull_epsilon_compiled.ST_CAPACITY,
+                hull_epsilon_compiled.ST_NONFINITE) == (_ST_CAPACITY, _ST_NONFINITE)
+        _kernel_mod = hull_epsilon_compiled
     return _kernel_mod
 
 
@@ -133,7 +135,7 @@ def _validate(wrenches) -> np.ndarray:
 
 def workspace_args(n: int) -> tuple:
     """This thread's kernel workspace for ``n`` points (the arguments after ``mode``), for
-    callers that run the kernel inside their own compiled code (``kernels.assess_pass``)."""
+    callers that run the kernel inside their own compiled code (``assess_compiled.assess_pass``)."""
     ws = getattr(_local, "ws", None)
     if ws is None or ws.n < n:
         ws = _workspace(n, max(_MIN_CAP, 32 * n))

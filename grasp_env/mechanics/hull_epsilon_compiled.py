@@ -1,4 +1,4 @@
-"""Numba kernel behind :mod:`grasp_env.mechanics.fast_hull` (import it lazily: it imports numba).
+"""Numba kernel behind :mod:`grasp_env.mechanics.hull_epsilon` (import it lazily: it imports numba).
 
 Expanding-polytope search for the facet of conv(W) nearest the origin, in 6-D.
 

@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import lsq_linear, nnls
 
-from grasp_env.mechanics.backend import check_backend, require_kernels
+from grasp_env.mechanics.backend import check_backend, require_compiled_twin
 from grasp_env.mechanics.checks import as_vector
 
 __all__ = [
@@ -502,7 +502,7 @@ class TendonStatics:
     :func:`contacts_joint_torques` (mj_jac) and :func:`tendon_tensions_for_torques` at
     ``data``; "compiled" uses what a hand with only fixed (joint) tendons, hinge joints and
     linear joint springs allows: ``J_t`` constant (computed here), ``tau_j = a_j . ((p - x_j)
-    x f)`` over the hinges between each touched body and the world (``kernels.
+    x f)`` over the hinges between each touched body and the world (``statics_compiled.
     hinge_contact_torques``, ~20 us instead of ~300 us) and ``-k (q - q_spring)``.
     ``compiled_unsupported`` says why a model does not allow it (None when it does).
     """
@@ -567,7 +567,7 @@ class TendonStatics:
         self._tau = np.zeros(self.dof_ids.size)
 
     def _compiled(self) -> None:
-        require_kernels()
+        require_compiled_twin("statics")
         if self.compiled_unsupported is not None:
             raise ValueError(f'backend="compiled" is not available: {self.compiled_unsupported}')
 
@@ -585,7 +585,7 @@ class TendonStatics:
             return contacts_joint_torques(self.model, data, bodies, points, forces)[self.dof_ids]
         self._compiled()
         adr, num, jnt, row = self._chain
-        require_kernels().hinge_contact_torques(
+        require_compiled_twin("statics").hinge_contact_torques(
             np.ascontiguousarray(bodies, dtype=np.int64),
             np.ascontiguousarray(points, dtype=np.float64),
             np.ascontiguousarray(forces, dtype=np.float64), adr, num, jnt, row, data.xaxis,
@@ -617,7 +617,7 @@ class TendonStatics:
         return _nonnegative_tensions(self._arms, torques, max_tension, self.tendon_ids.size)
 
     def kernel_inputs(self, data: mujoco.MjData) -> tuple:
-        """What ``kernels.assess_pass`` needs of this hand at ``data`` (compiled backend):
+        """What ``assess_compiled.assess_pass`` needs of this hand at ``data`` (compiled backend):
         the hinge chains, ``xaxis``/``xanchor``, ``qpos`` with the hand's qpos ids, spring
         stiffness and reference, and the torque buffer."""
         self._compiled()

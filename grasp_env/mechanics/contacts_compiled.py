@@ -1,0 +1,101 @@
+"""Compiled (numba) twin of ``contacts.primitive_wrenches``: the friction-cone edge wrenches.
+
+Bitwise equal to the reference (the same tangent-basis rule as ``contacts.tangent_basis``,
+the edge trig values computed by numpy, operation-for-operation arithmetic). Why: ~1-2 us
+instead of ~20 us per grasp. Import lazily (it imports numba):
+``backend.compiled_twin("contacts")``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from grasp_env.mechanics.grasp_compiled import FAILED, OK
+
+__all__ = ["FAILED", "FRICTIONLESS", "MODEL_CODES", "OK", "POINT", "SOFT", "primitive_wrenches",
+           "tangent_frame"]
+
+#: Contact-model codes of the compiled twins (``Grasp.model`` names -> codes).
+FRICTIONLESS, POINT, SOFT = 0, 1, 2
+MODEL_CODES = {"frictionless": FRICTIONLESS, "point": POINT, "soft": SOFT}
+
+
+@njit(cache=True, nogil=True, inline="always")
+def tangent_frame(nx, ny, nz):
+    """(t1, t2) of a unit normal: t1 = least-aligned world axis (first of ties) minus its
+    normal part, normalised; t2 = n x t1 (``contacts.tangent_basis``)."""
+    ax, ay, az = abs(nx), abs(ny), abs(nz)
+    a = 0
+    amin = ax
+    if ay < amin:
+        a, amin = 1, ay
+    if az < amin:
+        a = 2
+    na = nx if a == 0 else (ny if a == 1 else nz)
+    t1x, t1y, t1z = -na * nx, -na * ny, -na * nz
+    if a == 0:
+        t1x = t1x + 1.0
+    elif a == 1:
+        t1y = t1y + 1.0
+    else:
+        t1z = t1z + 1.0
+    tt = math.sqrt((t1x * t1x + t1y * t1y) + t1z * t1z)
+    t1x, t1y, t1z = t1x / tt, t1y / tt, t1z / tt
+    return t1x, t1y, t1z, ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _put_wrench(w, row, fx, fy, fz, rx, ry, rz, tx, ty, tz, rho):
+    """w[row] = [f, ((p - c) x f + t) / rho]."""
+    w[row, 0], w[row, 1], w[row, 2] = fx, fy, fz
+    w[row, 3] = ((ry * fz - rz * fy) + tx) / rho
+    w[row, 4] = ((rz * fx - rx * fz) + ty) / rho
+    w[row, 5] = ((rx * fy - ry * fx) + tz) / rho
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _put_force_wrench(w, row, fx, fy, fz, rx, ry, rz, rho):
+    """w[row] = [f, (p - c) x f / rho] (no pure moment: one rounding fewer than _put_wrench)."""
+    w[row, 0], w[row, 1], w[row, 2] = fx, fy, fz
+    w[row, 3] = (ry * fz - rz * fy) / rho
+    w[row, 4] = (rz * fx - rx * fz) / rho
+    w[row, 5] = (rx * fy - ry * fx) / rho
+
+
+@njit(cache=True, nogil=True)
+def primitive_wrenches(p, un, c, mu, tor, ca, sa, model, rho):
+    """(status, wrenches (N, 6)) of a validated grasp (unit normals ``un``, rho > 0).
+
+    ``model``: FRICTIONLESS, POINT or SOFT; ``ca``/``sa``: cos/sin of the edge angles.
+    FAILED when a wrench overflows float64.
+    """
+    k = p.shape[0]
+    m = ca.shape[0]
+    per = 1 if model == FRICTIONLESS else (m if model == POINT else m + 2)
+    w = np.empty((k * per, 6))
+    for i in range(k):
+        nx, ny, nz = un[i, 0], un[i, 1], un[i, 2]
+        rx, ry, rz = p[i, 0] - c[0], p[i, 1] - c[1], p[i, 2] - c[2]
+        row = i * per
+        if model == FRICTIONLESS:
+            _put_force_wrench(w, row, nx, ny, nz, rx, ry, rz, rho)
+            continue
+        t1x, t1y, t1z, t2x, t2y, t2z = tangent_frame(nx, ny, nz)
+        for j in range(m):
+            cj, sj = ca[j], sa[j]
+            _put_force_wrench(w, row + j, nx + mu[i] * (cj * t1x + sj * t2x),
+                              ny + mu[i] * (cj * t1y + sj * t2y),
+                              nz + mu[i] * (cj * t1z + sj * t2z), rx, ry, rz, rho)
+        if model == SOFT:
+            g = tor[i]
+            _put_wrench(w, row + m, nx, ny, nz, rx, ry, rz, g * nx, g * ny, g * nz, rho)
+            _put_wrench(w, row + m + 1, nx, ny, nz, rx, ry, rz, -(g * nx), -(g * ny), -(g * nz),
+                        rho)
+    for i in range(k * per):
+        for j in range(3, 6):
+            if not math.isfinite(w[i, j]):
+                return FAILED, w
+    return OK, w
