@@ -138,10 +138,11 @@ def test_docs_quote_the_report_verbatim():
 
     from grasp_env.analysis import full_report
 
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "mechanics.md").read_text()
+    docs = Path(__file__).resolve().parents[1] / "docs"
     report = full_report().splitlines()
-    blocks = doc.split("```")[1::2]  # fenced code blocks
+    blocks = [block for page in ("mechanics.md", "seed_examples.md")
+              for block in (docs / page).read_text().split("```")[1::2]]  # fenced code blocks
     assert len(blocks) >= 5
     for block in blocks:
         for line in block.strip("\n").splitlines():
-            assert line in report, f"docs/mechanics.md line not in the report: {line!r}"
+            assert line in report, f"docs line not in the report: {line!r}"
