@@ -1,4 +1,4 @@
-"""``grasp_env.hand.measure`` (the model card's contact measurements) runs, and its solver options
+"""``benchmarks.hand_measure`` (the model card's contact measurements) runs, and its solver options
 reject bad values by name. (A refactor once left it importing a name that had moved.)"""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from grasp_env.hand import measure as M
+from benchmarks import hand_measure
 
 
 def test_a_short_hold_trial_runs_and_reports_slip():
-    out = M.hold_trial(friction=0.5, solver=M.SolverOptions(timestep=0.005))
+    out = hand_measure.hold_trial(friction=0.5, solver=hand_measure.SolverOptions(timestep=0.005))
     assert math.isfinite(out["slip_mm"]) and abs(out["slip_mm"]) < 5.0, out
 
 
@@ -24,10 +24,10 @@ def test_a_short_hold_trial_runs_and_reports_slip():
 ])
 def test_solver_options_reject_bad_values_by_name(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        M.SolverOptions(**kwargs)
+        hand_measure.SolverOptions(**kwargs)
 
 
 def test_default_solver_options_change_nothing():
-    assert M.SolverOptions() == M.MODEL_SOLVER
-    assert (M.MODEL_SOLVER.timestep, M.MODEL_SOLVER.iterations, M.MODEL_SOLVER.tolerance) == (
-        None, None, None)
+    assert hand_measure.SolverOptions() == hand_measure.MODEL_SOLVER
+    model = hand_measure.MODEL_SOLVER
+    assert (model.timestep, model.iterations, model.tolerance) == (None, None, None)

@@ -1,4 +1,4 @@
-"""Measure contact settings and speed: ``python -m grasp_env.hand.measure``.
+"""Measure the hand model's contact settings and speed: ``python -m benchmarks.hand_measure``.
 
 For each setting: build the default scene, close all flexors at full tension over 1 s with the
 support in place, release the support, hold 2 s and report how far the object slid down and
@@ -6,8 +6,8 @@ which links touch it; then time raw ``mj_step`` on the grasping scene. Results a
 model card; rerun after changing contact parameters.
 
 ``--timestep``, ``--iterations`` and ``--tolerance`` run the same sweep with those solver options
-instead of the model's (2 ms, 100, 1e-8), to measure a cheaper candidate physics (issue 9;
-docs/environments.md "Candidate v1 physics") on the same scene: every phase keeps its length in
+instead of the model's (2 ms, 100, 1e-8), to measure a cheaper candidate physics
+(docs/v1_physics.md) on the same scene: every phase keeps its length in
 seconds, so only the integration changes. Joint-limit time constants below 2 x timestep are
 raised to it by MuJoCo (refsafe), as they would be in an env stepped at that timestep.
 """
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand.params import FINGERS, HandParams
 from grasp_env.hand.scene import build_scene, release_support, reset_scene
 from grasp_env.hand.tendons import TENDONS
@@ -65,9 +65,9 @@ MODEL_SOLVER = SolverOptions()
 
 
 def _touching(model: mujoco.MjModel, data: mujoco.MjData) -> list[str]:
-    og = model.geom(C.OBJECT_GEOM).id
-    owner = {model.body(b).id: f for f in FINGERS for b in C.BODY_NAMES[f]}
-    owner[model.body(C.PALM_BODY).id] = "palm"
+    og = model.geom(constants.OBJECT_GEOM).id
+    owner = {model.body(b).id: f for f in FINGERS for b in constants.BODY_NAMES[f]}
+    owner[model.body(constants.PALM_BODY).id] = "palm"
     seen = set()
     for i in range(data.ncon):
         c = data.contact[i]
@@ -98,7 +98,7 @@ def hold_trial(
     spec.option.noslip_iterations = noslip
     spec.option.impratio = impratio
     for g in spec.geoms:
-        if g.name == C.OBJECT_GEOM:
+        if g.name == constants.OBJECT_GEOM:
             g.condim = condim
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -109,14 +109,14 @@ def hold_trial(
     for i in range(int(1.3 / dt)):
         data.ctrl[:] = -flex * min(1.0, i * dt / 1.0)
         mujoco.mj_step(model, data)
-    z0 = float(data.body(C.OBJECT_BODY).xpos[2])
+    z0 = float(data.body(constants.OBJECT_BODY).xpos[2])
     release_support(model, data)
     for _ in range(int(0.5 / dt)):
         mujoco.mj_step(model, data)
-    zh = float(data.body(C.OBJECT_BODY).xpos[2])
+    zh = float(data.body(constants.OBJECT_BODY).xpos[2])
     for _ in range(int(1.5 / dt)):
         mujoco.mj_step(model, data)
-    z1 = float(data.body(C.OBJECT_BODY).xpos[2])
+    z1 = float(data.body(constants.OBJECT_BODY).xpos[2])
     warn = any(data.warning[i].number for i in range(len(data.warning)))
     return {
         "slip_mm": 1000 * (z0 - z1),
