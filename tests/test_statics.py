@@ -12,10 +12,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from statics_helpers import body_contact_forces, body_contact_joint_torques
 
 from grasp_env.mechanics.statics import (
-    body_contact_forces,
-    body_contact_joint_torques,
     contact_joint_torques,
     contacts_joint_torques,
     gravity_torques,

@@ -85,4 +85,17 @@ def check_num_edges(num_edges: object) -> int:
     return int(num_edges)
 
 
-__all__ = ["as_per_contact", "as_point", "as_vector", "as_vectors", "check_num_edges"]
+def as_distinct_ids(ids: object, upper: int, name: str) -> np.ndarray:
+    """A non-empty 1-D int array of distinct ids in [0, upper), or ValueError naming ``name``."""
+    arr = np.asarray(ids)
+    if arr.ndim != 1 or arr.size == 0 or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must be a non-empty 1-D sequence of ints, got {ids!r}")
+    if np.any(arr < 0) or np.any(arr >= upper):
+        raise ValueError(f"{name} entries must lie in [0, {upper}), got {arr}")
+    if np.unique(arr).size != arr.size:
+        raise ValueError(f"{name} must not repeat ids, got {arr}")
+    return arr.astype(int)
+
+
+__all__ = ["as_distinct_ids", "as_per_contact", "as_point", "as_vector", "as_vectors",
+           "check_num_edges"]
