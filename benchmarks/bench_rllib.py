@@ -78,9 +78,9 @@ def sb3_learner(model: Any) -> float:
 
 
 def _rllib(env_id: str, runners: int, batch: int) -> Any:
-    from train.rllib_config import RllibTrainConfig
-    from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
-    from train.rllib_run import build_ppo_config, init_module
+    from train.rllib.backend import build_ppo_config, init_module
+    from train.rllib.config import RllibTrainConfig
+    from train.rllib.hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
 
     raw = load_rllib_hyperparams("agents/hyperparams/ppo.yml", env_id,
                                  {"train_batch_size": batch})
@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     # Every setup stays alive for the interleaved rounds but only one samples at a time, so
     # Ray gets one logical CPU per runner of all setups (not the machine's count: a runner
     # that Ray cannot place would wait forever).
-    from train.rllib_cluster import LOCAL_WORKER_NICENESS
+    from train.rllib.cluster import LOCAL_WORKER_NICENESS
 
     os.environ.setdefault("RAY_worker_niceness", LOCAL_WORKER_NICENESS)  # as the CLI does
     ray.init(address="local", num_cpus=sum(args.workers), include_dashboard=False,

@@ -80,7 +80,7 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
 
     if cfg.agent == "ppo":
         set_torch_threads(cfg.torch_threads)
-    from eval.exported_policy import load_exported_agent, rllib_policy_file
+    from eval.exported_agent import load_exported_agent, rllib_policy_file
 
     extra = {"which": cfg.model} if cfg.agent == "ppo" else {}
     exported = rllib_policy_file(cfg.checkpoint, cfg.model) if cfg.agent == "ppo" else None

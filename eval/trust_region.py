@@ -3,9 +3,9 @@
 Per run folder written by ``python -m train``: the number of logged PPO updates and the median
 and 90th percentile of ``train/approx_kl`` and ``train/clip_fraction`` over them (SB3 logs one
 value per rollout: the mean over that update's minibatches), and the share of updates above
-the bounds (default approx_kl 0.05, clip fraction 0.3, issue 10's bar). A run that overshoots
-(the v0 pyramid baseline: median approx_kl ~0.27, clip fraction ~0.65) takes policy steps far
-larger than the clipped objective assumes.
+the bounds (default approx_kl 0.05, clip fraction 0.3: the bar the trust-region review set).
+A run that overshoots (the v0 pyramid baseline: median approx_kl ~0.27, clip fraction ~0.65)
+takes policy steps far larger than the clipped objective assumes.
 """
 
 from __future__ import annotations

@@ -36,20 +36,42 @@ def _run_dir_of(model: Path) -> Path | None:
     return None
 
 
-def _matching_vecnormalize(model: Path) -> Path | None:
-    """The VecNormalize file saved together with ``model`` (naming used by ``train``)."""
+def expected_vecnormalize(model: Path) -> Path:
+    """Where ``train`` saves the VecNormalize statistics of ``model`` (they may be absent)."""
     name = model.name
     if name == "final_model.zip":
+        return model.with_name("vecnormalize.pkl")
+    if name == "best_model.zip":
+        return model.with_name("best_vecnormalize.pkl")
+    if name.startswith("model_") and name.endswith("_steps.zip"):
+        return model.with_name("vecnormalize_" + name[len("model_") : -len(".zip")] + ".pkl")
+    return model.with_name(model.stem + "_vecnormalize.pkl")
+
+
+def _matching_vecnormalize(model: Path) -> Path | None:
+    """The VecNormalize file saved together with ``model`` (naming used by ``train``; a
+    model of another name may also have a plain ``vecnormalize.pkl`` beside it)."""
+    cand = expected_vecnormalize(model)
+    if not cand.is_file() and cand.name == model.stem + "_vecnormalize.pkl":
         cand = model.with_name("vecnormalize.pkl")
-    elif name == "best_model.zip":
-        cand = model.with_name("best_vecnormalize.pkl")
-    elif name.startswith("model_") and name.endswith("_steps.zip"):
-        cand = model.with_name("vecnormalize_" + name[len("model_") : -len(".zip")] + ".pkl")
-    else:
-        cand = model.with_name(model.stem + "_vecnormalize.pkl")
-        if not cand.is_file():
-            cand = model.with_name("vecnormalize.pkl")
     return cand if cand.is_file() else None
+
+
+def recorded_normalization(run_dir: Path | None) -> bool | None:
+    """Whether a run folder's config.yaml says its env was wrapped in VecNormalize (so every
+    model of it has statistics saved beside it); None when it does not say."""
+    if run_dir is None:
+        return None
+    import yaml
+
+    try:
+        config = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())
+    except (OSError, yaml.YAMLError):
+        return None
+    resolved = config.get("resolved") if isinstance(config, dict) else None
+    if not isinstance(resolved, dict) or "normalize" not in resolved:
+        return None
+    return bool(resolved["normalize"])
 
 
 def resolve_checkpoint(path: str | Path, which: str = "auto", arg: str = "--checkpoint") -> (
@@ -89,7 +111,14 @@ def resolve_checkpoint(path: str | Path, which: str = "auto", arg: str = "--chec
         raise CheckpointError(f"{arg}: {model} does not exist")
     if not zipfile.is_zipfile(model):
         raise CheckpointError(f"{arg}: {model} is not an SB3 checkpoint (not a zip file)")
-    return CheckpointFiles(model, _matching_vecnormalize(model), _run_dir_of(model))
+    vecnormalize, run_dir = _matching_vecnormalize(model), _run_dir_of(model)
+    if vecnormalize is None and recorded_normalization(run_dir):
+        raise CheckpointError(
+            f"{arg}: {expected_vecnormalize(model)} not found, but {run_dir / 'config.yaml'} "
+            "says the run normalised its observations (VecNormalize); the policy would see "
+            "raw observations without it"
+        )
+    return CheckpointFiles(model, vecnormalize, run_dir)
 
 
 def load_ppo(

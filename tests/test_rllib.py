@@ -60,7 +60,7 @@ def _free_port() -> int:
 
 # --------------------------------------------------------------------------- no Ray needed
 def test_shipped_rllib_section_resolves_and_bad_values_are_named() -> None:
-    from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
+    from train.rllib.hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
 
     cyl = resolve_rllib_hyperparams(load_rllib_hyperparams(HYPERPARAMS,
                                                            "grasp_env/GraspCylinder-v0"))
@@ -84,7 +84,7 @@ def test_shipped_rllib_section_resolves_and_bad_values_are_named() -> None:
 
 
 def test_address_is_parsed_and_an_unreachable_head_fails_fast() -> None:
-    from train.rllib_cluster import check_placeable, parse_address, probe
+    from train.rllib.cluster import check_placeable, parse_address, probe
 
     assert parse_address("auto") is None
     assert parse_address("10.0.0.5:6380") == ("10.0.0.5", 6380)
@@ -106,15 +106,15 @@ def test_address_is_parsed_and_an_unreachable_head_fails_fast() -> None:
 
 
 def test_backend_flag() -> None:
-    from train.run import _split_backend
+    from train.cli import split_backend
 
-    assert _split_backend(["--env", "x"]) == ("sb3", ["--env", "x"])
-    assert _split_backend(["--backend", "rllib", "--env", "x"]) == ("rllib", ["--env", "x"])
-    assert _split_backend(["--backend=sb3"]) == ("sb3", [])
+    assert split_backend(["--env", "x"]) == ("sb3", ["--env", "x"])
+    assert split_backend(["--backend", "rllib", "--env", "x"]) == ("rllib", ["--env", "x"])
+    assert split_backend(["--backend=sb3"]) == ("sb3", [])
     with pytest.raises(UsageError, match="one of sb3, rllib, got 'tf'"):
-        _split_backend(["--backend", "tf"])
+        split_backend(["--backend", "tf"])
     with pytest.raises(UsageError, match="must be the first argument"):
-        _split_backend(["--env", "x", "--backend", "rllib"])
+        split_backend(["--env", "x", "--backend", "rllib"])
 
 
 class _SeedProbe(gym.Env):
@@ -129,7 +129,7 @@ class _SeedProbe(gym.Env):
 def test_rank_seed_gives_every_env_of_every_runner_its_own_seed_block() -> None:
     """RLlib seeds vector env i of runner w with base + w + i (runner 1's env 1 and runner
     2's env 0 would share a seed); the wrapper resets it with base + rank instead."""
-    from train.rllib_envs import RankSeed
+    from train.rllib.envs import RankSeed
 
     base, k = 300, 3
     seen = {}
@@ -152,7 +152,7 @@ def test_rank_seed_gives_every_env_of_every_runner_its_own_seed_block() -> None:
 def _payload(n_obs: int = 5, n_act: int = 3, normalize: bool = True) -> dict:
     import torch
 
-    from eval.exported_policy import FORMAT
+    from run_tools.exported_policy import FORMAT
 
     g = torch.Generator().manual_seed(0)
     layers = [{"weight": torch.randn(8, n_obs, generator=g), "bias": torch.randn(8, generator=g)},
@@ -170,7 +170,7 @@ def _payload(n_obs: int = 5, n_act: int = 3, normalize: bool = True) -> dict:
 def test_policy_file_round_trip_and_refusals(tmp_path: Path) -> None:
     import torch
 
-    from eval.exported_policy import load_exported_policy, load_policy_file, save_policy
+    from run_tools.exported_policy import load_exported_policy, load_policy_file, save_policy
 
     path = save_policy(tmp_path / "p_policy.pt", _payload())
     policy = load_exported_policy(path)
@@ -218,7 +218,8 @@ def test_eval_runs_an_rllib_run_folder_without_ray(tmp_path: Path) -> None:
 
     from eval.cli import evaluate
     from eval.config import EvalConfig
-    from eval.exported_policy import rllib_policy_file, save_policy
+    from eval.exported_agent import rllib_policy_file
+    from run_tools.exported_policy import save_policy
 
     run = tmp_path / "run"
     payload = _payload(n_obs=3, n_act=1)  # Pendulum-v1: obs (3,), action (1,) in [-2, 2]
@@ -270,7 +271,7 @@ def test_without_ray_the_backend_names_the_extra() -> None:
 def test_help_documents_every_rllib_flag() -> None:
     import dataclasses
 
-    from train.rllib_config import RllibTrainConfig
+    from train.rllib.config import RllibTrainConfig
 
     proc = _train("--help", timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -286,7 +287,7 @@ def test_filter_and_action_mapping_match_rllib() -> None:
     from ray.rllib.utils.filter import SMALL_NUMBER, MeanStdFilter
     from ray.rllib.utils.spaces.space_utils import unsquash_action
 
-    from eval.exported_policy import ExportedPolicy
+    from run_tools.exported_policy import ExportedPolicy
 
     rng = np.random.default_rng(1)
     flt = MeanStdFilter((5,), clip=10.0)
@@ -318,11 +319,11 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
     pytest.importorskip("ray.rllib")
     import ray
 
-    from train.rllib_cluster import start_ray
-    from train.rllib_config import RllibTrainConfig
-    from train.rllib_hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
-    from train.rllib_logging import iteration_scalars
-    from train.rllib_run import build_ppo_config, init_module
+    from train.rllib.backend import build_ppo_config, init_module
+    from train.rllib.cluster import start_ray
+    from train.rllib.config import RllibTrainConfig
+    from train.rllib.hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
+    from train.rllib.scalars import iteration_scalars
 
     raw = load_rllib_hyperparams(HYPERPARAMS, ENV_ID, {"train_batch_size": 80,
                                                        "minibatch_size": 40, "num_epochs": 1})
@@ -359,7 +360,7 @@ def test_runner_envs_get_rank_seeds_and_metrics_are_per_iteration(tmp_path: Path
             local_env_runner=False)
         assert sorted(r for rs in ranks for r in rs) == [0, 1, 2, 3]
         # The exported filter is the one every runner normalises with (merged, broadcast).
-        from train.rllib_export import policy_payload
+        from train.rllib.export import policy_payload
 
         payload = policy_payload(algo, "tanh", {})
         remote = algo.env_runner_group.foreach_env_runner(

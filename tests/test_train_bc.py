@@ -88,7 +88,7 @@ def _env():
 
 def _train_from_clone(bc_run, run, timesteps: int, epochs: int, *extra: str) -> None:
     """A tiny PPO run (one env, 32-step rollouts) started from the clone; it must succeed."""
-    from train.run import cli as train_cli
+    from train.cli import cli as train_cli
 
     assert train_cli(["--env", ENV, "--init-policy", str(bc_run), "--run-dir", str(run),
                       "--timesteps", str(timesteps), "--n-envs", "1", "--hp", "n_steps=32",
@@ -173,7 +173,7 @@ def test_dagger_rounds_label_the_states_the_clone_visits(bc_run, dataset, tmp_pa
 
 
 def test_bad_input_is_a_usage_error(bc_run, dataset, tmp_path, capsys):
-    from train.run import cli as train_cli
+    from train.cli import cli as train_cli
 
     base = ["--dataset", DATASET, "--datasets-path", str(dataset)]
     assert bc_cli([*base, "--run-dir", str(tmp_path / "a"), "--val-fraction", "0.7"]) == 2

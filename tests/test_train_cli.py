@@ -196,7 +196,7 @@ def test_validation_env_is_reseeded_before_every_evaluation() -> None:
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from train.callbacks import SeededEvalCallback
+    from train.sb3.callbacks import SeededEvalCallback
 
     _SeedRecorder.seeds = []
     eval_env = DummyVecEnv([lambda: Monitor(_SeedRecorder(FakeGraspPendulum(5)))])
@@ -270,7 +270,7 @@ def test_bad_input_gives_one_line_errors(tmp_path: Path) -> None:
 
 
 def test_bad_hyperparameters_in_process(tmp_path: Path, capsys) -> None:
-    from train.run import cli
+    from train.cli import cli
 
     cases = [
         (["--hp", "n_stepz=64"], "n_stepz"),
@@ -303,7 +303,7 @@ def test_help_documents_every_field() -> None:
     import dataclasses
 
     from run_tools.argparse_bridge import dataclass_parser
-    from train.config import TrainConfig
+    from train.sb3.config import TrainConfig
 
     text = dataclass_parser(TrainConfig, "python -m train", "").format_help()
     for field in dataclasses.fields(TrainConfig):

@@ -2,7 +2,7 @@
 
 import sys
 
-from train.run import cli
+from train.cli import cli
 
 if __name__ == "__main__":
     sys.exit(cli())

@@ -5,7 +5,7 @@
 
 Why: the lift tasks need a long chain of right moves (reach, close, lift) before the first
 success reward, so PPO from scratch spends millions of steps exploring; a policy cloned from
-the scripted reference's demonstrations starts where PPO only has to refine (issue 11).
+the scripted reference's demonstrations starts where PPO only has to refine.
 
 The policy is *the PPO policy* of the env's entry in the hyperparameter file (same network,
 same VecNormalize observation statistics), so ``python -m train --init-policy`` can start

@@ -111,7 +111,9 @@ def load_hyperparams(
     return entry
 
 
-def _schedule(value: Any, key: str) -> Any:
+def parse_schedule(value: Any, key: str) -> Any:
+    """A number as a float, ``lin_<x>`` as a :class:`LinearSchedule` from x (UsageError
+    naming ``key`` otherwise)."""
     if isinstance(value, str):
         if value.startswith("lin_"):
             try:
@@ -246,7 +248,9 @@ _RANGES: dict[str, tuple[float, float, bool, bool]] = {
 }
 
 
-def _check_range(key: str, value: Any) -> None:
+def check_range(key: str, value: Any) -> None:
+    """Raise a UsageError naming ``key`` when ``value`` (a schedule: its initial value) lies
+    outside the range PPO needs for it; keys without a range pass."""
     if key not in _RANGES or value is None:
         return
     x = value.initial if isinstance(value, LinearSchedule) else float(value)
@@ -272,7 +276,7 @@ def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
         ):
             raise UsageError(f"hyperparameter {key} has the wrong type: {value!r}")
         if key in ("learning_rate", "clip_range"):
-            ppo[key] = _schedule(value, key)
+            ppo[key] = parse_schedule(value, key)
         elif key == "policy_kwargs":
             ppo[key] = _policy_kwargs(value)
         elif key == "policy":
@@ -288,7 +292,7 @@ def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
             ppo[key] = float(value)
         else:
             ppo[key] = value
-        _check_range(key, ppo[key])
+        check_range(key, ppo[key])
     ppo.setdefault("policy", "MlpPolicy")
 
     norm = raw.get("normalize", False)

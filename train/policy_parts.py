@@ -2,7 +2,7 @@
 
 One definition for everything that trains the actor apart from PPO's own loss: behaviour
 cloning (``train.bc``), the cloning term between PPO updates and the frozen-actor warm-up
-(``train.callbacks``).
+(``train.sb3.callbacks``).
 """
 
 from __future__ import annotations

@@ -74,7 +74,7 @@ grasp_env/GraspPyramid-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-2.5, ortho_init=True)"
 
-# Lift tasks (issue 11): PPO fine-tuning of a policy behaviour-cloned from the scripted
+# Lift tasks: PPO fine-tuning of a policy behaviour-cloned from the scripted
 # reference (python -m train.bc, then python -m train --init-policy; docs/lift.md has the
 # commands and the measurements behind these values). Same networks as the hold tasks, so a
 # cloned policy loads into them; a smaller learning rate and target_kl keep the updates near
@@ -134,3 +134,15 @@ rllib:
   grasp_env/GraspPyramid-v0:
     <<: *grasp_rllib
     log_std_init: -2.5
+  # Lift tasks: the SB3 lift entries' settings where RLlib has the knob (n_timesteps 2e5,
+  # lin_5e-5, log_std_init -4.0, the hold tasks' networks and batches). SB3's target_kl stops
+  # an update's epochs early, which RLlib's PPO cannot do, so there is no counterpart here
+  # (use_kl_loss would add a KL penalty instead, another method). The RLlib backend has no
+  # --init-policy, so these runs start from a new policy, not from behaviour cloning.
+  grasp_env/LiftCylinder-v0: &lift_rllib
+    <<: *grasp_rllib
+    n_timesteps: !!float 2e5
+    lr: lin_5e-5
+    log_std_init: -4.0
+  grasp_env/LiftPyramid-v0:
+    <<: *lift_rllib

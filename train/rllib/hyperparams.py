@@ -19,7 +19,7 @@ import yaml
 from run_tools.errors import UsageError
 from run_tools.provenance import REPO_ROOT
 from run_tools.seeds import check_n_envs
-from train.hyperparams import _check_range, _schedule
+from train.hyperparams import check_range, parse_schedule
 
 #: The top-level key of the YAML file that holds the RLlib entries.
 RLLIB_SECTION = "rllib"
@@ -56,7 +56,7 @@ _KEYS: dict[str, tuple[type, ...]] = {
     "clip_reward": _NUM,
     "env_kwargs": (dict,),
 }
-#: RLlib key -> the SB3 key whose range (train.hyperparams._RANGES) it shares.
+#: RLlib key -> the SB3 key whose range (train.hyperparams.check_range) it shares.
 _SAME_RANGE_AS = {"lr": "learning_rate", "gamma": "gamma", "lambda": "gae_lambda",
                   "clip_param": "clip_range", "vf_clip_param": "clip_range_vf",
                   "vf_loss_coeff": "vf_coef", "entropy_coeff": "ent_coef",
@@ -90,7 +90,7 @@ class RllibHyperparams:
         """``lr`` for RLlib: a constant, or ``lin_<x>`` as RLlib's piecewise-linear schedule
         from x at step 0 to 0 at ``total_timesteps`` (SB3's linear decay, on env steps)."""
         lr = self.raw.get("lr", 5e-5)
-        value = _schedule(lr, "lr")
+        value = parse_schedule(lr, "lr")
         if isinstance(value, float):
             return value
         return [[0, value.initial], [int(total_timesteps), 0.0]]
@@ -147,9 +147,9 @@ def resolve_rllib_hyperparams(raw: dict[str, Any]) -> RllibHyperparams:
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
             raise UsageError(f"rllib hyperparameter {key} has the wrong type: {value!r}")
         if key in _SAME_RANGE_AS:
-            checked = _schedule(value, key) if key == "lr" else value
+            checked = parse_schedule(value, key) if key == "lr" else value
             try:
-                _check_range(_SAME_RANGE_AS[key], checked)
+                check_range(_SAME_RANGE_AS[key], checked)
             except UsageError as exc:
                 raise UsageError(f"rllib hyperparameter {key}: {exc}") from None
     for key in _POSITIVE_INTS:

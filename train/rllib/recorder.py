@@ -42,7 +42,7 @@ class RllibRunRecorder:
         atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))
 
     def _export(self, algo: Any, path: Path, steps: int, checkpoint: str | None) -> Path:
-        from train.rllib_export import export_policy
+        from train.rllib.export import export_policy
 
         meta = {"env_id": self.env_id, "timesteps": int(steps), "backend": BACKEND,
                 "checkpoint": checkpoint, "versions": self.state["sessions"][-1]["versions"]}

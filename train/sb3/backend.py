@@ -1,4 +1,4 @@
-"""``python -m train``: one PPO run (or the continuation of one) in a self-describing folder.
+"""The SB3 backend of ``python -m train``: PPO (stable-baselines3) in a self-describing run folder.
 
 Run folder layout::
 
@@ -20,22 +20,15 @@ docs/training.md). Model files are SB3 zips holding pickles: load only files you
 
 from __future__ import annotations
 
-import datetime as _dt
-import json
+import dataclasses
 import re
-import shlex
-import shutil
-import sys
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from run_tools.argparse_bridge import parse_dataclass, parse_key_values
-from run_tools.atomic import atomic_write_text
-from run_tools.checkpoints import check_spaces, load_ppo, read_state
+from run_tools.argparse_bridge import parse_key_values
+from run_tools.checkpoints import check_spaces, load_ppo
 from run_tools.envs import ensure_env_registered, make_env
-from run_tools.errors import CheckpointError, Interrupted, UsageError, run_cli
+from run_tools.errors import CheckpointError, UsageError
 from run_tools.provenance import collect_versions
 from run_tools.runtime import (
     InterruptFlag,
@@ -50,8 +43,21 @@ from run_tools.seeds import (
     train_env_seed,
     validation_seed,
 )
-from train.config import RUN_IDENTITY_FIELDS, TrainConfig
+from train.backend import Backend, RunPlan
 from train.hyperparams import load_hyperparams, resolve_hyperparams
+from train.run_folder import (
+    MUJOCO_LOG,
+    check_target,
+    command_line,
+    merge_resumed_config,
+    new_run_dir,
+    read_resume_state,
+    read_saved_config,
+    remove_new_run,
+    session_record,
+    write_start_files,
+)
+from train.sb3.config import RUN_IDENTITY_FIELDS, TrainConfig
 
 DESCRIPTION = (
     "Train PPO (stable-baselines3) on a Gymnasium env with a Box action space. "
@@ -59,17 +65,100 @@ DESCRIPTION = (
     "Checkpoints are pickles: load only trusted files. First argument --backend rllib: "
     "PPO on Ray RLlib instead (python -m train --backend rllib --help)."
 )
-BACKENDS = ("sb3", "rllib")
 
 
-def _default_run_dir(env_id: str, seed: int) -> Path:
-    slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", env_id.rpartition(":")[2])
-    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%d-%H%M%S")
-    return Path("runs") / f"{slug}_s{seed}_{stamp}"
+@dataclasses.dataclass
+class Sb3Learner:
+    """The PPO model of a session and the envs it trains and validates on."""
+
+    model: Any
+    venv: Any
+    eval_env: Any
 
 
-def _command_line(argv: list[str]) -> str:
-    return shlex.join([Path(sys.executable).name, "-m", "train", *argv])
+class Sb3Backend(Backend):
+    """PPO from stable-baselines3 on SubprocVecEnv/DummyVecEnv workers."""
+
+    name = "sb3"
+    config_class = TrainConfig
+    description = DESCRIPTION
+    written_folders = ("checkpoints", "logs", "monitor")
+
+    def plan(self, cfg: TrainConfig, given: set[str]) -> RunPlan:
+        cfg.validate()
+        check_device(cfg.device)
+        if cfg.resume is not None:
+            run_dir, cfg, raw, state = _prepare_resume(cfg, given)
+            ensure_env_registered(cfg.env)
+        else:
+            run_dir, raw, state = _prepare_new_run(cfg)
+        hp = resolve_hyperparams(raw)
+        # the worker count is checked here, before anything is written
+        check_n_envs(cfg.n_envs or hp.n_envs or 1)
+        resuming = cfg.resume is not None
+        start = int(state["num_timesteps"]) if resuming else 0
+        target = check_target(cfg.timesteps or hp.n_timesteps, start, resuming, run_dir,
+                              "the hyperparameters")
+        env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
+        return RunPlan(run_dir=run_dir, cfg=cfg, raw=raw, hp=hp, state=state,
+                       session=len(state["sessions"]), start=start, target=target,
+                       env_kwargs=env_kwargs)
+
+    def start(self, plan: RunPlan) -> Sb3Learner:
+        import warnings
+
+        # The validation env is deliberately a single-process DummyVecEnv while training
+        # uses SubprocVecEnv; SB3 warns about the type difference, which is harmless here.
+        warnings.filterwarnings("ignore",
+                                message="Training and eval env are not of the same type")
+        cfg, hp = plan.cfg, plan.hp
+        # On resume, load (and so validate) the checkpoint before any worker starts.
+        model = stats = None
+        if plan.resuming:
+            model, stats = _load_resume_point(plan.run_dir, plan.state, hp, cfg.device,
+                                              plan.start)
+        make_env(cfg.env, plan.env_kwargs).close()  # bad env kwargs fail here
+        route_mujoco_warnings(plan.run_dir / MUJOCO_LOG)
+        set_torch_threads(cfg.torch_threads)
+        set_global_seed(cfg.seed + plan.session)
+        venv, eval_env, model = _build(cfg, hp, plan.run_dir, plan.state, plan.session,
+                                       _n_envs(plan), plan.env_kwargs, model, stats)
+        return Sb3Learner(model, venv, eval_env)
+
+    def write_run_files(self, plan: RunPlan, learner: Sb3Learner, argv: list[str]) -> None:
+        cfg, hp = plan.cfg, plan.hp
+        cmd = command_line(argv)
+        config = {
+            "train_config": cfg.to_dict(),
+            "resolved": {"env_id": cfg.env, "n_envs": _n_envs(plan), "timesteps": plan.target,
+                         "seed": cfg.seed, "env_kwargs": plan.env_kwargs,
+                         "normalize": hp.normalize,
+                         "train_env_seed": train_env_seed(cfg.seed, 0),
+                         "validation_seed": validation_seed(cfg.seed)},
+            "hyperparameters": plan.raw,
+        }
+        versions = collect_versions()
+        write_start_files(plan.run_dir, cmd, config, cfg.seed, versions, plan.resuming)
+        plan.state["sessions"].append(session_record(plan.session, cmd, plan.start, versions))
+
+    def learn(self, plan: RunPlan, learner: Sb3Learner) -> InterruptFlag | None:
+        return _learn(plan.cfg, learner.model, learner.venv, learner.eval_env, plan.run_dir,
+                      plan.state, plan.session, plan.target, plan.start, plan.resuming)
+
+    def close(self, learner: Sb3Learner) -> None:
+        _close_quietly(learner.venv)
+        _close_quietly(learner.eval_env)
+
+    def undo_failed_start(self, plan: RunPlan, created: bool) -> None:
+        if plan.resuming:  # the monitor files of this training session
+            for path in (plan.run_dir / "monitor").glob(f"session_{plan.session:03d}_*"):
+                path.unlink(missing_ok=True)
+        else:
+            remove_new_run(plan.run_dir, created)
+
+
+def _n_envs(plan: RunPlan) -> int:
+    return plan.cfg.n_envs or plan.hp.n_envs or 1
 
 
 def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, Any]]:
@@ -82,11 +171,8 @@ def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, 
 
         resolve_checkpoint(cfg.init_policy, "auto", arg="--init-policy")
         if cfg.bc_weight > 0:
-            _demonstrations_of(cfg.init_policy)
-    run_dir = Path(cfg.run_dir) if cfg.run_dir else _default_run_dir(cfg.env, cfg.seed)
-    if run_dir.exists() and any(run_dir.iterdir()):
-        raise UsageError(f"--run-dir {run_dir} exists and is not empty "
-                         f"(use --resume {run_dir} to continue it)")
+            demonstrations_of(cfg.init_policy)
+    run_dir = new_run_dir(cfg.run_dir, cfg.env, cfg.seed)
     state: dict[str, Any] = {"num_timesteps": 0, "checkpoint": None, "vecnormalize": None,
                              "best_mean_reward": None, "sessions": [], "wall_clock_s": 0.0}
     return run_dir, raw, state
@@ -97,26 +183,10 @@ def _prepare_resume(
 ) -> tuple[Path, TrainConfig, dict[str, Any], dict[str, Any]]:
     arg = Path(cfg.resume)
     run_dir = arg.parent.parent if arg.is_file() and arg.parent.name == "checkpoints" else arg
-    config_path = run_dir / "config.yaml"
-    if not config_path.is_file():
-        raise UsageError(f"--resume: {config_path} not found (not a run folder)")
-    try:
-        saved = yaml.safe_load(config_path.read_text())
-        saved_cfg = TrainConfig(**saved["train_config"])
-        raw = saved["hyperparameters"]
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
-        raise UsageError(f"--resume: {config_path} is not a valid run config ({exc})") from None
-    for name in RUN_IDENTITY_FIELDS:
-        if name in given and getattr(cfg, name) != getattr(saved_cfg, name):
-            raise UsageError(
-                f"--{name.replace('_', '-')} {getattr(cfg, name)!r} conflicts with the resumed "
-                f"run's {getattr(saved_cfg, name)!r} ({config_path})"
-            )
-    state = read_state(run_dir)
-    if state is None or not state.get("checkpoint"):
-        raise CheckpointError(f"--resume: {run_dir / 'state.json'} names no checkpoint yet "
-                              "(the run stopped before its first checkpoint; remove the "
-                              "folder to start it again)")
+    saved = read_saved_config(run_dir)
+    merged, raw = merge_resumed_config(TrainConfig, saved, cfg, given, RUN_IDENTITY_FIELDS,
+                                       run_dir)
+    state = read_resume_state(run_dir)
     if arg.is_file():  # an explicit checkpoint inside the run folder
         state["checkpoint"] = str(arg.relative_to(run_dir))
         vn = arg.with_name(arg.name.replace("model_", "vecnormalize_").replace(".zip", ".pkl"))
@@ -125,89 +195,7 @@ def _prepare_resume(
         if steps is None:
             raise UsageError(f"--resume: {arg} is not a checkpoints/model_<N>_steps.zip file")
         state["num_timesteps"] = int(steps.group(1))
-    merged = TrainConfig(**{
-        **saved_cfg.to_dict(),
-        **{k: getattr(cfg, k) for k in given if k not in RUN_IDENTITY_FIELDS},
-        "resume": str(run_dir),
-        "run_dir": str(run_dir),
-    })
     return run_dir, merged, raw, state
-
-
-def train(cfg: TrainConfig, argv: list[str], given: set[str] | None = None) -> Path:
-    """Run (or resume) training as configured; return the run folder.
-
-    Everything that can be checked is checked before the run folder is created or changed;
-    a start that still fails removes the new folder (a resumed one is left as it was), so a
-    retry with the same ``--run-dir`` works. SIGINT/SIGTERM during training stop at the next
-    step, save a checkpoint (model + VecNormalize + state.json) and raise :class:`Interrupted`.
-    """
-    cfg.validate()
-    check_device(cfg.device)
-    resuming = cfg.resume is not None
-    if resuming:
-        run_dir, cfg, raw, state = _prepare_resume(cfg, given or set())
-        ensure_env_registered(cfg.env)
-    else:
-        run_dir, raw, state = _prepare_new_run(cfg)
-    hp = resolve_hyperparams(raw)
-    n_envs = check_n_envs(cfg.n_envs or hp.n_envs or 1)
-    target = cfg.timesteps or hp.n_timesteps
-    if target is None:
-        raise UsageError("--timesteps is required (no n_timesteps in the hyperparameters)")
-    env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
-    start = int(state["num_timesteps"]) if resuming else 0
-    if resuming and target <= start:
-        raise UsageError(f"--timesteps {target} is not above the run's {start} timesteps "
-                         f"({run_dir}); pass a larger --timesteps to continue")
-    session = len(state["sessions"])
-
-    # Heavy imports only now that the arguments are known to be sane.
-    import warnings
-
-    # The validation env is deliberately a single-process DummyVecEnv while training uses
-    # SubprocVecEnv; SB3 warns about the type difference, which is harmless here.
-    warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
-
-    # On resume, load (and so validate) the checkpoint before any worker starts or any file
-    # of the run folder changes.
-    model = stats = None
-    if resuming:
-        model, stats = _load_resume_point(run_dir, state, hp, cfg.device, start)
-    # Construct one env before creating anything: bad env kwargs fail here.
-    make_env(cfg.env, env_kwargs).close()
-
-    created = not run_dir.exists()
-    run_dir.mkdir(parents=True, exist_ok=True)
-    route_mujoco_warnings(run_dir / MUJOCO_LOG)
-    set_torch_threads(cfg.torch_threads)
-    set_global_seed(cfg.seed + session)
-    try:
-        venv, eval_env, model = _build(cfg, hp, run_dir, state, session, n_envs, env_kwargs,
-                                       model, stats)
-    except BaseException:  # _build has closed what it opened
-        _undo_failed_start(run_dir, created, resuming, session)
-        raise
-    try:
-        _write_run_files(cfg, argv, run_dir, raw, state, session, start, resuming,
-                         n_envs, target, env_kwargs, hp)
-        interrupted = _learn(cfg, model, venv, eval_env, run_dir, state, session, target,
-                             start, resuming)
-    finally:
-        _close_quietly(venv)
-        _close_quietly(eval_env)
-    if interrupted is not None:
-        raise Interrupted(interrupted.signum, (
-            f"{interrupted.name}: checkpoint {state['checkpoint']} saved at "
-            f"{state['num_timesteps']} timesteps in {run_dir}; continue with python -m train "
-            f"--resume {run_dir} --timesteps {target}"))
-    print(f"run folder: {run_dir} ({state['num_timesteps']} timesteps, "
-          f"{state['wall_clock_s']:.1f} s total)")
-    return run_dir
-
-
-#: MuJoCo's warnings of every process of a run (instead of MUJOCO_LOG.TXT in the cwd).
-MUJOCO_LOG = Path("logs") / "mujoco_warnings.log"
 
 
 def _load_resume_point(run_dir: Path, state: dict[str, Any], hp: Any, device: str,
@@ -284,7 +272,7 @@ def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], sess
     return venv, eval_env, model
 
 
-def _demonstrations_of(init_policy: str) -> Path:
+def demonstrations_of(init_policy: str) -> Path:
     """The labelled transitions a behaviour-cloning run folder was fitted to."""
     from train.bc import TRAINING_DATA
 
@@ -330,54 +318,6 @@ def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str
         venv.obs_rms = FrozenRunningMeanStd.of(stats.obs_rms)
 
 
-def _undo_failed_start(run_dir: Path, created: bool, resuming: bool, session: int) -> None:
-    """After a failed start: remove a new run folder; for a resume, this session's files."""
-    if resuming:
-        for path in (run_dir / "monitor").glob(f"session_{session:03d}_*"):
-            path.unlink(missing_ok=True)
-        return
-    if created:
-        shutil.rmtree(run_dir, ignore_errors=True)
-    else:  # it existed empty (checked by _prepare_new_run): empty it again
-        for path in run_dir.iterdir():
-            shutil.rmtree(path) if path.is_dir() else path.unlink()
-
-
-def _write_run_files(cfg: TrainConfig, argv: list[str], run_dir: Path, raw: dict[str, Any],
-                     state: dict[str, Any], session: int, start: int, resuming: bool,
-                     n_envs: int, target: int, env_kwargs: dict[str, Any], hp: Any) -> None:
-    """command.txt, config.yaml, seed.txt and versions.json, and this session's record."""
-    cmd = _command_line(argv)
-    if resuming:
-        with open(run_dir / "command.txt", "a") as fh:
-            fh.write(cmd + "\n")
-    else:
-        atomic_write_text(run_dir / "command.txt", cmd + "\n")
-        config = {
-            "train_config": cfg.to_dict(),
-            "resolved": {"env_id": cfg.env, "n_envs": n_envs, "timesteps": target,
-                         "seed": cfg.seed, "env_kwargs": env_kwargs,
-                         "normalize": hp.normalize,
-                         "train_env_seed": train_env_seed(cfg.seed, 0),
-                         "validation_seed": validation_seed(cfg.seed)},
-            "hyperparameters": raw,
-        }
-        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(config, sort_keys=False))
-        atomic_write_text(run_dir / "seed.txt", f"{cfg.seed}\n")
-    versions = collect_versions()
-    if not resuming:
-        atomic_write_text(run_dir / "versions.json", json.dumps(versions, indent=2) + "\n")
-    state["sessions"].append({
-        "session": session,
-        "started_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "command": cmd,
-        "start_timesteps": start,
-        "end_timesteps": start,
-        "wall_clock_s": 0.0,
-        "versions": versions,
-    })
-
-
 def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path,
            state: dict[str, Any], session: int, target: int, start: int,
            resuming: bool) -> InterruptFlag | None:
@@ -385,7 +325,7 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
 
-    from train.callbacks import (
+    from train.sb3.callbacks import (
         AtomicCheckpointCallback,
         BCRegularizer,
         FreezeActorCallback,
@@ -410,7 +350,7 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
     if cfg.freeze_actor_steps > 0:
         callbacks.append(FreezeActorCallback(cfg.freeze_actor_steps))
     if cfg.bc_weight > 0:
-        callbacks.append(BCRegularizer(_demonstrations_of(cfg.init_policy), cfg.bc_weight,
+        callbacks.append(BCRegularizer(demonstrations_of(cfg.init_policy), cfg.bc_weight,
                                        cfg.bc_batches, target,
                                        not_before=cfg.freeze_actor_steps))
     if eval_env is not None:
@@ -451,38 +391,3 @@ def _close_quietly(env: Any) -> None:
         env.close()
     except (EOFError, BrokenPipeError, ConnectionResetError, OSError):
         pass
-
-
-def _split_backend(argv: list[str]) -> tuple[str, list[str]]:
-    """``--backend NAME`` (or ``--backend=NAME``) leading the arguments, and the rest."""
-    if argv and argv[0].startswith("--backend"):
-        name, _, value = argv[0].partition("=")
-        if name == "--backend":
-            rest = argv[1:]
-            if not value:
-                if not rest:
-                    raise UsageError(f"--backend needs a value ({', '.join(BACKENDS)})")
-                value, rest = rest[0], rest[1:]
-            if value not in BACKENDS:
-                raise UsageError(f"--backend must be one of {', '.join(BACKENDS)}, "
-                                 f"got {value!r}")
-            return value, rest
-    if any(a == "--backend" or a.startswith("--backend=") for a in argv):
-        raise UsageError("--backend must be the first argument of python -m train")
-    return "sb3", argv
-
-
-def main(argv: list[str]) -> int:
-    backend, argv = _split_backend(argv)
-    if backend == "rllib":
-        from train.rllib_run import main as rllib_main
-
-        return rllib_main(argv)
-    cfg, given = parse_dataclass(TrainConfig, argv, prog="python -m train",
-                                 description=DESCRIPTION)
-    train(cfg, argv, given)
-    return 0
-
-
-def cli(argv: list[str] | None = None) -> int:
-    return run_cli(main, argv)

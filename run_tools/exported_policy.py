@@ -1,5 +1,7 @@
 """Exported policies: one self-contained file that ``python -m eval`` runs without Ray.
 
+The format is shared: ``train.rllib.export`` writes it, ``eval.exported_agent`` reads it.
+
 ``python -m train --backend rllib`` writes ``*_policy.pt`` files: plain tensors, numbers and
 strings saved with ``torch.save`` and read back with ``torch.load(weights_only=True)`` (no
 pickled code, unlike SB3 zips), holding
@@ -24,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from run_tools.atomic import atomic_write
 from run_tools.errors import CheckpointError
 
 #: Written into every file; a reader refuses any other value.
@@ -36,37 +39,13 @@ _REQUIRED = ("format", "layers", "activation", "log_std", "obs_mean", "obs_std",
 
 def save_policy(path: Path, payload: dict[str, Any]) -> Path:
     """Write a policy file atomically (``payload`` as :func:`load_policy_file` returns it)."""
-    import os
-    import tempfile
-
     import torch
 
     missing = [k for k in _REQUIRED if k not in payload]
     if missing or payload.get("format") != FORMAT:
         raise ValueError(f"policy payload lacks {missing} or has format "
                          f"{payload.get('format')!r} (expected {FORMAT!r})")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(payload, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def _umask() -> int:
-    import os
-
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    return atomic_write(path, lambda fh: torch.save(payload, fh))
 
 
 def load_policy_file(path: str | Path) -> dict[str, Any]:
@@ -201,67 +180,3 @@ def load_exported_policy(path: str | Path, env: Any = None, seed: int = 0) -> Ex
                 and np.allclose(act_space.high, policy.action_high)):
             raise CheckpointError(f"{path} expects action bounds different from the env's")
     return policy
-
-
-def rllib_policy_file(checkpoint: str | Path | None, which: str = "auto") -> Path | None:
-    """The exported policy that ``--checkpoint`` names, or None when it is not an RLlib one.
-
-    A ``*.pt`` file is taken as it is; a run folder written by ``--backend rllib`` (its
-    config.yaml says ``backend: rllib``) gives ``final_policy.pt`` for ``final`` and
-    ``auto``, the policy of the newest checkpoint for ``latest`` (state.json), and has no
-    ``best`` (this backend does not validate during training).
-    """
-    import yaml
-
-    from run_tools.checkpoints import read_state
-
-    if checkpoint is None:
-        return None
-    path = Path(checkpoint)
-    if path.is_file() and path.suffix == ".pt":
-        return path
-    config = path / "config.yaml"
-    if not (path.is_dir() and config.is_file()):
-        return None
-    try:
-        backend = (yaml.safe_load(config.read_text()) or {}).get("backend")
-    except (yaml.YAMLError, AttributeError):
-        return None
-    if backend != "rllib":
-        return None
-    if which == "best":
-        raise CheckpointError(f"--model best: {path} is an RLlib run, which keeps no best "
-                              "model; use final or latest")
-    if which == "latest":
-        state = read_state(path) or {}
-        if not state.get("policy"):
-            raise CheckpointError(f"--checkpoint: {path} has no state.json naming a policy")
-        return path / state["policy"]
-    final = path / "final_policy.pt"
-    if not final.is_file():
-        raise CheckpointError(f"--checkpoint: {path} has no final_policy.pt (the run has not "
-                              "finished a session); use --model latest")
-    return final
-
-
-class ExportedPolicyAgent:
-    """An exported policy with what ``python -m eval`` records about where it came from."""
-
-    def __init__(self, policy: ExportedPolicy, run_dir: Path | None) -> None:
-        from run_tools.checkpoints import CheckpointFiles
-
-        self.policy = policy
-        self.files = CheckpointFiles(policy.path, None, run_dir)
-        self.timesteps = int(policy.meta.get("timesteps", 0))
-
-    def predict(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        return self.policy.predict(obs, deterministic=deterministic)
-
-
-def load_exported_agent(path: Path, env: Any, seed: int = 0) -> ExportedPolicyAgent:
-    """The agent for an exported policy file; its run folder is the file's or its parent's
-    (``checkpoints/policy_<N>_steps.pt``) when that holds a config.yaml."""
-    policy = load_exported_policy(path, env, seed=seed)
-    run_dir = next((d for d in (path.parent, path.parent.parent)
-                    if (d / "config.yaml").is_file()), None)
-    return ExportedPolicyAgent(policy, run_dir)

@@ -1,4 +1,4 @@
-"""The ``python -m train`` arguments as a typed dataclass (each field's help is its ``--help``)."""
+"""The SB3 backend's ``python -m train`` arguments (each field's help is its ``--help``)."""
 
 from __future__ import annotations
 
@@ -10,23 +10,11 @@ from typing import Any
 from run_tools.errors import UsageError
 from run_tools.seeds import check_n_envs
 from train.hyperparams import DEFAULT_HYPERPARAMS
+from train.run_folder import check_run_flags
 
 
 def _help(text: str, **extra: Any) -> dict[str, Any]:
     return {"help": text, **extra}
-
-
-def check_run_flags(env: str | None, resume: object, run_dir: object,
-                    timesteps: int | None) -> None:
-    """The run-folder flags every backend shares: an env or a run to resume, no --run-dir
-    with --resume, a positive step target (UsageError naming the flag)."""
-    if env is None and resume is None:
-        raise UsageError("--env is required (or --resume RUN_DIR)")
-    if resume is not None and run_dir is not None:
-        raise UsageError("--run-dir cannot be combined with --resume (the run folder is "
-                         "the resumed one)")
-    if timesteps is not None and timesteps <= 0:
-        raise UsageError(f"--timesteps must be positive, got {timesteps}")
 
 
 @dataclasses.dataclass

@@ -1,4 +1,4 @@
-"""Turn a live RLlib PPO algorithm into an exported policy file (``eval.exported_policy``).
+"""Turn a live RLlib PPO algorithm into an exported policy file (``run_tools.exported_policy``).
 
 Only the layout this backend builds is exported: the default PPO module with an MLP actor
 encoder, a linear pi head and a free (state-independent) log std, observations through a
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from eval.exported_policy import FORMAT, ExportedPolicy, save_policy
+from run_tools.exported_policy import FORMAT, ExportedPolicy, save_policy
 
 _ENCODER = re.compile(r"encoder\.(?:actor_encoder|encoder)\.net\.mlp\.(\d+)\.(weight|bias)")
 _PI_HEAD = re.compile(r"pi\.net\.mlp\.(\d+)\.(weight|bias)")

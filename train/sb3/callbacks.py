@@ -69,7 +69,7 @@ class RunRecorder:
         self.write_state(model)
 
     def save_interrupted(self, model: Any, signal_name: str) -> Path:
-        """Checkpoint after SIGINT/SIGTERM, recording the signal in this session's entry."""
+        """Checkpoint after SIGINT/SIGTERM, recording the signal in the training session's entry."""
         self.state["sessions"][-1]["interrupted"] = {"signal": signal_name,
                                                      "timesteps": int(model.num_timesteps)}
         return self.save_checkpoint(model)
@@ -167,7 +167,7 @@ class SeededEvalCallback(EvalCallback):
     The eval env is re-seeded before every evaluation, so successive "best model" comparisons
     are on the same episodes. Evaluations happen when the run's total timestep count reaches
     a multiple of ``eval_every`` (counted over all envs), so a resumed run evaluates at the
-    same points as an uninterrupted one (SB3's own ``eval_freq`` counts calls of this session).
+    same points as an uninterrupted one (SB3's own ``eval_freq`` counts calls).
     """
 
     def __init__(self, *args: Any, validation_seed: int, eval_every: int,

@@ -51,7 +51,7 @@ class RankSeed(gym.Wrapper):
                 raise RuntimeError(
                     f"RLlib reset env runner {self.worker_index} with seed {seed}, not "
                     f"base {self.base_seed} + worker + index < {self.envs_per_runner}: its "
-                    "seeding scheme changed, fix train/rllib_envs.py")
+                    "seeding scheme changed, fix train/rllib/envs.py")
             self.rank = env_rank(self.worker_index, vector_index, self.envs_per_runner)
             seed = self.base_seed + self.rank
         return self.env.reset(seed=seed, options=options)

@@ -8,8 +8,8 @@ from typing import Any
 
 from run_tools.errors import UsageError
 from run_tools.seeds import MAX_ENVS
-from train.config import check_run_flags
 from train.hyperparams import DEFAULT_HYPERPARAMS
+from train.run_folder import check_run_flags
 
 
 def _help(text: str, **extra: Any) -> dict[str, Any]:

@@ -1,0 +1,1 @@
+"""The stable-baselines3 backend of ``python -m train`` (the default)."""
