@@ -222,6 +222,35 @@ def test_eval_bad_input(run_dir: Path, tmp_path: Path) -> None:
         assert "\n" not in err
 
 
+def test_a_normalised_run_without_its_statistics_is_refused(run_dir: Path, tmp_path: Path,
+                                                            capsys) -> None:
+    """config.yaml says the run normalised its observations: a model whose VecNormalize
+    file is missing is an error naming that file (it used to be evaluated on raw
+    observations), for python -m eval and for python -m train.export alike."""
+    import shutil
+
+    from eval.cli import cli
+    from run_tools.errors import CheckpointError
+    from train.export import export_run
+
+    run = tmp_path / "run"
+    shutil.copytree(run_dir, run)
+    (run / "vecnormalize.pkl").unlink()
+    out = tmp_path / "out"
+    assert cli(["--env", FAKE_ENV, "--checkpoint", str(run), "--model", "final",
+                "--episodes", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --checkpoint: {run / 'vecnormalize.pkl'} not found"), err
+    assert "normalised" in err and "\n" not in err.strip()
+    assert not (out / "results.json").exists()
+    with pytest.raises(CheckpointError, match="vecnormalize.pkl not found"):
+        export_run(run, tmp_path / "shipped", "final")
+    # the best model keeps its own statistics and is evaluated as before
+    assert cli(["--env", FAKE_ENV, "--checkpoint", str(run), "--model", "best",
+                "--episodes", "1", "--out", str(out)]) == 0
+    assert json.loads((out / "results.json").read_text())["warnings"] == []
+
+
 def test_eval_out_that_is_a_file_is_a_one_line_error(tmp_path: Path) -> None:
     existing = tmp_path / "results.txt"
     existing.write_text("keep me")

@@ -83,6 +83,23 @@ def test_shipped_rllib_section_resolves_and_bad_values_are_named() -> None:
         load_rllib_hyperparams(HYPERPARAMS, "Pendulum-v1")
 
 
+def test_every_registered_id_trains_on_both_backends_with_the_shipped_file() -> None:
+    """agents/hyperparams/ppo.yml has an SB3 entry and an rllib entry for every id that
+    grasp_env registers, and both pass their backend's checks."""
+    import grasp_env  # noqa: F401  (registers the ids)
+    from train.hyperparams import load_hyperparams, resolve_hyperparams
+    from train.rllib.hyperparams import load_rllib_hyperparams, resolve_rllib_hyperparams
+
+    ids = sorted(i for i in gym.registry if i.startswith("grasp_env/"))
+    assert {"grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0"} < set(ids)
+    for env_id in ids:
+        sb3 = resolve_hyperparams(load_hyperparams(HYPERPARAMS, env_id))
+        rllib = resolve_rllib_hyperparams(load_rllib_hyperparams(HYPERPARAMS, env_id))
+        assert rllib.n_timesteps == sb3.n_timesteps, env_id
+        assert rllib.log_std_init == sb3.ppo_kwargs["policy_kwargs"]["log_std_init"], env_id
+        assert rllib.lr_schedule(1) == [[0, sb3.ppo_kwargs["learning_rate"].initial], [1, 0.0]]
+
+
 def test_address_is_parsed_and_an_unreachable_head_fails_fast() -> None:
     from train.rllib.cluster import check_placeable, parse_address, probe
 
@@ -430,6 +447,12 @@ def test_tiny_run_checkpoints_resumes_exports_and_evaluates(tmp_path: Path) -> N
         assert (run / f"checkpoints/policy_{n}_steps.pt").is_file()
     assert state["checkpoint"] == f"checkpoints/algo_{first}_steps"
 
+    from run_tools.run_lock import RunFolderLock
+
+    with RunFolderLock(run):  # another writer holds the folder: the resume is refused
+        proc = _train("--resume", str(run), "--timesteps", "600")
+    assert proc.returncode == 2 and f"is in use by another training: pid {os.getpid()}" \
+        in proc.stderr, proc.stderr[-3000:]
     proc = _train("--resume", str(run), "--timesteps", "600", "--num-env-runners", "2",
                   "--envs-per-runner", "1")
     assert proc.returncode == 0, proc.stderr[-3000:]

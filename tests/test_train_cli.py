@@ -428,3 +428,103 @@ def test_interrupt_saves_a_checkpoint_and_exits_cleanly(
     # state.json names a complete pair of the moment, which is what --resume continues from
     # (resuming from a checkpoint is tested above, after SIGKILL).
     assert load_sb3_agent(run / state["checkpoint"]).model.num_timesteps == steps
+
+
+# --------------------------------------------------------------------------- one writer
+def test_a_second_training_on_a_run_folder_fails_naming_the_first(tmp_path: Path,
+                                                                   request) -> None:
+    """Two ``python -m train --run-dir R`` at once: the second one exits 2 at once with one
+    line naming the first's pid and host; the first trains on."""
+    import signal
+    import socket
+    import time
+
+    run = tmp_path / "run"
+    args = ["--env", FAKE_ENV, "--timesteps", "1000000", "--n-envs", "1", "--vec-env",
+            "dummy", "--hyperparams", str(fake_hyperparams(tmp_path)), "--checkpoint-freq",
+            "0", "--eval-freq", "0", "--run-dir", str(run), *TINY]
+    env = dict(os.environ, PYTHONPATH=str(REPO / "tests"), MUJOCO_GL="egl")
+    first = subprocess.Popen([sys.executable, "-m", "train", *args], cwd=REPO, env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    request.addfinalizer(lambda: first.poll() is None and first.kill())
+    deadline = time.monotonic() + 120
+    while not (run / "state.json").is_file():  # training has started
+        assert first.poll() is None, first.communicate()
+        assert time.monotonic() < deadline, "training did not start within 120 s"
+        time.sleep(0.2)
+    second = run_module("train", *args)
+    assert_clean_error(second, f"--run-dir {run} is in use by another training: pid "
+                       f"{first.pid} on host {socket.gethostname()}")
+    assert first.poll() is None  # still training, undisturbed
+    first.send_signal(signal.SIGINT)
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 130, err
+    state = json.loads((run / "state.json").read_text())
+    assert len(state["sessions"]) == 1 and not (run / ".lock").exists()
+
+
+def test_a_held_run_folder_refuses_a_new_run_and_a_resume(run_dir: Path, tmp_path: Path,
+                                                          capsys) -> None:
+    """Also when the folder is still empty (both started at the same moment), and for
+    ``--resume``; the refused command changes nothing."""
+    import socket
+
+    from run_tools.run_lock import RunFolderLock
+    from train.cli import cli
+
+    holder = f"is in use by another training: pid {os.getpid()} on host {socket.gethostname()}"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    resumed = tmp_path / "resumed"
+    shutil.copytree(run_dir, resumed)
+    files = {p: p.read_bytes() for p in resumed.rglob("*") if p.is_file()}
+    for folder, args in (
+            (empty, ["--env", FAKE_ENV, "--timesteps", "64", "--run-dir", str(empty),
+                     "--hyperparams", str(fake_hyperparams(tmp_path)), *TINY]),
+            (resumed, ["--resume", str(resumed), "--timesteps", "256", "--no-progress-bar"])):
+        with RunFolderLock(folder):
+            assert cli(args) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "\n" not in err.strip(), err
+        assert holder in err, err
+    assert list(empty.iterdir()) == []
+    assert {p: p.read_bytes() for p in resumed.rglob("*") if p.is_file()} == files
+
+
+def test_a_stale_lock_is_taken_over_with_a_warning(tmp_path: Path, capsys) -> None:
+    """A lock file whose process is gone (its flock went with it) does not block the run
+    folder; the warning names the previous owner, and the run removes the file at its end."""
+    from train.cli import cli
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / ".lock").write_text(json.dumps({"pid": 999999, "host": "gone-host"}))
+    assert cli(["--env", FAKE_ENV, "--timesteps", "64", "--run-dir", str(run), "--n-envs",
+                "1", "--vec-env", "dummy", "--eval-freq", "0",
+                "--hyperparams", str(fake_hyperparams(tmp_path)), *TINY]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {run}: taking over the stale lock of pid 999999 on host gone-host" in err
+    assert (run / "final_model.zip").is_file() and not (run / ".lock").exists()
+
+
+def test_a_resume_that_cannot_write_its_checkpoints_fails_before_training(
+        run_dir: Path, tmp_path: Path, capsys, monkeypatch) -> None:
+    """Tests run as root, where a read-only mode stops no write: ``os.access`` is
+    monkeypatched to report checkpoints/ unwritable. The resume fails naming the folder,
+    before any step, and leaves no training session, log folder or lock behind."""
+    from train.cli import cli
+
+    resumed = tmp_path / "resumed"
+    shutil.copytree(run_dir, resumed)
+    files = {p: p.read_bytes() for p in resumed.rglob("*") if p.is_file()}
+    refused = str(resumed / "checkpoints")
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda path, mode, *args, **kwargs: str(path) != refused
+                        and real_access(path, mode, *args, **kwargs))
+    assert cli(["--resume", str(resumed), "--timesteps", "256", "--no-progress-bar",
+                "--verbose", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {refused} is not writable"), err
+    assert {p: p.read_bytes() for p in resumed.rglob("*") if p.is_file()} == files
+    assert sorted(p.name for p in (resumed / "logs").iterdir()) == sorted(
+        p.name for p in (run_dir / "logs").iterdir())
