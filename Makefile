@@ -53,11 +53,11 @@ lint: setup
 	$(BIN)/ruff check .
 
 bench: setup
-	$(BIN)/python benchmarks/bench_epsilon.py
-	$(BIN)/python benchmarks/bench_env.py --episodes 20
-	$(BIN)/python benchmarks/profile_step.py --episodes 5
-	$(BIN)/python benchmarks/cold_start.py
-	$(BIN)/python benchmarks/bench_training.py --rounds 3
+	$(BIN)/python -m benchmarks.bench_epsilon
+	$(BIN)/python -m benchmarks.bench_env --episodes 20
+	$(BIN)/python -m benchmarks.profile_step --episodes 5
+	$(BIN)/python -m benchmarks.cold_start
+	PYTHONPATH=/tmp/gr $(BIN)/python -m benchmarks.bench_training --rounds 3  # GR row: gymnasium-robotics in /tmp/gr
 
 clean:
 	rm -rf $(VENV) $(RAY_VENV) outputs

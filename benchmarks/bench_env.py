@@ -13,10 +13,10 @@ each step's time is the minimum over the replays, for both columns (noise filter
 Reported per env step: mean times, the ratio of the means and of the medians, and the
 reset time, per env and policy::
 
-    .venv/bin/python benchmarks/bench_env.py --episodes 20
-    .venv/bin/python benchmarks/bench_env.py --episodes 20 --policies random
-    .venv/bin/python benchmarks/bench_env.py --physics v1   # 5 ms x 8 on every id
-    .venv/bin/python benchmarks/bench_env.py --physics v1-soft   # and condim 4
+    .venv/bin/python -m benchmarks.bench_env --episodes 20
+    .venv/bin/python -m benchmarks.bench_env --episodes 20 --policies random
+    .venv/bin/python -m benchmarks.bench_env --physics v1   # 5 ms x 8 on every id
+    .venv/bin/python -m benchmarks.bench_env --physics v1-soft   # and condim 4
 
 Env ids: every registered ``grasp_env/`` id (``--envs`` to pick); ``--physics v1`` writes the
 5 ms x 8 physics of the ``-v1`` ids into each env, ``v1-soft`` also soft-finger contacts
@@ -29,17 +29,15 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import grasp_env  # noqa: E402,F401
-from benchmarks.bench_setup import (  # noqa: E402
+import grasp_env  # noqa: F401
+from benchmarks.bench_setup import (
     add_physics_option,
     describe,
     episode_limit,

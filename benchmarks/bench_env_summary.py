@@ -6,7 +6,7 @@ rounds of env.step ms, physics ms and both ratio columns, the first commit seen 
 (the other commit: the script runs it first in every round), the second as "after"::
 
     bash benchmarks/bench_env_vs_commit.sh 3c4d9af 3 6   # ends by printing this table
-    .venv/bin/python benchmarks/bench_env_summary.py LOG  # again, from a saved log
+    .venv/bin/python -m benchmarks.bench_env_summary LOG  # again, from a saved log
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # env.step over physics of this tree beside another commit's, interleaved in one run:
 #   bash benchmarks/bench_env_vs_commit.sh [COMMIT=bd540d9] [ROUNDS=3] [EPISODES=10]
-# (issue 8: the refactor's bench_env beside the pre-refactor commit). The other commit is checked
+# (e.g. a refactor's bench_env beside the commit before it). The other commit is checked
 # out in a temporary git worktree and run with this checkout's .venv (PYTHONPATH makes its code
 # win); each round runs that commit, then this tree. It ends with the medians of every column
 # (benchmarks/bench_env_summary.py over the log, kept at $TMPDIR/bench_env_vs_commit.log).
@@ -16,7 +16,7 @@ log="${TMPDIR:-/tmp}/bench_env_vs_commit.log"
 for i in $(seq "$rounds"); do
   for dir in "$other" "$PWD"; do
     echo "== $(cd "$dir" && git rev-parse --short HEAD) round $i"
-    (cd "$dir" && PYTHONPATH="$dir" "$py" benchmarks/bench_env.py --episodes "$episodes")
+    (cd "$dir" && PYTHONPATH="$dir" "$py" -m benchmarks.bench_env --episodes "$episodes")
   done
 done | tee "$log"
-"$py" benchmarks/bench_env_summary.py "$log"
+"$py" -m benchmarks.bench_env_summary "$log"

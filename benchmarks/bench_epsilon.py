@@ -1,10 +1,10 @@
 """Benchmark: plain scipy ConvexHull epsilon vs the certified fast kernel, on the same wrenches.
 
-Usage: python benchmarks/bench_epsilon.py [--n 360] [--seed 0] [--repeats 5]
+Usage: python -m benchmarks.bench_epsilon [--n 360] [--seed 0] [--repeats 5]
 
 Draws ``--n`` random grasps spread over the groups k = 3..8 contacts x m = 4, 8 cone edges
 (contacts on spheres, cylinders and boxes, inward normals, mu in [0.1, 1]; see
-``tests/grasp_samplers.py``), builds their primitive wrenches with
+``benchmarks/grasp_samplers.py``), builds their primitive wrenches with
 ``grasp_env.mechanics.primitive_wrenches`` and, per group, prints the median / p90 time of
 
 * ``qhull``: ``ConvexHull(W)`` and the smallest facet offset (the plain reference),
@@ -38,15 +38,12 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
+from benchmarks import grasp_samplers
 from grasp_env.mechanics import Grasp, ferrari_canny, is_force_closure, primitive_wrenches
 from grasp_env.mechanics.hull_epsilon import epsilon_fast, is_force_closure_fast
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import grasp_samplers as G  # noqa: E402  (test-only samplers and the plain-qhull oracle)
 
 COLD_SNIPPET = """
 import time
@@ -63,7 +60,8 @@ print(f"{t1 - t0:.4f} {t2 - t1:.4f} {ok}")
 
 def grasp_args(rng: np.random.Generator, k: int) -> tuple[np.ndarray, np.ndarray, float]:
     shape = rng.integers(3)
-    sampler = (G.sphere_grasp, G.cylinder_grasp, G.box_grasp)[shape]
+    sampler = (grasp_samplers.sphere_grasp, grasp_samplers.cylinder_grasp,
+               grasp_samplers.box_grasp)[shape]
     pos, nrm = sampler(rng, k)
     return pos, nrm, float(rng.uniform(0.1, 1.0))
 
@@ -102,7 +100,8 @@ def end_to_end(rng: np.random.Generator, groups, per: int, repeats: int) -> None
             pos, nrm, mu = grasp_args(rng, k)
 
             def plain(_, pos=pos, nrm=nrm, mu=mu, m=m):
-                return G.qhull_epsilon(primitive_wrenches(pos, nrm, mu, c, num_edges=m))
+                w = primitive_wrenches(pos, nrm, mu, c, num_edges=m)
+                return grasp_samplers.qhull_epsilon(w)
 
             def api_eps(_, pos=pos, nrm=nrm, mu=mu, m=m):
                 return ferrari_canny(pos, nrm, mu, c, num_edges=m, method="auto")
@@ -200,7 +199,7 @@ def main() -> None:
         good = bad = 0
         for _ in range(per):
             w = grasp_wrenches(rng, k, m)
-            t_q, ref = timed(G.qhull_epsilon, w, args.repeats)
+            t_q, ref = timed(grasp_samplers.qhull_epsilon, w, args.repeats)
             t_f, (eps, ok) = timed(epsilon_fast, w, args.repeats)
             t_c, (fc, fc_ok) = timed(is_force_closure_fast, w, args.repeats)
             tq.append(t_q)

@@ -20,7 +20,7 @@ Learner: the time of one PPO update on a 2048-step batch (minibatch 256, 10 epoc
 buffer, RLlib's ``learner_update_timer`` of ``algo.train()`` iterations; reported as batch env
 steps per second of update.
 
-    MUJOCO_GL=egl .venv-ray/bin/python benchmarks/bench_rllib.py --rounds 3
+    MUJOCO_GL=egl .venv-ray/bin/python -m benchmarks.bench_rllib --rounds 3
 """
 
 from __future__ import annotations
@@ -30,14 +30,11 @@ import os
 import statistics
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from run_tools.runtime import set_torch_threads  # noqa: E402
+from run_tools.runtime import set_torch_threads
 
 ENV_ID = "grasp_env/GraspPyramid-v0"
 BATCH = 2048

@@ -18,14 +18,14 @@ Rows, for every registered grasp env id and, when ``gymnasium_robotics`` is impo
 Rows are interleaved (A B A B ...) for ``--rounds`` rounds, so machine load hits every id
 alike; the table gives medians and the ratio to HandManipulateBlock-v1 of the same run.
 
-Gymnasium-Robotics is looked for on ``sys.path`` and in ``--gr-path`` (default /tmp/gr, where
-``pip install --no-deps --target /tmp/gr gymnasium-robotics==1.4.2 pettingzoo`` puts it;
-its package imports pettingzoo). On mujoco >= 3.12 its ``mujoco_utils`` compares the numpy
-``model.jnt_type[i]`` with ``mujoco.mjtJoint`` enums, which no longer compare equal; this
-benchmark (and only it, in its own process and workers) gives that module a ``mujoco`` whose
-``mjtJoint`` members are plain ints. Nothing in ``grasp_env`` is patched.
+Gymnasium-Robotics is imported if it is importable, e.g. after ``pip install --no-deps --target
+/tmp/gr gymnasium-robotics==1.4.2 pettingzoo`` with ``PYTHONPATH=/tmp/gr`` (its package imports
+pettingzoo; the workers inherit the variable). On mujoco >= 3.12 its ``mujoco_utils`` compares
+the numpy ``model.jnt_type[i]`` with ``mujoco.mjtJoint`` enums, which no longer compare equal;
+this benchmark (and only it, in its own process and workers) gives that module a ``mujoco``
+whose ``mjtJoint`` members are plain ints. Nothing in ``grasp_env`` is patched.
 
-    MUJOCO_GL=egl .venv/bin/python benchmarks/bench_training.py --rounds 3
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.bench_training --rounds 3
 """
 
 from __future__ import annotations
@@ -35,21 +35,17 @@ import os
 import sys
 import time
 import types
-from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from benchmarks.bench_setup import registered_env_ids  # noqa: E402  (registers the ids)
-from run_tools.runtime import set_torch_threads  # noqa: E402
+from benchmarks.bench_setup import registered_env_ids
+from run_tools.runtime import set_torch_threads
 
 GR_ID = "HandManipulateBlock-v1"
-DEFAULT_GR_PATH = "/tmp/gr"
 PPO_CONFIG = {"n_steps": 512, "batch_size": 256, "n_epochs": 10,
               "policy_kwargs": {"net_arch": [256, 256]}}
 N_WORKERS = 4
@@ -69,10 +65,8 @@ class _IntJointMujoco(types.ModuleType):
         return getattr(mujoco, name)
 
 
-def load_gymnasium_robotics(gr_path: str) -> bool:
+def load_gymnasium_robotics() -> bool:
     """Import and register Gymnasium-Robotics with the joint-type fix; False if absent."""
-    if gr_path and gr_path not in sys.path and Path(gr_path).is_dir():
-        sys.path.append(gr_path)
     try:
         import gymnasium_robotics
         from gymnasium_robotics.utils import mujoco_utils
@@ -83,12 +77,12 @@ def load_gymnasium_robotics(gr_path: str) -> bool:
     return True
 
 
-def make_env(env_id: str, gr_path: str = DEFAULT_GR_PATH) -> gym.Env:
+def make_env(env_id: str) -> gym.Env:
     """``gym.make(env_id)`` in this process or a SubprocVecEnv worker (GR loaded on demand)."""
     import grasp_env  # noqa: F401  (registers our ids in a fresh worker process)
 
-    if env_id == GR_ID and env_id not in gym.registry and not load_gymnasium_robotics(gr_path):
-        raise RuntimeError(f"{GR_ID} needs gymnasium_robotics (looked in {gr_path!r})")
+    if env_id == GR_ID and env_id not in gym.registry and not load_gymnasium_robotics():
+        raise RuntimeError(f"{GR_ID} needs gymnasium_robotics (not importable)")
     return gym.make(env_id)
 
 
@@ -101,9 +95,9 @@ def substeps(env: gym.Env) -> int:
     return n
 
 
-def raw_steps_per_s(env_id: str, steps: int, seed: int, gr_path: str) -> float:
+def raw_steps_per_s(env_id: str, steps: int, seed: int) -> float:
     """Random actions, resets included, wall clock."""
-    env = make_env(env_id, gr_path)
+    env = make_env(env_id)
     env.action_space.seed(seed)
     env.reset(seed=seed)
     t0 = time.perf_counter()
@@ -116,9 +110,9 @@ def raw_steps_per_s(env_id: str, steps: int, seed: int, gr_path: str) -> float:
     return steps / dt
 
 
-def step_over_physics(env_id: str, steps: int, seed: int, gr_path: str) -> float:
+def step_over_physics(env_id: str, steps: int, seed: int) -> float:
     """Mean env.step time / mean time of the same mj_step on a copy (random actions)."""
-    env = make_env(env_id, gr_path)
+    env = make_env(env_id)
     base = env.unwrapped
     m, d, n = base.model, base.data, substeps(env)
     shadow = mujoco.MjData(m)
@@ -148,12 +142,12 @@ def step_over_physics(env_id: str, steps: int, seed: int, gr_path: str) -> float
     return t_env / t_phys
 
 
-def ppo_fps(env_id: str, timesteps: int, seed: int, gr_path: str) -> float:
+def ppo_fps(env_id: str, timesteps: int, seed: int) -> float:
     """SB3 PPO (PPO_CONFIG, N_WORKERS SubprocVecEnv workers): timesteps / learn() seconds."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    vec = SubprocVecEnv([lambda: make_env(env_id, gr_path) for _ in range(N_WORKERS)])
+    vec = SubprocVecEnv([lambda: make_env(env_id) for _ in range(N_WORKERS)])
     vec.seed(seed)
     policy = "MultiInputPolicy" if isinstance(vec.observation_space, gym.spaces.Dict) \
         else "MlpPolicy"
@@ -173,7 +167,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (A B A B)")
     parser.add_argument("--env-steps", type=int, default=1000, help="per raw/ratio row")
     parser.add_argument("--ppo-steps", type=int, default=4096, help="per PPO row")
-    parser.add_argument("--gr-path", default=DEFAULT_GR_PATH)
     parser.add_argument("--no-ppo", action="store_true")
     parser.add_argument("--torch-threads", type=int, default=1)
     args = parser.parse_args(argv)
@@ -182,23 +175,23 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     ids = list(registered_env_ids())  # every grasp_env/ id (v1 rows once registered)
-    have_gr = load_gymnasium_robotics(args.gr_path)
+    have_gr = load_gymnasium_robotics()
     if have_gr:
         ids.append(GR_ID)
     else:
-        print(f"gymnasium_robotics not importable (sys.path, {args.gr_path!r}): no {GR_ID} row")
+        print(f"gymnasium_robotics not importable (see PYTHONPATH): no {GR_ID} row")
     for env_id in ids:  # warm-up (numba, model compile), not timed
-        raw_steps_per_s(env_id, 50, 0, args.gr_path)
+        raw_steps_per_s(env_id, 50, 0)
     res: dict[str, dict[str, list[float]]] = {i: {"raw": [], "ratio": [], "ppo": []}
                                               for i in ids}
     for r in range(args.rounds):
         for env_id in ids:
-            res[env_id]["raw"].append(raw_steps_per_s(env_id, args.env_steps, r, args.gr_path))
+            res[env_id]["raw"].append(raw_steps_per_s(env_id, args.env_steps, r))
             res[env_id]["ratio"].append(
-                step_over_physics(env_id, args.env_steps, r, args.gr_path))
+                step_over_physics(env_id, args.env_steps, r))
         if not args.no_ppo:
             for env_id in ids:
-                res[env_id]["ppo"].append(ppo_fps(env_id, args.ppo_steps, r, args.gr_path))
+                res[env_id]["ppo"].append(ppo_fps(env_id, args.ppo_steps, r))
         print(f"round {r + 1}/{args.rounds}: " + "; ".join(
             f"{i.split('/')[-1]} {res[i]['raw'][-1]:.0f} steps/s, {res[i]['ratio'][-1]:.2f}x"
             + (f", PPO {res[i]['ppo'][-1]:.0f} fps" if res[i]["ppo"] else "") for i in ids),

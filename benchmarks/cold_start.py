@@ -15,7 +15,7 @@ it, so nothing here reads or writes the user's cache; times are wall-clock from 
   cache handling (``NUMBA_CACHE_LOCATOR_CLASSES=UserProvidedCacheLocator``).
 
 Compiles are counted in each child with numba's ``numba:compile`` event for functions of
-this package. Run: ``python benchmarks/cold_start.py [--repeats 5] [--cold-repeats 3]``.
+this package. Run: ``python -m benchmarks.cold_start [--repeats 5] [--cold-repeats 3]``.
 """
 
 from __future__ import annotations

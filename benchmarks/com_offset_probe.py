@@ -8,7 +8,7 @@ direction, searches the best per-tendon constant (``trivial_policies.search_per_
 scores it on held-out seeds in *every* direction. If each direction's best holds its own
 direction well but not the others, the demand is directional and a fixed grip cannot meet it.
 
-    python benchmarks/com_offset_probe.py --offset 0.012 --episodes 20
+    python -m benchmarks.com_offset_probe --offset 0.012 --episodes 20
 
 The offset is a probe hook (the object body's ``body_ipos`` after each load, its BVH box
 refreshed), not an env kwarg.
@@ -17,19 +17,13 @@ refreshed), not an env kwarg.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from benchmarks import trivial_policies as T  # noqa: E402
-from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
-from grasp_env.shapes import refresh_body_bvh  # noqa: E402
+from benchmarks import trivial_policies as T
+from grasp_env.envs.config import V1_CANDIDATE_KWARGS
+from grasp_env.shapes import refresh_body_bvh
 
 #: Body-frame directions of the offset (the object's frame is the world's up to the yaw
 #: jitter): x+ toward the fingertips, y+ away from the palm.

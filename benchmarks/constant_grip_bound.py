@@ -11,8 +11,8 @@ to ~1.7 G_min under two pulses of <= 1 weight). The script prints, per setting, 
 share of objects any single G holds - an upper bound for a constant command's success when
 crushing and slipping are its only failures (tilt, pulses and geometry only lower it).
 
-    python benchmarks/constant_grip_bound.py
-    python benchmarks/constant_grip_bound.py --mass 0.02 0.6 --log-mass --crush-scale 0.5
+    python -m benchmarks.constant_grip_bound
+    python -m benchmarks.constant_grip_bound --mass 0.02 0.6 --log-mass --crush-scale 0.5
 
 Because the window ``[need, multiple] x G_min`` has a fixed ratio, the share is about
 ``log(multiple / need) / log(spread of G_min)``: getting a fixed grip under 20 % needs a
@@ -23,17 +23,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec, crush_limit  # noqa: E402
-from grasp_env.envs.objects import MATERIALS  # noqa: E402
+from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec, crush_limit
+from grasp_env.envs.objects import MATERIALS
 
 G = 9.81
 

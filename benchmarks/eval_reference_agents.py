@@ -3,7 +3,7 @@
 Runs the committed eval CLI (``python -m eval``) for every (agent, env) pair and joins the
 results with ``python -m eval.table``::
 
-    MUJOCO_GL=egl .venv/bin/python benchmarks/eval_reference_agents.py --episodes 100 \
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.eval_reference_agents --episodes 100 \
         --out outputs/reference_agents
 
 The table (success with 95 % Wilson interval, mean epsilon, mean tension / analytic

@@ -1,6 +1,6 @@
 """Frames of the scripted lift (reach, grasp, lift) for the docs: docs/img/lift_<kind>.png.
 
-    MUJOCO_GL=egl python benchmarks/lift_frames.py [--seed 3000000]
+    MUJOCO_GL=egl python -m benchmarks.lift_frames [--seed 3000000]
 
 One episode per lift id with ``agents.scripted_lift.ScriptedLiftAgent``; the frame of the
 first step of each phase ``approach`` (reach), ``lift`` (grasped) and the last step (held),
@@ -17,8 +17,6 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 import gymnasium as gym  # noqa: E402
 import imageio.v2 as imageio  # noqa: E402

@@ -10,8 +10,8 @@ Wilson interval, the drop rate and the median highest rise of:
 * ``lift_frozen <c>``: wrist still, every tendon at the constant command c, for
   c in {-1, -0.5, 0, 0.5, 1} (<= 5 %).
 
-    python benchmarks/lift_reference_agents.py                    # 200 episodes per agent
-    python benchmarks/lift_reference_agents.py --episodes 30 --only scripted_lift
+    python -m benchmarks.lift_reference_agents                    # 200 episodes per agent
+    python -m benchmarks.lift_reference_agents --episodes 30 --only scripted_lift
 """
 
 from __future__ import annotations
@@ -19,20 +19,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-import gymnasium as gym  # noqa: E402
-
-import grasp_env  # noqa: E402,F401
-from agents.policies import RandomAgent  # noqa: E402
-from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent  # noqa: E402
-from eval.stats import wilson_interval  # noqa: E402
+import grasp_env  # noqa: F401
+from agents.policies import RandomAgent
+from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent
+from eval.stats import wilson_interval
 
 ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
 FROZEN_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)

@@ -7,7 +7,7 @@ BLAS, whose kernels (summation order, FMA) depend on the build and the CPU; this
 ``sum_k x[k] R[k, j]`` evaluated left to right in a numba loop (docs/environments.md,
 "Where this leaves issue 9")::
 
-    .venv/bin/python benchmarks/matvec_bits.py --trials 200000
+    .venv/bin/python -m benchmarks.matvec_bits --trials 200000
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ friction utilisation s with which friction, the applied normal forces held fixed
 weight *and its moment* (an LP, scipy HiGHS, ~1-2 ms: |t_i| <= s mu_i f_n,i on an inscribed
 8-gon; inf when no friction balances it); lower is better.
 
-    MUJOCO_GL=egl .venv/bin/python benchmarks/metric_validity.py --episodes 320
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --episodes 320
 
 Episode records are cached as JSON under ``--out`` per env (reused when the configuration
 matches; ``--fresh`` reruns). Runtime here: ~1-2 min per env on a 2-core machine.

@@ -47,20 +47,18 @@ import os
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import grasp_env  # noqa: E402
-from agents.scripted import MechanicsGripAgent  # noqa: E402
-from eval.stats import Z_95, wilson_interval  # noqa: E402
-from grasp_env.envs import features as F  # noqa: E402
-from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
+import grasp_env
+from agents.scripted import MechanicsGripAgent
+from eval.stats import Z_95, wilson_interval
+from grasp_env.envs import features as F
+from grasp_env.envs.config import V1_CANDIDATE_KWARGS
 
 ENV_IDS = tuple(grasp_env._ENVS)
 SEED_BASE = 900_000  # held out: the golden replay, bench_env and eval use other seeds

@@ -51,19 +51,17 @@ import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import grasp_env  # noqa: E402,F401
-from agents.scripted import ConstantTensionAgent  # noqa: E402
-from agents.scripted_lift import FrozenWristAgent  # noqa: E402
-from benchmarks.bench_setup import (  # noqa: E402
+import grasp_env  # noqa: F401
+from agents.scripted import ConstantTensionAgent
+from agents.scripted_lift import FrozenWristAgent
+from benchmarks.bench_setup import (
     add_physics_option,
     episode_limit,
     is_lift,
@@ -71,9 +69,9 @@ from benchmarks.bench_setup import (  # noqa: E402
     registered_env_ids,
     scripted_agent,
 )
-from grasp_env.envs import features as F  # noqa: E402
-from grasp_env.envs import lift_rewards as LR  # noqa: E402
-from grasp_env.envs import rewards as R  # noqa: E402
+from grasp_env.envs import features as F
+from grasp_env.envs import lift_rewards as LR
+from grasp_env.envs import rewards as R
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")

@@ -34,13 +34,13 @@ its ratio to the statics' need, the crush rate once ``python -m eval`` reports o
 "n/a") and the PPO trust-region statistics (``eval.trust_region``); plus a plot of
 the validation curves with the seeds' band.
 
-    python benchmarks/reward_ablation.py run --env grasp_env/GraspPyramid-v0 --seeds 0 1 2
-    python benchmarks/reward_ablation.py report --env grasp_env/GraspPyramid-v0 \\
+    python -m benchmarks.reward_ablation run --env grasp_env/GraspPyramid-v0 --seeds 0 1 2
+    python -m benchmarks.reward_ablation report --env grasp_env/GraspPyramid-v0 \\
         --plot docs/img/ablation_GraspPyramid-v0.png
-    python benchmarks/reward_ablation.py archive --env grasp_env/GraspPyramid-v0
-    python benchmarks/reward_ablation.py report --env grasp_env/GraspPyramid-v0 \\
+    python -m benchmarks.reward_ablation archive --env grasp_env/GraspPyramid-v0
+    python -m benchmarks.reward_ablation report --env grasp_env/GraspPyramid-v0 \\
         --root benchmarks/results/reward_ablation   # the committed runs, no model needed
-    python benchmarks/reward_ablation.py compare default=87,91,84 hold_only=91,87,90
+    python -m benchmarks.reward_ablation compare default=87,91,84 hold_only=91,87,90
         # seed-level mean, 95 % t-interval, Welch difference to --reference (default)
 
 ``archive`` copies each finished run's small files (state, config, command, versions,
@@ -66,8 +66,6 @@ import numpy as np
 from scipy.stats import t as t_dist
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from eval.plots import read_progress, series  # noqa: E402
 from eval.trust_region import trust_region  # noqa: E402

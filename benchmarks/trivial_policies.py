@@ -14,11 +14,11 @@ interval) and crush / drop rates of:
   held-out seeds,
 * ``scripted``: the privileged ``MechanicsGripAgent`` adapted to the rules.
 
-    python benchmarks/trivial_policies.py                      # 100 / 200 episodes per env
-    python benchmarks/trivial_policies.py --episodes 30 --scripted-episodes 60   # quicker
-    python benchmarks/trivial_policies.py --probe '{"mass_range": [0.5, 0.6]}'  # scripted only
-    python benchmarks/trivial_policies.py --probe '{}' --agent '{"safety": 2.0}'  # agent probe
-    python benchmarks/trivial_policies.py --env pyramid --apex-up \\
+    python -m benchmarks.trivial_policies                      # 100 / 200 episodes per env
+    python -m benchmarks.trivial_policies --episodes 30 --scripted-episodes 60   # quicker
+    python -m benchmarks.trivial_policies --probe '{"mass_range": [0.5, 0.6]}'  # scripted only
+    python -m benchmarks.trivial_policies --probe '{}' --agent '{"safety": 2.0}'  # agent probe
+    python -m benchmarks.trivial_policies --env pyramid --apex-up \\
         --kwargs '{"materials": ["rubber"]}' --episodes 30     # the whole table, other rules
 
 Targets (issue 10): every trivial policy <= 20 %, scripted >= 85 %.
@@ -29,21 +29,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from agents.scripted import MechanicsGripAgent  # noqa: E402
-from grasp_env.envs.config import V1_CANDIDATE_KWARGS  # noqa: E402
-from grasp_env.envs.grasp import GraspCylinderEnv, GraspEnv, GraspPyramidEnv  # noqa: E402
-from grasp_env.shapes import Pyramid  # noqa: E402
+from agents.scripted import MechanicsGripAgent
+from grasp_env.envs.config import V1_CANDIDATE_KWARGS
+from grasp_env.envs.grasp import GraspCylinderEnv, GraspEnv, GraspPyramidEnv
+from grasp_env.shapes import Pyramid
 
 ENVS = {"cylinder": GraspCylinderEnv, "pyramid": GraspPyramidEnv}
 LEVELS = tuple(round(-1.0 + 0.1 * i, 1) for i in range(21))

@@ -110,7 +110,7 @@ def _script(*args: str) -> str:
 
 
 def test_bench_env_runs_hold_and_lift_ids_to_their_step_limits():
-    out = _script("benchmarks/bench_env.py", "--episodes", "1", "--repeats", "1", "--envs",
+    out = _script("-m", "benchmarks.bench_env", "--episodes", "1", "--repeats", "1", "--envs",
                   "grasp_env/LiftPyramid-v0", "grasp_env/GraspPyramid-v0", "--wrappers", "none")
     rows = [line.split() for line in out.splitlines() if line.startswith(("Lift", "Grasp"))]
     assert [(r[0], r[1]) for r in rows] == [("LiftPyramid-v0", "scripted"),
@@ -122,7 +122,7 @@ def test_bench_env_runs_hold_and_lift_ids_to_their_step_limits():
 
 
 def test_profile_step_script_prints_every_part():
-    out = _script("benchmarks/profile_step.py", "--episodes", "1", "--envs",
+    out = _script("-m", "benchmarks.profile_step", "--episodes", "1", "--envs",
                   "grasp_env/LiftCylinder-v0", "--policies", "random")
     header = next(line for line in out.splitlines() if line.startswith("| env | policy | act"))
     assert "| table |" in header and "| glue |" in header
@@ -132,7 +132,7 @@ def test_profile_step_script_prints_every_part():
 def test_bench_env_summary_takes_medians_per_commit_and_reproduces_the_readme():
     from pathlib import Path
 
-    from benchmarks import bench_env_summary as S
+    from benchmarks import bench_env_summary
 
     log = """== aaa round 1
 env policy wrappers steps env.step ms physics ms ratio(mean) ratio(med) reset ms
@@ -145,34 +145,34 @@ GraspPyramid-v0 random none 55 3.000 0.800 1.450 1.400 0.99
 == bbb round 2
 GraspPyramid-v0 random none 55 0.950 0.850 1.130 1.120 0.99
 """.splitlines()
-    commits, rows = S.parse(log)
+    commits, rows = bench_env_summary.parse(log)
     assert commits == ["aaa", "bbb"]
-    assert S.table(commits, rows).splitlines()[2] == (
+    assert bench_env_summary.table(commits, rows).splitlines()[2] == (
         "| GraspPyramid-v0 | random | 2.000 / 0.925 | 0.800 / 0.825 | 1.350 | 1.125 | 1.300 "
         "| 1.110 |")  # medians of the unwrapped rows only
     with pytest.raises(ValueError, match="two commits"):
-        S.table(["aaa"], rows)
+        bench_env_summary.table(["aaa"], rows)
     root = Path(__file__).resolve().parents[1]
-    with open(root / "benchmarks/results/bench_env_vs_commit_session8.log") as f:
-        readme_rows = S.table(*S.parse(f)).splitlines()[2:]
-    readme = (root / "README.md").read_text()
-    assert len(readme_rows) == 8 and all(row in readme for row in readme_rows)
+    with open(root / "benchmarks/results/bench_env_vs_commit_2026-12-24.log") as f:
+        logged_rows = bench_env_summary.table(*bench_env_summary.parse(f)).splitlines()[2:]
+    performance_doc = (root / "docs" / "performance.md").read_text()
+    assert len(logged_rows) == 8 and all(row in performance_doc for row in logged_rows)
 
 
 def test_matvec_bits_loops_are_the_products_and_the_script_runs():
-    from benchmarks import matvec_bits as M
+    from benchmarks import matvec_bits
 
     rng = np.random.default_rng(0)
     for _ in range(20):
         r, x = rng.normal(size=(3, 3)), rng.normal(size=3)
-        mv, vm = M._loops(r, x)
+        mv, vm = matvec_bits._loops(r, x)
         np.testing.assert_allclose(mv, r @ x, rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(vm, x @ r, rtol=1e-14, atol=1e-14)
-    out = _script("benchmarks/matvec_bits.py", "--trials", "50")
+    out = _script("-m", "benchmarks.matvec_bits", "--trials", "50")
     assert out.startswith("50 random draws: R @ x differs from the loop in ")
 
 
 def test_profile_step_warm_covers_the_lift_ids():
-    out = _script("benchmarks/profile_step.py", "--warm", "--envs", "grasp_env/LiftCylinder-v0")
+    out = _script("-m", "benchmarks.profile_step", "--warm", "--envs", "grasp_env/LiftCylinder-v0")
     rows = [line for line in out.splitlines() if line.startswith("| LiftCylinder-v0 |")]
     assert [r.split("|")[2].strip() for r in rows] == ["cached", "recomputed"]

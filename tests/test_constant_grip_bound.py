@@ -3,18 +3,13 @@
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-from constant_grip_bound import best_fixed_grip  # noqa: E402
-
-from grasp_env.envs.fragility import CRUSH_MULTIPLES  # noqa: E402
-from grasp_env.envs.objects import MATERIALS  # noqa: E402
+from benchmarks.constant_grip_bound import best_fixed_grip
+from grasp_env.envs.fragility import CRUSH_MULTIPLES
+from grasp_env.envs.objects import MATERIALS
 
 
 def test_a_limit_far_above_the_need_lets_one_grip_hold_everything():

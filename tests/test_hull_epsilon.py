@@ -6,7 +6,6 @@ import subprocess
 import sys
 import textwrap
 
-import grasp_samplers as G
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,6 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
+from benchmarks import grasp_samplers
 from grasp_env.mechanics.hull_epsilon import (
     epsilon_fast,
     epsilon_fast_stats,
@@ -25,7 +25,7 @@ EXACT = 1e-12  # the issue's bar: absolute, on wrenches of norm ~1
 
 
 def _check_against_qhull(w: np.ndarray, name: str = "") -> tuple[float, float]:
-    ref = G.qhull_epsilon(w)
+    ref = grasp_samplers.qhull_epsilon(w)
     eps, ok = epsilon_fast(w)
     assert ok, f"{name}: not certified ({epsilon_fast_stats(w)})"
     assert abs(eps - ref) <= EXACT, f"{name}: fast {eps!r} vs qhull {ref!r}"
@@ -43,7 +43,7 @@ def test_random_grasps_match_qhull(seed):
     for _ in range(60):
         k = int(rng.integers(3, 9))
         m = int(rng.choice([4, 8]))
-        eps, _ = _check_against_qhull(G.random_grasp(rng, k, m), f"k={k} m={m}")
+        eps, _ = _check_against_qhull(grasp_samplers.random_grasp(rng, k, m), f"k={k} m={m}")
         n_pos += eps > 0
         n_zero += eps == 0
     # both kinds of grasp must be exercised for the comparison to mean anything
@@ -64,15 +64,15 @@ def test_lattice_point_sets_match_qhull():
     for _ in range(60):
         n = int(rng.integers(8, 50))
         w = rng.integers(-2, 3, size=(n, 6)).astype(float)
-        ref = G.qhull_epsilon(w)
+        ref = grasp_samplers.qhull_epsilon(w)
         eps, ok = epsilon_fast(w)
         assert ok
         assert abs(eps - ref) <= EXACT
 
 
-@pytest.mark.parametrize("name", sorted(G.symmetric_cases()))
+@pytest.mark.parametrize("name", sorted(grasp_samplers.symmetric_cases()))
 def test_symmetric_and_degenerate_sets_match_qhull(name):
-    _check_against_qhull(G.symmetric_cases()[name], name)
+    _check_against_qhull(grasp_samplers.symmetric_cases()[name], name)
 
 
 @settings(max_examples=150, deadline=None)
@@ -86,7 +86,7 @@ def test_degenerate_small_sets_never_wrong(w, n_dup):
     w = np.vstack([w, w[:n_dup]]) if len(w) else w
     eps, ok = epsilon_fast(w)
     if ok:
-        assert abs(eps - G.qhull_epsilon(w)) <= EXACT
+        assert abs(eps - grasp_samplers.qhull_epsilon(w)) <= EXACT
     fc, fc_ok = is_force_closure_fast(w)
     if fc_ok and ok:
         scale = float(np.linalg.norm(w, axis=1).max(initial=0.0))
@@ -94,7 +94,7 @@ def test_degenerate_small_sets_never_wrong(w, n_dup):
 
 
 def test_symmetric_values_are_nontrivial():
-    cases = G.symmetric_cases()
+    cases = grasp_samplers.symmetric_cases()
     assert epsilon_fast(cases["equator k=3 m=8 mu=0.5"])[0] > 0.1
     for name in ("antipodal pair (rank 5)", "bottom only m=4", "bottom only m=8",
                  "equator k=6 mu=0"):
@@ -120,9 +120,9 @@ def test_hypercube_and_cross_polytope_closed_forms():
 
 def test_interior_and_duplicate_points_do_not_change_epsilon():
     rng = np.random.default_rng(3)
-    w = G.random_grasp(rng, 5, 8)
-    while G.qhull_epsilon(w) == 0.0:
-        w = G.random_grasp(rng, 5, 8)
+    w = grasp_samplers.random_grasp(rng, 5, 8)
+    while grasp_samplers.qhull_epsilon(w) == 0.0:
+        w = grasp_samplers.random_grasp(rng, 5, 8)
     eps, _ = _check_against_qhull(w)
     extra = np.vstack([w, w[:10], 0.01 * w[10:20], np.zeros((3, 6))])
     eps2, ok = epsilon_fast(extra)
@@ -133,7 +133,7 @@ def test_rank_deficient_sets_are_not_force_closure():
     rng = np.random.default_rng(5)
     # two point contacts: wrench rank 5
     e = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
-    w2 = G.wrenches(0.04 * e, -e, 0.8, np.zeros(3), 8)
+    w2 = grasp_samplers.wrenches(0.04 * e, -e, 0.8, np.zeros(3), 8)
     assert np.linalg.matrix_rank(w2) == 5
     assert epsilon_fast(w2) == (0.0, True)
     assert is_force_closure_fast(w2) == (False, True)
@@ -162,9 +162,9 @@ def test_tiny_inputs():
 
 def test_scale_invariance():
     rng = np.random.default_rng(11)
-    w = G.random_grasp(rng, 6, 8)
-    while G.qhull_epsilon(w) == 0.0:
-        w = G.random_grasp(rng, 6, 8)
+    w = grasp_samplers.random_grasp(rng, 6, 8)
+    while grasp_samplers.qhull_epsilon(w) == 0.0:
+        w = grasp_samplers.random_grasp(rng, 6, 8)
     eps, _ = epsilon_fast(w)
     for s in (1e-3, 1e3):
         e2, ok = epsilon_fast(s * w)
@@ -200,7 +200,7 @@ def test_wrong_shape_names_wrenches(shape):
 
 def test_accepts_lists_and_non_contiguous_arrays():
     rng = np.random.default_rng(2)
-    w = G.random_grasp(rng, 5, 8)
+    w = grasp_samplers.random_grasp(rng, 5, 8)
     big = np.zeros((w.shape[0], 12))
     big[:, ::2] = w
     view = big[:, ::2]
@@ -218,14 +218,14 @@ def test_workspace_grows_for_large_inputs():
     eps, ok = epsilon_fast(w)
     assert ok
     assert st.facets > 256 * 4
-    assert abs(eps - G.qhull_epsilon(w)) <= EXACT
+    assert abs(eps - grasp_samplers.qhull_epsilon(w)) <= EXACT
 
 
 def test_stats_bracket_the_answer():
     rng = np.random.default_rng(8)
-    w = G.random_grasp(rng, 8, 8)
-    while G.qhull_epsilon(w) == 0.0:
-        w = G.random_grasp(rng, 8, 8)
+    w = grasp_samplers.random_grasp(rng, 8, 8)
+    while grasp_samplers.qhull_epsilon(w) == 0.0:
+        w = grasp_samplers.random_grasp(rng, 8, 8)
     st = epsilon_fast_stats(w)
     assert st.lower <= st.epsilon <= st.upper
     assert st.upper - st.lower <= 1e-13 * np.linalg.norm(w, axis=1).max()
@@ -236,7 +236,7 @@ def test_threads_get_their_own_workspace():
     import threading
 
     rng = np.random.default_rng(9)
-    sets = [G.random_grasp(rng, int(rng.integers(3, 9)), 8) for _ in range(40)]
+    sets = [grasp_samplers.random_grasp(rng, int(rng.integers(3, 9)), 8) for _ in range(40)]
     expected = [epsilon_fast(w) for w in sets]
     mismatches = []
 

@@ -1,15 +1,9 @@
 """The metric-validity benchmark's statistics: AUC against hand counts, bootstrap, deciles."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "metric_validity.py"
-_SPEC = importlib.util.spec_from_file_location("metric_validity", _PATH)
-MV = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(MV)
+from benchmarks import metric_validity
 
 
 def _pair_count_auc(score, label):
@@ -21,11 +15,12 @@ def _pair_count_auc(score, label):
 
 def test_auc_extremes_and_ties():
     y = np.array([0, 0, 1, 1], bool)
-    assert MV.auc(np.array([1.0, 2, 3, 4]), y) == 1.0
-    assert MV.auc(np.array([4.0, 3, 2, 1]), y) == 0.0
-    assert MV.auc(np.ones(4), y) == 0.5
-    assert MV.auc(np.array([1.0, np.inf, -np.inf, 2]), y) == 0.25  # inf ranks like a number
-    assert np.isnan(MV.auc(np.arange(3.0), np.ones(3, bool)))
+    assert metric_validity.auc(np.array([1.0, 2, 3, 4]), y) == 1.0
+    assert metric_validity.auc(np.array([4.0, 3, 2, 1]), y) == 0.0
+    assert metric_validity.auc(np.ones(4), y) == 0.5
+    # inf ranks like a number
+    assert metric_validity.auc(np.array([1.0, np.inf, -np.inf, 2]), y) == 0.25
+    assert np.isnan(metric_validity.auc(np.arange(3.0), np.ones(3, bool)))
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -33,7 +28,8 @@ def test_auc_equals_the_pair_count(seed):
     rng = np.random.default_rng(seed)
     score = rng.integers(0, 6, 60).astype(float)  # many ties
     label = rng.random(60) < 0.4
-    assert MV.auc(score, label) == pytest.approx(_pair_count_auc(score, label), abs=1e-12)
+    want = _pair_count_auc(score, label)
+    assert metric_validity.auc(score, label) == pytest.approx(want, abs=1e-12)
 
 
 def test_bootstrap_interval_brackets_the_estimate_and_narrows_with_n():
@@ -42,8 +38,8 @@ def test_bootstrap_interval_brackets_the_estimate_and_narrows_with_n():
     for n in (60, 600):
         label = rng.random(n) < 0.5
         score = label + rng.normal(0, 1.0, n)
-        lo, hi = MV.bootstrap_auc(score, label, 400, np.random.default_rng(1))
-        assert lo < MV.auc(score, label) < hi
+        lo, hi = metric_validity.bootstrap_auc(score, label, 400, np.random.default_rng(1))
+        assert lo < metric_validity.auc(score, label) < hi
         widths.append(hi - lo)
     assert widths[1] < widths[0] / 2
 
@@ -51,23 +47,25 @@ def test_bootstrap_interval_brackets_the_estimate_and_narrows_with_n():
 def test_deciles_are_equal_count_success_rates():
     score = np.arange(100.0)
     label = score >= 70
-    np.testing.assert_array_equal(MV.deciles(score, label), [0] * 7 + [1] * 3)
+    np.testing.assert_array_equal(metric_validity.deciles(score, label), [0] * 7 + [1] * 3)
 
 
 def test_lift_episodes_are_read_before_the_lift_and_at_lift_off():
     """Two Lift episodes of the benchmark's mix: the grasped moment is read in every episode
     the scripted reach closes on (its metrics come from the step before the wrist rises, so
     the object is still on the table: rise < lift-off height), lift-off only where lifted."""
-    records = MV.run_lift_episodes("grasp_env/LiftPyramid-v0", 2, seed=0)
+    records = metric_validity.run_lift_episodes("grasp_env/LiftPyramid-v0", 2, seed=0)
     assert [r["policy"] for r in records] == ["grip_perturbed", "grip_perturbed"]
     for r in records:
-        assert "grasped" in r and set(MV.STEP_METRICS) - {"tension_ratio"} <= set(r["grasped"])
+        assert "grasped" in r
+        assert set(metric_validity.STEP_METRICS) - {"tension_ratio"} <= set(r["grasped"])
         assert ("lift_off" in r) == r["lifted"]
         assert not r["success"] or r["lifted"]
-    assert MV.moments_of("grasp_env/LiftPyramid-v0") == ("grasped", "lift_off")
-    assert MV.moments_of("grasp_env/GraspPyramid-v0") == ("pre_release", "hold_start")
-    rows = MV.auc_table(records, boot=100, seed=0, moments=MV.LIFT_MOMENTS)
-    assert {row["moment"] for row in rows} <= set(MV.LIFT_MOMENTS)
+    assert metric_validity.moments_of("grasp_env/LiftPyramid-v0") == ("grasped", "lift_off")
+    assert metric_validity.moments_of("grasp_env/GraspPyramid-v0") == ("pre_release", "hold_start")
+    rows = metric_validity.auc_table(records, boot=100, seed=0,
+                                     moments=metric_validity.LIFT_MOMENTS)
+    assert {row["moment"] for row in rows} <= set(metric_validity.LIFT_MOMENTS)
 
 
 def _contacts(positions, normals, fn, mu):
@@ -87,19 +85,20 @@ def test_lp_utilisation_of_a_pinch_is_its_closed_form():
     mu, fn, weight = 0.5, 4.0, np.array([0.0, 0.0, -1.5])
     cs = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], fn, mu)
     want = 1.5 / (2 * mu * fn * np.cos(np.pi / 8))
-    assert MV._lp_utilisation(cs, np.zeros(3), weight) == pytest.approx(want, rel=1e-7)
+    assert metric_validity._lp_utilisation(cs, np.zeros(3), weight) == pytest.approx(want, rel=1e-7)
     # twice the squeeze halves it
     double = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 2 * fn, mu)
-    assert MV._lp_utilisation(double, np.zeros(3), weight) == pytest.approx(want / 2, rel=1e-7)
+    halved = metric_validity._lp_utilisation(double, np.zeros(3), weight)
+    assert halved == pytest.approx(want / 2, rel=1e-7)
 
 
 def test_lp_utilisation_is_inf_when_friction_cannot_balance():
     weight = np.array([0.0, 0.0, -1.0])
-    assert MV._lp_utilisation(_contacts(np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.5),
+    assert metric_validity._lp_utilisation(_contacts(np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.5),
                               np.zeros(3), weight) == np.inf
     # one contact pushing sideways: nothing balances its normal push
     one = _contacts([[0.03, 0, 0]], [[-1, 0, 0]], 2.0, 0.5)
-    assert MV._lp_utilisation(one, np.zeros(3), weight) == np.inf
+    assert metric_validity._lp_utilisation(one, np.zeros(3), weight) == np.inf
 
 
 def test_per_step_table_counts_only_the_episodes_still_open_and_ranks_each_step():
@@ -107,7 +106,7 @@ def test_per_step_table_counts_only_the_episodes_still_open_and_ranks_each_step(
     episode has no row, and epsilon there ranks the wrong way (AUC 0); a missing metric
     ranks as the worst, which here is chance (0.5 with all tied)."""
     def row(eps):
-        return {k: 0.0 for k in MV.STEP_METRICS} | {"epsilon": eps}
+        return {k: 0.0 for k in metric_validity.STEP_METRICS} | {"epsilon": eps}
 
     records = [
         {"success": True, "per_step": {"1": row(0.9), "2": row(0.1)}},
@@ -115,10 +114,10 @@ def test_per_step_table_counts_only_the_episodes_still_open_and_ranks_each_step(
         {"success": False, "per_step": {"1": row(0.1), "2": row(0.9)}},
         {"success": False, "per_step": {"1": row(0.2)}},  # dropped after step 1
     ]
-    lines = MV.per_step_table(records)
-    col = 3 + MV.STEP_METRICS.index("epsilon")
+    lines = metric_validity.per_step_table(records)
+    col = 3 + metric_validity.STEP_METRICS.index("epsilon")
     one = [c.strip() for c in lines[2].strip("|").split("|")]
     two = [c.strip() for c in lines[3].strip("|").split("|")]
     assert one[:3] == ["1", "4", "50%"] and float(one[col]) == 1.0
     assert two[:3] == ["2", "3", "67%"] and float(two[col]) == 0.0
-    assert float(one[3 + MV.STEP_METRICS.index("load_margin")]) == 0.5
+    assert float(one[3 + metric_validity.STEP_METRICS.index("load_margin")]) == 0.5

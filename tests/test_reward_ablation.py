@@ -10,73 +10,73 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks import reward_ablation
+from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-import reward_ablation as RA  # noqa: E402
-
-from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
 
 
 def test_arms_switch_off_exactly_what_they_say():
-    assert RA.weights_of("default") == DEFAULT_WEIGHTS and DEFAULT_WEIGHTS["success"] == 0.0
-    sparse = RA.weights_of("sparse")
+    assert reward_ablation.weights_of("default") == DEFAULT_WEIGHTS
+    assert DEFAULT_WEIGHTS["success"] == 0.0
+    sparse = reward_ablation.weights_of("sparse")
     assert [t for t in REWARD_TERMS if sparse[t] != 0.0] == ["success"]
-    hold = RA.weights_of("hold_only")
-    assert {t for t in REWARD_TERMS if hold[t] != 0.0} == set(RA.HOLD_TERMS)
-    for t in RA.ANALYTIC_TERMS:
-        w = RA.weights_of(f"no_{t}")
+    hold = reward_ablation.weights_of("hold_only")
+    assert {t for t in REWARD_TERMS if hold[t] != 0.0} == set(reward_ablation.HOLD_TERMS)
+    for t in reward_ablation.ANALYTIC_TERMS:
+        w = reward_ablation.weights_of(f"no_{t}")
         assert w[t] == 0.0 and all(w[u] == DEFAULT_WEIGHTS[u] for u in REWARD_TERMS if u != t)
-    redesign = RA.weights_of("hold_effort")
-    assert {t for t in REWARD_TERMS if redesign[t] != 0.0} == {*RA.HOLD_TERMS, "effort"}
-    margin = RA.weights_of("hold_margin")
-    assert {t for t in REWARD_TERMS if margin[t] != 0.0} == {*RA.HOLD_TERMS, "margin"}
+    redesign = reward_ablation.weights_of("hold_effort")
+    hold_terms = set(reward_ablation.HOLD_TERMS)
+    assert {t for t in REWARD_TERMS if redesign[t] != 0.0} == hold_terms | {"effort"}
+    margin = reward_ablation.weights_of("hold_margin")
+    assert {t for t in REWARD_TERMS if margin[t] != 0.0} == hold_terms | {"margin"}
     assert margin["margin"] == DEFAULT_WEIGHTS["closure"] and DEFAULT_WEIGHTS["margin"] == 0.0
-    swap = RA.weights_of("margin_for_closure")
+    swap = reward_ablation.weights_of("margin_for_closure")
     assert swap["closure"] == 0.0 and swap["margin"] == DEFAULT_WEIGHTS["closure"]
     assert all(swap[t] == DEFAULT_WEIGHTS[t]
                for t in REWARD_TERMS if t not in ("closure", "margin"))
     with pytest.raises(KeyError, match="nope"):
-        RA.weights_of("nope")
+        reward_ablation.weights_of("nope")
 
 
 def test_steps_to_a_level_is_the_first_validation_point_reaching_it():
     steps = np.array([10, 20, 30, 40])
     rates = np.array([0.1, 0.55, 0.45, 0.85])
-    assert RA.steps_to(steps, rates, 0.5) == 20
-    assert RA.steps_to(steps, rates, 0.8) == 40
-    assert RA.steps_to(steps, rates, 0.9) is None
+    assert reward_ablation.steps_to(steps, rates, 0.5) == 20
+    assert reward_ablation.steps_to(steps, rates, 0.8) == 40
+    assert reward_ablation.steps_to(steps, rates, 0.9) is None
 
 
 def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
-    script = str(ROOT / "benchmarks" / "reward_ablation.py")
+    script = ["-m", "benchmarks.reward_ablation"]
     common = ["--env", "grasp_env/GraspPyramid-v0", "--arms", "sparse", "--seeds", "0",
               "--root", str(tmp_path)]
     tiny = ["--eval-freq", "64", "--n-envs", "1", "--hp", "n_steps=64", "--hp",
             "batch_size=32"]
-    run = [sys.executable, script, "run", *common, "--timesteps", "128", *tiny]
+    run = [sys.executable, *script, "run", *common, "--timesteps", "128", *tiny]
     out = subprocess.run(run, env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout + out.stderr
     folder = tmp_path / "GraspPyramid-v0" / "sparse" / "s0"
-    assert RA.finished(folder, 128)
-    steps, rates = RA.validation_curve(folder)
+    assert reward_ablation.finished(folder, 128)
+    steps, rates = reward_ablation.validation_curve(folder)
     assert list(steps) == [64, 128] and np.all((0 <= rates) & (rates <= 1))
     # a second call skips the finished run; a larger budget resumes it
     again = subprocess.run(run, env=env, capture_output=True, text=True, timeout=600)
     assert "done     sparse s0" in again.stdout
-    more = subprocess.run([sys.executable, script, "run", *common, "--timesteps", "192", *tiny],
+    more = subprocess.run([sys.executable, *script, "run", *common, "--timesteps", "192", *tiny],
                           env=env, capture_output=True, text=True, timeout=600)
-    assert more.returncode == 0 and RA.finished(folder, 192), more.stdout + more.stderr
-    assert list(RA.validation_curve(folder)[0]) == [64, 128, 192]
-    rep = subprocess.run([sys.executable, script, "report", *common, "--timesteps", "192",
+    assert more.returncode == 0 and reward_ablation.finished(folder, 192), more.stdout + more.stderr
+    assert list(reward_ablation.validation_curve(folder)[0]) == [64, 128, 192]
+    rep = subprocess.run([sys.executable, *script, "report", *common, "--timesteps", "192",
                           "--episodes", "2", "--plot", str(tmp_path / "c.png")], env=env,
                          capture_output=True, text=True, timeout=600)
     assert rep.returncode == 0, rep.stdout + rep.stderr
     assert "| sparse | 1/1 |" in rep.stdout and (tmp_path / "c.png").stat().st_size > 0
     # the archive keeps what the report reads and no model; the report reads it alike
     dest = tmp_path / "archive"
-    arc = subprocess.run([sys.executable, script, "archive", *common, "--timesteps", "192",
+    arc = subprocess.run([sys.executable, *script, "archive", *common, "--timesteps", "192",
                           "--dest", str(dest)], env=env, capture_output=True, text=True,
                          timeout=600)
     assert arc.returncode == 0 and "archived 1 finished run(s)" in arc.stdout, arc.stdout
@@ -84,7 +84,7 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     assert not [p for p in kept if p.endswith((".zip", ".pkl"))], kept
     assert "GraspPyramid-v0/sparse/s0/heldout_2/results.json" in kept
     common_arc = [*common[:-1], str(dest)]
-    rep2 = subprocess.run([sys.executable, script, "report", *common_arc, "--timesteps", "192",
+    rep2 = subprocess.run([sys.executable, *script, "report", *common_arc, "--timesteps", "192",
                            "--episodes", "2"], env=env, capture_output=True, text=True,
                           timeout=600)
     assert rep2.returncode == 0, rep2.stdout + rep2.stderr
@@ -96,10 +96,10 @@ def test_mean_validation_is_the_area_under_the_curve_from_zero():
     steps = np.array([100, 200, 300, 400])
     rates = np.array([0.2, 0.4, 0.4, 1.0])
     # trapezoids from (0, 0): 10 + 30 + 40 + 70 = 150 over 400 steps
-    assert RA.mean_validation(steps, rates, 400) == pytest.approx(150 / 400)
-    assert RA.mean_validation(steps, np.ones(4), 400) == pytest.approx(1 - 50 / 400)
+    assert reward_ablation.mean_validation(steps, rates, 400) == pytest.approx(150 / 400)
+    assert reward_ablation.mean_validation(steps, np.ones(4), 400) == pytest.approx(1 - 50 / 400)
     with pytest.raises(ValueError, match="before the budget 500"):
-        RA.mean_validation(steps, rates, 500)
+        reward_ablation.mean_validation(steps, rates, 500)
 
 
 def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
@@ -108,35 +108,35 @@ def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
     logs = tmp_path / "logs" / "session_000"
     logs.mkdir(parents=True)
     (logs / "progress.csv").write_text("")
-    steps, rates = RA.validation_curve(tmp_path)
+    steps, rates = reward_ablation.validation_curve(tmp_path)
     assert steps.size == 0 and rates.size == 0
-    assert RA.steps_to(steps, rates, 0.5) is None
+    assert reward_ablation.steps_to(steps, rates, 0.5) is None
 
 
 def test_seed_summary_is_the_t_interval_of_the_mean():
     # 3 seeds 80 / 85 / 90: mean 85, sd 5, half width t(0.975, 2) * 5 / sqrt(3)
-    m, lo, hi = RA.seed_summary([80, 85, 90])
+    m, lo, hi = reward_ablation.seed_summary([80, 85, 90])
     assert m == 85.0 and hi - m == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
     assert m - lo == pytest.approx(hi - m)
     with pytest.raises(ValueError, match="got 1"):
-        RA.seed_summary([90])
+        reward_ablation.seed_summary([90])
 
 
 def test_welch_difference_matches_its_closed_form():
     a, b = [80, 85, 90], [70, 70, 70]  # b has no spread: the interval is a's alone
-    d, lo, hi = RA.welch_difference(a, b)
+    d, lo, hi = reward_ablation.welch_difference(a, b)
     assert d == 15.0 and (hi - lo) / 2 == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
-    assert RA.welch_difference([70, 70], [70, 70]) == (0.0, 0.0, 0.0)
+    assert reward_ablation.welch_difference([70, 70], [70, 70]) == (0.0, 0.0, 0.0)
     # equal spreads, equal sizes: Welch's dof is 2 (n - 1) = 4
-    d, lo, hi = RA.welch_difference([1, 2, 3], [2, 3, 4])
+    d, lo, hi = reward_ablation.welch_difference([1, 2, 3], [2, 3, 4])
     assert d == -1.0 and (hi - lo) / 2 == pytest.approx(2.7764451051977987 * np.sqrt(2 / 3))
 
 
 def test_compare_names_a_bad_rate_list(capsys):
     with pytest.raises(SystemExit):
-        RA.main(["compare", "default=87,x"])
+        reward_ablation.main(["compare", "default=87,x"])
     assert "ARM=R1,R2" in capsys.readouterr().err
     with pytest.raises(SystemExit, match="nope"):
-        RA.main(["compare", "a=1,2", "b=3,4", "--reference", "nope"])
-    assert RA.main(["compare", "default=87,91,84", "hold_only=91,87,90"]) == 0
+        reward_ablation.main(["compare", "a=1,2", "b=3,4", "--reference", "nope"])
+    assert reward_ablation.main(["compare", "default=87,91,84", "hold_only=91,87,90"]) == 0
     assert "| hold_only | 3 | 89.3 | [84.2, 94.5] | +2.0 [-5.2, +9.2] |" in capsys.readouterr().out

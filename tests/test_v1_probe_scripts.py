@@ -1,4 +1,5 @@
-"""The issue-10 probe scripts run end to end (tiny budgets) and probe what they say."""
+"""The v1 probe scripts (trivial_policies, com_offset_probe) run end to end (tiny budgets)
+and probe what they say."""
 
 from __future__ import annotations
 
@@ -9,12 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import com_offset_probe, trivial_policies
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-import com_offset_probe as P  # noqa: E402
-import trivial_policies as T  # noqa: E402
-
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
 
 
@@ -26,11 +24,11 @@ def _run(*args: str) -> str:
 
 
 def test_the_com_offset_moves_the_com_and_nothing_else():
-    kwargs = dict(T.V1_CANDIDATE_KWARGS["cylinder"])
-    plain = T.ENVS["cylinder"](**kwargs)
-    moved = T.ENVS["cylinder"](**kwargs)
+    kwargs = dict(trivial_policies.V1_CANDIDATE_KWARGS["cylinder"])
+    plain = trivial_policies.ENVS["cylinder"](**kwargs)
+    moved = trivial_policies.ENVS["cylinder"](**kwargs)
     offset = np.array([0.012, 0.0, 0.0])
-    P.offset_com(moved, offset)
+    com_offset_probe.offset_com(moved, offset)
     for seed in (3, 4):  # the hook holds over resets, on every new object
         plain.reset(seed=seed)
         moved.reset(seed=seed)
@@ -44,7 +42,7 @@ def test_the_com_offset_moves_the_com_and_nothing_else():
 
 
 def test_trivial_policies_prints_every_row_apex_up_too():
-    out = _run("benchmarks/trivial_policies.py", "--env", "pyramid", "--apex-up", "--kwargs",
+    out = _run("-m", "benchmarks.trivial_policies", "--env", "pyramid", "--apex-up", "--kwargs",
                '{"materials": ["rubber"]}', "--episodes", "1", "--scripted-episodes", "1",
                "--search", "1", "--search-episodes", "1", "--refine", "0")
     assert "## pyramid (apex up):" in out and "'materials': ['rubber']" in out
@@ -54,6 +52,6 @@ def test_trivial_policies_prints_every_row_apex_up_too():
 
 
 def test_com_offset_probe_prints_its_cross_table():
-    out = _run("benchmarks/com_offset_probe.py", "--episodes", "1", "--search-episodes", "1",
+    out = _run("-m", "benchmarks.com_offset_probe", "--episodes", "1", "--search-episodes", "1",
                "--search", "1", "--directions", "x+", "y-")
     assert "found \\ eval" in out and out.count("search ") == 2, out

@@ -1,7 +1,7 @@
 """Grasp samplers and a plain-qhull oracle for testing and benchmarking ``hull_epsilon``.
 
-Why here (not in the package): only the tests and ``benchmarks/bench_epsilon.py`` use them; both
-must draw the same grasps and compare with the same oracle. Wrenches come from the library's
+Why here (not in the package): only ``benchmarks/bench_epsilon.py`` and the tests use them;
+both must draw the same grasps and compare with the same oracle. Wrenches come from the library's
 ``primitive_wrenches`` (``wrenches``); ``qhull_epsilon`` is deliberately the *plain* route (one
 ``ConvexHull``, no rank test, no retries), an oracle independent of ``closure``'s reference.
 """
