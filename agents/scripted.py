@@ -2,10 +2,11 @@
 
 * ``scripted`` (:class:`MechanicsGripAgent`): closes the hand with a fixed closing
   tension until the fingers touch, then commands the tendon tensions that the mechanics
-  say hold the object: ``grasp_env.mechanics.assess`` of its contacts (the same call as the
-  env's reward, with the reference backend): the minimum-grip LP for the object's weight
-  times a safety factor, mapped to joint torques (J^T f at MuJoCo's contacts) and to tendon
-  tensions by tendon statics (bounded least squares with the springs,
+  say hold the object: ``grasp_env.mechanics.assess`` of its contacts (the env's reward's
+  assembly, ``envs.grasp_mechanics.assess_hand_contacts``, with the reference backend): the
+  minimum-grip LP for the object's weight times a safety factor, mapped to joint torques
+  (J^T f at MuJoCo's contacts) and to tendon tensions by tendon statics (bounded least
+  squares with the springs,
   ``grasp_env.mechanics.statics.TendonStatics``). It is *privileged*: it
   reads the MuJoCo state and the true mass (``env.unwrapped.agent_view``), not the
   observation - a reference that shows the task is solvable, not a policy a robot could run as is.
@@ -29,9 +30,10 @@ import numpy as np
 
 from agents.policies import register_agent
 from grasp_env import constants as C
-from grasp_env.envs import features as F
+from grasp_env.envs import features
+from grasp_env.envs.engine import TaskEnv
 from grasp_env.envs.grasp import GraspEnv
-from grasp_env.mechanics import assess
+from grasp_env.envs.grasp_mechanics import assess_hand_contacts
 from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["ConstantTensionAgent", "MechanicsGripAgent"]
@@ -50,10 +52,8 @@ CLOSING: dict[str, float] = {
 
 
 def _grasp_env(env: gym.Env) -> Any:
-    from grasp_env.envs.lift import LiftEnv  # the lift tasks' grip is this agent's too
-
-    base = env.unwrapped
-    if not isinstance(base, (GraspEnv, LiftEnv)):
+    base = env.unwrapped  # any task on the engine: the lift tasks' grip is this agent's too
+    if not isinstance(base, TaskEnv):
         raise ValueError(f"the scripted agents need a grasp_env environment, got {base!r}")
     return base
 
@@ -145,20 +145,26 @@ class MechanicsGripAgent:
 
     def tensions(self) -> np.ndarray:
         """Tendon tensions (N) for the current MuJoCo state."""
+        t = self.grip_tensions(np.zeros(3))
+        return self.closing.copy() if t is None else t
+
+    def grip_tensions(self, extra_force: np.ndarray) -> np.ndarray | None:
+        """The statics grip for ``safety`` (+ the largest pulse) x the weight plus
+        ``extra_force`` (3,) N: the closing tensions while fewer than ``min_fingers`` touch,
+        None when the contacts cannot carry that load."""
         e = self.env.agent_view
         m, d, ids = e.model, e.data, e.ids
-        cs = F.hand_object_contacts(m, d, e.object_geom_mask, ids.geom_finger)
+        cs = features.hand_object_contacts(m, d, e.object_geom_mask, ids.geom_finger)
         if cs.fingers_in_contact(ids.n_fingers) < self.min_fingers:
             return self.closing.copy()
-        load = np.zeros(6)
-        load[:3] = (self.safety + self.pulse) * e.object.mass * m.opt.gravity
+        load = (self.safety + self.pulse) * e.object.mass * m.opt.gravity + extra_force
         # the reference backend (HiGHS LP, mj_jac + bounded least squares): this agent is
         # the readable oracle, the env's reward uses the compiled twins of the same chain
-        quality = assess(cs.as_grasp(d.xipos[ids.object_body]), load, backend="reference",
-                         quality=False, statics=self.statics, data=d,
-                         bodies=m.geom_bodyid[cs.hand_geoms], max_tension=self.t_max)
+        quality = assess_hand_contacts(cs, d.xipos[ids.object_body], load, self.statics, d,
+                                       m.geom_bodyid, backend="reference", quality=False,
+                                       max_tension=self.t_max)
         if not quality.grip_feasible:
-            return self.closing.copy()
+            return None
         return np.clip(np.maximum(quality.tensions * self.tendon_scale,
                                   self.floor * self.closing), 0.0, self.t_max)
 
@@ -175,7 +181,8 @@ class MechanicsGripAgent:
     def under_crush_cap(self, t: np.ndarray) -> np.ndarray:
         """``t`` scaled down by the grip force's excess over :data:`CRUSH_CAP` x the limit."""
         e = self.env.agent_view
-        cs = F.hand_object_contacts(e.model, e.data, e.object_geom_mask, e.ids.geom_finger)
+        cs = features.hand_object_contacts(e.model, e.data, e.object_geom_mask,
+                                           e.ids.geom_finger)
         grip = float(cs.normal_forces.sum())
         cap = CRUSH_CAP * self.env.crush_limit
         return t * (cap / grip) if grip > cap else t

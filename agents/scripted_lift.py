@@ -32,7 +32,7 @@ import numpy as np
 
 from agents.policies import register_agent
 from agents.scripted import MechanicsGripAgent
-from grasp_env.envs import features as F
+from grasp_env.envs import features
 from grasp_env.envs.lift import WRIST_COMMANDS, LiftEnv
 from grasp_env.envs.observation import observation_slice
 from grasp_env.hand.model import PALM_HALF_THICK_HB
@@ -132,7 +132,7 @@ class ScriptedLiftAgent:
         e = self.env
         view = e.agent_view
         shape, m, d = view.object.shape, view.model, view.data
-        pos, quat = F.object_pose(d, view.ids)
+        pos, quat = features.object_pose(d, view.ids)
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, quat)
         rot = rot.reshape(3, 3)
@@ -170,7 +170,7 @@ class ScriptedLiftAgent:
         e = self.env
         view = e.agent_view
         m, d, ids = view.model, view.data, view.ids
-        palm_pos, rot = F.palm_pose(d, ids)
+        palm_pos, rot = features.palm_pose(d, ids)
         jacp = np.zeros((3, m.nv))
         jacr = np.zeros((3, m.nv))
         mujoco.mj_jac(m, d, jacp, jacr, palm_pos, ids.palm_body)
@@ -286,18 +286,18 @@ class MarkovLiftAgent(ScriptedLiftAgent):
         view = e.agent_view
         rules = self.rules
         if self.rest_z is None:
-            self.rest_z = float(F.object_pose(view.data, view.ids)[0][2])
+            self.rest_z = float(features.object_pose(view.data, view.ids)[0][2])
         target, palm_rot, toward = self.grasp_pose()
-        palm_pos, rot = F.palm_pose(view.data, view.ids)
+        palm_pos, rot = features.palm_pose(view.data, view.ids)
         tendons = -np.ones(len(view.ids.actuators), dtype=np.float32)
         offset = target - palm_pos
         distance = float(np.linalg.norm(offset))
         along = float(offset @ toward)  # > 0: the hand is behind the grasp pose
         lateral = float(np.linalg.norm(offset - along * toward))
         angle = float(np.linalg.norm(_rotation_error(palm_rot, rot)))
-        cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
-                                    view.ids.geom_finger)
-        rise = float(F.object_pose(view.data, view.ids)[0][2]) - self.rest_z
+        cs = features.hand_object_contacts(view.model, view.data, view.object_geom_mask,
+                                           view.ids.geom_finger)
+        rise = float(features.object_pose(view.data, view.ids)[0][2]) - self.rest_z
         on_line = lateral < MARKOV_ON_LINE and angle < MARKOV_ON_LINE_ANGLE
         at_pose = distance < MARKOV_AT_POSE and angle < REACHED_ANGLE
         gripping = (cs.fingers_in_contact(view.ids.n_fingers) >= self.grip.min_fingers
@@ -311,7 +311,7 @@ class MarkovLiftAgent(ScriptedLiftAgent):
             if self.close:
                 tendons, arrived = self._grip_command(obs, gripping)
             weight = view.object.mass * view.model.opt.gravity
-            margin = (applied_margins(cs.as_grasp(F.object_com(view.data, view.ids)),
+            margin = (applied_margins(cs.as_grasp(features.object_com(view.data, view.ids)),
                                       cs.forces, np.r_[weight, np.zeros(3)],
                                       backend="reference")[0]
                       if cs.count else -1.0)

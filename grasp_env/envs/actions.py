@@ -1,14 +1,22 @@
-"""Action checks and the tendon command map, shared by the grasp and lift tasks.
+"""Action checks and the command maps of every task, each beside its compiled twin.
 
 An action is a real array of the action space's shape, finite; entries outside [-1, 1] are
-clipped. A tendon command ``a`` maps affinely to the cable tension ``(a + 1) / 2 * T_max``.
+clipped. A tendon command ``a`` maps affinely to the cable tension ``(a + 1) / 2 * T_max``
+(:func:`command_to_tension`); a wrist command moves its servo target by at most one step of
+its speed limit, within the joint range. The step runs the compiled twins
+(:func:`action_tensions`, :func:`wrist_action_tensions`), equal to these references bit for
+bit (``tests/test_env_kernels.py``).
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
-__all__ = ["as_action_array", "checked_action", "command_to_tension", "non_finite_error"]
+__all__ = ["action_tensions", "as_action_array", "checked_action", "command_to_tension",
+           "non_finite_error", "wrist_action_tensions"]
 
 
 def as_action_array(action: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -41,3 +49,58 @@ def checked_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
 def command_to_tension(command: np.ndarray, t_max: np.ndarray) -> np.ndarray:
     """Tendon commands in [-1, 1] -> tensions in [0, T_max] (N)."""
     return 0.5 * (command + 1.0) * t_max
+
+
+@numba.njit(cache=True)
+def _unit_clip(a):
+    """``np.clip(a, -1, 1)`` of one finite command (-0.0 stays -0.0)."""
+    if a < -1.0:
+        return -1.0
+    if a > 1.0:
+        return 1.0
+    return a
+
+
+@numba.njit(cache=True)
+def action_tensions(action, t_max):
+    """(non-finite count, tensions): ``command_to_tension(checked_action(action), t_max)``
+    element by element, as numpy evaluates it; the count > 0 means the caller must raise (the
+    tensions are then meaningless)."""
+    n = action.shape[0]
+    out = np.empty(n)
+    bad = 0
+    for i in range(n):
+        a = action[i]
+        if not math.isfinite(a):
+            bad += 1
+            continue
+        out[i] = 0.5 * (_unit_clip(a) + 1.0) * t_max[i]
+    return bad, out
+
+
+@numba.njit(cache=True)
+def wrist_action_tensions(action, n_wrist, target, wrist_step, lo, hi, t_max):
+    """(non-finite count, wrist target, tensions) of a wrist + tendon action, element by
+    element as numpy evaluates the reference: ``a = checked_action(action)``, target
+    ``clip(target + a[:n_wrist] * wrist_step, lo, hi)``, tensions
+    ``command_to_tension(a[n_wrist:], t_max)``; the count > 0 means the caller must raise (the
+    outputs are then meaningless)."""
+    new_target = np.empty(n_wrist)
+    tension = np.empty(action.shape[0] - n_wrist)
+    bad = 0
+    for i in range(action.shape[0]):
+        a = action[i]
+        if not math.isfinite(a):
+            bad += 1
+            continue
+        a = _unit_clip(a)
+        if i < n_wrist:
+            x = target[i] + a * wrist_step[i]
+            if x < lo[i]:  # np.clip = minimum(maximum(x, lo), hi)
+                x = lo[i]
+            if x > hi[i]:
+                x = hi[i]
+            new_target[i] = x
+        else:
+            tension[i - n_wrist] = 0.5 * (a + 1.0) * t_max[i - n_wrist]
+    return bad, new_target, tension

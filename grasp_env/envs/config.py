@@ -1,32 +1,37 @@
-"""The grasp task's configuration: every constructor argument, its default, its valid range.
+"""The engine's configuration: the arguments every task takes, their defaults and valid ranges.
 
-:class:`TaskConfig` is the validated, typed form of the ``gymnasium.make`` keyword arguments;
-:data:`ARGUMENTS` (names, defaults, meanings) is what the docstring's Arguments section is
-rendered from (``envs.spec_doc``), so each default is written once, here. Errors name the
-argument and the bad value; an unknown name lists the valid ones and suggests the nearest.
+:class:`EngineConfig` is the validated, typed form of the ``gymnasium.make`` keyword arguments
+the engine itself uses (object ranges, hand, contact model, physics, crush limit, rendering,
+reward weights); a task's config (``grasp_env.tasks``) extends it with the task's own fields
+and :func:`engine_arguments` puts the task's :class:`Argument` rows among the engine's. The
+rows (names, defaults, meanings) are what the docstrings' Arguments sections are rendered
+from, so each default is written once. Errors name the argument and the bad value; an unknown
+name lists the valid ones and suggests the nearest.
+
+Variants of a task (other physics, other rules) are keyword arguments, so a new id is a
+registration with ``kwargs`` (see :data:`V1_PHYSICS`), not a new class.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
-from grasp_env import MAX_EPISODE_STEPS
-from grasp_env import constants as C
-from grasp_env.envs import arguments as A
-from grasp_env.envs import rewards as R
-from grasp_env.envs.disturbance import LOW_FRACTION, DisturbanceSpec
+from grasp_env import constants
+from grasp_env.envs import arguments
+from grasp_env.envs.disturbance import DisturbanceSpec
 from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
 from grasp_env.envs.objects import MATERIALS, ObjectRanges
 from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
 
-__all__ = ["ARGUMENTS", "DEFAULT_RANGES", "HAND_LENGTH_RANGE", "HAND_BREADTH_RANGE",
-           "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS", "V1_PHYSICS", "TaskConfig",
-           "argument_names"]
+__all__ = ["Argument", "DEFAULT_RANGES", "EngineConfig", "HAND_LENGTH_RANGE",
+           "HAND_BREADTH_RANGE", "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS",
+           "V1_PHYSICS", "argument_names", "engine_arguments", "engine_fields", "parse_kwargs",
+           "optional_real"]
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
 #: scripted agent's success falls to ~50-70 % on the default hand (20 seeds per probe,
@@ -121,8 +126,8 @@ class Argument:
     default_doc: str | None = None
 
 
-#: Every argument but the shape's size range and the reward weights (added per task).
-ARGUMENTS: tuple[Argument, ...] = (
+#: The object's ranges and contact model, the hand and the physics (every task, first).
+OBJECT_AND_HAND_ARGUMENTS: tuple[Argument, ...] = (
     Argument("height_range", None, "(low, high) object height, m", "see Starting State"),
     Argument("mass_range", None, "(low, high) object mass, kg", "see Starting State"),
     Argument("materials", ("plastic", "metal", "rubber"), f"names from {sorted(MATERIALS)}"),
@@ -139,47 +144,43 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("frame_skip", 20, f"physics steps per env step, 1-{MAX_FRAME_SKIP}"),
     Argument("timestep", TIMESTEP, f"physics step, s, in (0, {MAX_TIMESTEP:g}]; the env step "
              "is timestep x frame_skip"),
-    Argument("settle_time", 0.2, "s before the support is released"),
-    Argument("position_jitter", 0.003, f"+- m per axis at reset, <= {MAX_JITTER_HL:g} HL"),
-    Argument("yaw_jitter", 0.2, "+- rad about the vertical at reset, <= pi"),
-    Argument("success_distance", 0.01, "m from the hold pose"),
-    Argument("success_angle", 0.25, "rad of axis tilt from the hold pose"),
-    Argument("hold_delay", 0.32, "s after release before the hold pose is taken"),
-    Argument("drop_distance", 0.05, "m from the start: the object left the grasp region"),
-    Argument("upright_angle", None,
-             "rad of axis tilt from the pose at reset allowed on every hold step (v1: 0.35)",
-             "None: no bound (v0)"),
-    Argument("disturbance_pulses", 0,
-             f"wrench pulses on the object per episode during the hold, 0-{MAX_PULSES} "
-             "(0 = none, v0; see Disturbances)"),
-    Argument("disturbance_force", 1.0,
-             f"largest pulse force, in object weights (each pulse U({LOW_FRACTION:g}, 1) x it)"),
-    Argument("disturbance_torque", 0.5,
-             f"largest pulse torque, in weight x L (each pulse U({LOW_FRACTION:g}, 1) x it)"),
-    Argument("disturbance_duration", (0.08, 0.24), "(low, high) pulse duration, s"),
+)
+
+#: The crush limit (every task, after the task's own arguments).
+CRUSH_ARGUMENTS: tuple[Argument, ...] = (
     Argument("crush_scale", None,
              f"factor on the per-material crush limits {CRUSH_MULTIPLES} x m g / mu "
              "(see Disturbances)", "None: objects never crush (v0)"),
     Argument("crush_window", 3, f"env steps the crush measure averages over, 1-"
              f"{MAX_CRUSH_WINDOW}"),
-    Argument("observe_object", False,
-             "True: append the object's weight, friction and crush limit to the observation "
-             "(``object_props``, v1)"),
-    Argument("max_episode_steps_hint", MAX_EPISODE_STEPS,
-             "horizon of the ``time`` observation when no TimeLimit is known (see Episode "
-             "End)"),
+)
+
+#: Rendering (every task, last).
+RENDER_ARGUMENTS: tuple[Argument, ...] = (
     Argument("render_mode", None, f"one of {RENDER_MODES} or None"),
-    Argument("camera", "closeup", f"one of {C.CAMERAS}"),
+    Argument("camera", "closeup", f"one of {constants.CAMERAS}"),
     Argument("width", 480, f"frame width, pixels, <= {MAX_FRAME_SIDE}"),
     Argument("height", 480, f"frame height, pixels, <= {MAX_FRAME_SIDE}"),
 )
-_DEFAULTS = {a.name: a.default for a in ARGUMENTS}
 
 
-def argument_names(shape: ObjectShape) -> tuple[str, ...]:
-    """Every keyword the task built on ``shape`` accepts."""
-    return (f"{shape.size_name}_range", *(a.name for a in ARGUMENTS),
-            *(t + "_weight" for t in R.REWARD_TERMS))
+def engine_arguments(task_arguments: tuple[Argument, ...], horizon: int,
+                     after_crush: tuple[Argument, ...] = ()) -> tuple[Argument, ...]:
+    """Every argument of a task but its size range and reward weights, in documented order:
+    the engine's object, hand and physics rows, the task's ``task_arguments``, the crush
+    rows, ``after_crush``, the horizon hint (default ``horizon`` steps) and rendering."""
+    hint = Argument("max_episode_steps_hint", horizon,
+                    "horizon of the ``time`` observation when no TimeLimit is known (see "
+                    "Episode End)")
+    return (*OBJECT_AND_HAND_ARGUMENTS, *task_arguments, *CRUSH_ARGUMENTS, *after_crush, hint,
+            *RENDER_ARGUMENTS)
+
+
+def argument_names(shape: ObjectShape, task_arguments: tuple[Argument, ...],
+                   reward_terms: tuple[str, ...]) -> tuple[str, ...]:
+    """Every keyword a task on ``shape`` with these arguments and reward terms accepts."""
+    return (f"{shape.size_name}_range", *(a.name for a in task_arguments),
+            *(t + "_weight" for t in reward_terms))
 
 
 def _synonyms(shape: ObjectShape) -> dict[str, str]:
@@ -191,93 +192,86 @@ def _synonyms(shape: ObjectShape) -> dict[str, str]:
             != shape.size_name}
 
 
-@dataclass(frozen=True)
-class TaskConfig:
-    """Validated arguments of one grasp task (see :data:`ARGUMENTS` for meanings)."""
+def parse_kwargs(shape: ObjectShape, kwargs: Mapping[str, Any],
+                 task_arguments: tuple[Argument, ...],
+                 reward_terms: tuple[str, ...]) -> dict[str, Any]:
+    """``kwargs`` checked for unknown names and completed with the defaults (the size range
+    None: the task's default)."""
+    valid = argument_names(shape, task_arguments, reward_terms)
+    for name in kwargs:
+        if name not in valid:
+            raise arguments.unknown_argument(name, valid, _synonyms(shape))
+    return {**{a.name: a.default for a in task_arguments}, f"{shape.size_name}_range": None,
+            **kwargs}
+
+
+@dataclass(frozen=True, kw_only=True)
+class EngineConfig:
+    """Validated arguments the engine uses (see :data:`OBJECT_AND_HAND_ARGUMENTS`,
+    :data:`CRUSH_ARGUMENTS`, :data:`RENDER_ARGUMENTS` for meanings). ``ranges`` draws the
+    episode's object (``sample(rng)``, ``describe()``); ``disturbance`` is "none" unless a
+    task sets it (the scripted grip reads it on every task)."""
 
     shape: ObjectShape
-    ranges: ObjectRanges
+    ranges: Any
     hand: HandParams
     object_condim: int
     torsion: float
     frame_skip: int
     timestep: float
-    settle_time: float
-    position_jitter: float
-    yaw_jitter: float
-    success_distance: float
-    success_angle: float
-    hold_delay: float
-    drop_distance: float
     max_episode_steps_hint: int
-    observe_object: bool
     render_mode: str | None
     camera: str
     width: int
     height: int
-    weights: Mapping[str, float] = field(default_factory=lambda: dict(R.DEFAULT_WEIGHTS))
-    upright_angle: float | None = None
-    disturbance: DisturbanceSpec = DisturbanceSpec()
+    weights: Mapping[str, float]
     fragility: FragilitySpec = FragilitySpec()
+    disturbance: DisturbanceSpec = DisturbanceSpec()
 
-    @classmethod
-    def from_kwargs(cls, shape: ObjectShape, kwargs: Mapping[str, Any]) -> TaskConfig:
-        """Validate ``kwargs`` (as given to ``gymnasium.make``) for a task on ``shape``."""
-        valid = argument_names(shape)
-        for name in kwargs:
-            if name not in valid:
-                raise A.unknown_argument(name, valid, _synonyms(shape))
-        size_name = f"{shape.size_name}_range"
-        args = {**_DEFAULTS, size_name: None, **kwargs}
-        weights = dict(R.DEFAULT_WEIGHTS)
-        for term in R.REWARD_TERMS:
-            key = term + "_weight"
-            if key in args:
-                weights[term] = A.real(args[key], key, -MAX_WEIGHT, MAX_WEIGHT)
-        hand = _hand(args)
-        hl = hand.hand_length
-        render_mode = args["render_mode"]
-        if render_mode is not None:
-            A.choice(render_mode, "render_mode", RENDER_MODES)
-        return cls(
-            shape=shape,
-            ranges=_ranges(shape, args, size_name, hl),
-            hand=hand,
-            object_condim=A.integer(args["object_condim"], "object_condim", 3, 4,
-                                    " (3 point, 4 soft finger)"),
-            torsion=A.real(args["torsion"], "torsion", 0.0, MAX_TORSION_HL * hl,
-                           why=" m for this hand"),
-            frame_skip=A.integer(args["frame_skip"], "frame_skip", 1, MAX_FRAME_SKIP),
-            timestep=_timestep(args),
-            settle_time=A.real(args["settle_time"], "settle_time", 0.0, MAX_PHASE_TIME),
-            position_jitter=A.real(args["position_jitter"], "position_jitter", 0.0,
-                                   MAX_JITTER_HL * hl, why=" m for this hand"),
-            yaw_jitter=A.real(args["yaw_jitter"], "yaw_jitter", 0.0, math.pi),
-            success_distance=A.real(args["success_distance"], "success_distance", 0.0, 1.0,
-                                    low_open=True),
-            success_angle=A.real(args["success_angle"], "success_angle", 0.0, math.pi,
-                                 low_open=True),
-            hold_delay=A.real(args["hold_delay"], "hold_delay", 0.0, MAX_PHASE_TIME),
-            drop_distance=A.real(args["drop_distance"], "drop_distance", 0.0, 1.0,
-                                 low_open=True),
-            max_episode_steps_hint=A.integer(args["max_episode_steps_hint"],
-                                             "max_episode_steps_hint", 1, 10**9),
-            observe_object=A.boolean(args["observe_object"], "observe_object"),
-            render_mode=render_mode,
-            camera=A.choice(args["camera"], "camera", C.CAMERAS),  # type: ignore[arg-type]
-            width=A.integer(args["width"], "width", 1, MAX_FRAME_SIDE),
-            height=A.integer(args["height"], "height", 1, MAX_FRAME_SIDE),
-            weights=weights,
-            upright_angle=_optional_real(args["upright_angle"], "upright_angle", 0.0, math.pi),
-            disturbance=_disturbance(args),
-            fragility=FragilitySpec(
-                scale=_optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
-                window=A.integer(args["crush_window"], "crush_window", 1, MAX_CRUSH_WINDOW)),
-        )
+
+def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
+                  default_weights: Mapping[str, float],
+                  default_ranges: Mapping[str, Mapping[str, tuple[float, float]]]
+                  ) -> dict[str, Any]:
+    """The :class:`EngineConfig` fields from ``args`` (as :func:`parse_kwargs` completes
+    them); the object ranges default to ``default_ranges[shape.kind]`` (sizes and heights
+    scaled with the hand)."""
+    weights = dict(default_weights)
+    for term in default_weights:
+        key = term + "_weight"
+        if key in args:
+            weights[term] = arguments.real(args[key], key, -MAX_WEIGHT, MAX_WEIGHT)
+    hand = _hand(args)
+    hl = hand.hand_length
+    render_mode = args["render_mode"]
+    if render_mode is not None:
+        arguments.choice(render_mode, "render_mode", RENDER_MODES)
+    return dict(
+        shape=shape,
+        ranges=_ranges(shape, args, f"{shape.size_name}_range", hl, default_ranges[shape.kind]),
+        hand=hand,
+        object_condim=arguments.integer(args["object_condim"], "object_condim", 3, 4,
+                                        " (3 point, 4 soft finger)"),
+        torsion=arguments.real(args["torsion"], "torsion", 0.0, MAX_TORSION_HL * hl,
+                               why=" m for this hand"),
+        frame_skip=arguments.integer(args["frame_skip"], "frame_skip", 1, MAX_FRAME_SKIP),
+        timestep=_timestep(args),
+        max_episode_steps_hint=arguments.integer(args["max_episode_steps_hint"],
+                                                 "max_episode_steps_hint", 1, 10**9),
+        render_mode=render_mode,
+        camera=arguments.choice(args["camera"], "camera", constants.CAMERAS),
+        width=arguments.integer(args["width"], "width", 1, MAX_FRAME_SIDE),
+        height=arguments.integer(args["height"], "height", 1, MAX_FRAME_SIDE),
+        weights=weights,
+        fragility=FragilitySpec(
+            scale=optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
+            window=arguments.integer(args["crush_window"], "crush_window", 1,
+                                     MAX_CRUSH_WINDOW)),
+    )
 
 
 def _timestep(args: Mapping[str, Any]) -> float:
-    step = A.real(args["timestep"], "timestep", 0.0, MAX_TIMESTEP, low_open=True)
+    step = arguments.real(args["timestep"], "timestep", 0.0, MAX_TIMESTEP, low_open=True)
     frame_skip = args["frame_skip"]
     if isinstance(frame_skip, int) and step * frame_skip > MAX_ENV_STEP:
         raise ValueError(f"timestep x frame_skip must be <= {MAX_ENV_STEP:g} s, got timestep="
@@ -285,38 +279,25 @@ def _timestep(args: Mapping[str, Any]) -> float:
     return step
 
 
-def _optional_real(value: object, name: str, low: float, high: float) -> float | None:
+def optional_real(value: object, name: str, low: float, high: float) -> float | None:
     """None (the option is off) or a finite real in ``(low, high]``."""
-    return None if value is None else A.real(value, name, low, high, low_open=True)
-
-
-def _disturbance(args: Mapping[str, Any]) -> DisturbanceSpec:
-    return DisturbanceSpec(
-        pulses=A.integer(args["disturbance_pulses"], "disturbance_pulses", 0, MAX_PULSES),
-        force_scale=A.real(args["disturbance_force"], "disturbance_force", 0.0,
-                           MAX_PULSE_SCALE),
-        torque_scale=A.real(args["disturbance_torque"], "disturbance_torque", 0.0,
-                            MAX_PULSE_SCALE),
-        duration_range=A.real_pair(args["disturbance_duration"], "disturbance_duration", 0.0,
-                                   MAX_PHASE_TIME),
-    )
+    return None if value is None else arguments.real(value, name, low, high, low_open=True)
 
 
 def _hand(args: Mapping[str, Any]) -> HandParams:
-    allow = A.boolean(args["allow_any_hand_size"], "allow_any_hand_size")
+    allow = arguments.boolean(args["allow_any_hand_size"], "allow_any_hand_size")
     lo_l, hi_l = (0.0, math.inf) if allow else HAND_LENGTH_RANGE
     lo_b, hi_b = (0.0, math.inf) if allow else HAND_BREADTH_RANGE
     why = "" if allow else " (plausible adult hands; allow_any_hand_size=True to go outside)"
-    length = A.real(args["hand_length"], "hand_length", lo_l, hi_l, low_open=allow, why=why)
-    breadth = A.real(args["hand_breadth"], "hand_breadth", lo_b, hi_b, low_open=allow,
+    length = arguments.real(args["hand_length"], "hand_length", lo_l, hi_l, low_open=allow, why=why)
+    breadth = arguments.real(args["hand_breadth"], "hand_breadth", lo_b, hi_b, low_open=allow,
                      why=why)
     return HandParams(hand_length=length, hand_breadth=breadth)
 
 
-def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str,
-            hl: float) -> ObjectRanges:
+def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str, hl: float,
+            dflt: Mapping[str, tuple[float, float]]) -> ObjectRanges:
     lim = OBJECT_LIMITS_HL[shape.kind]
-    dflt = DEFAULT_RANGES[shape.kind]
     scale = hl / HandParams().hand_length
 
     def pair(name: str, key: str, scaled: bool) -> tuple[float, float]:
@@ -324,9 +305,9 @@ def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str,
         if value is None:
             value = tuple(s * scale for s in dflt[key]) if scaled else dflt[key]
         if key == "mass":
-            return A.real_pair(value, name, 0.0)
+            return arguments.real_pair(value, name, 0.0)
         low, high = lim[key][0] * hl, lim[key][1] * hl
-        got = A.real_pair(value, name, 0.0, high, why=" m for this hand")
+        got = arguments.real_pair(value, name, 0.0, high, why=" m for this hand")
         if got[0] < low:
             raise ValueError(f"{name} must be >= {low:g} m for this hand (the fingers cannot "
                              f"close on a smaller object), got {value!r}")
@@ -348,10 +329,6 @@ def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str,
         height_range=pair("height_range", "height", True),
         mass_range=pair("mass_range", "mass", False),
         materials=mats,
-        mu_range=None if mu is None else A.real_pair(mu, "mu_range", 0.0),
+        mu_range=None if mu is None else arguments.real_pair(mu, "mu_range", 0.0),
     )
 
-
-#: The hand-size and object-range checks, shared with the lift tasks (``envs.lift_config``).
-hand_from_args = _hand
-ranges_from_args = _ranges

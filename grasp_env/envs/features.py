@@ -22,43 +22,34 @@ Conventions (checked by ``tests/test_env_features.py``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import mujoco
 import numba
 import numpy as np
 
-from grasp_env.envs.kernels import (
-    contact_array,
-    contact_metrics,
-    fill_observation,
-    instability,
-    pair_contact_count,
-)
 from grasp_env.mechanics import Grasp
 
 __all__ = [
-    "ContactMetrics",
     "ContactSet",
     "SceneIds",
-    "contact_summary",
+    "contact_array",
     "deepest_hand_contact",
     "geom_object_contacts",
     "hand_object_contacts",
     "object_com",
     "object_pose",
-    "observation_into",
     "palm_pose",
     "points_in_frame",
     "vectors_in_frame",
     "body_pose_in_frame",
     "body_velocity_in_frame",
     "quat_angle",
-    "net_object_wrench",
-    "equilibrium_residual",
     "warning_counts",
     "sim_is_unstable",
+    "instability",
+    "pair_contact_count",
 ]
 
 _ELLIPTIC = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
@@ -247,6 +238,17 @@ def hand_object_contacts(
     )
 
 
+def contact_array(dtype: numba.types.Type, ndim: int) -> numba.types.Array:
+    """The argument type of a kernel over MuJoCo's contact fields: any layout, read-only.
+
+    Why: ``data.contact`` fields are strided views, C-contiguous only when ``ncon == 1``, so
+    a lazily typed kernel compiles a second variant mid-episode the first time a step has
+    exactly one contact (which the warm-up cannot provoke on every id). Kernels taking
+    contact fields declare their signature with this type: every layout and writability
+    converts to it, so one compiled variant serves all."""
+    return numba.types.Array(dtype, ndim, "A", readonly=True)
+
+
 _I32, _I64, _F64 = numba.types.int32, numba.types.int64, numba.types.float64
 _CONTACT_I2, _CONTACT_I1 = contact_array(_I32, 2), contact_array(_I32, 1)
 _CONTACT_F2, _CONTACT_F1 = contact_array(_F64, 2), contact_array(_F64, 1)
@@ -358,44 +360,6 @@ def quat_angle(q: np.ndarray) -> float:
     return 2.0 * float(np.arccos(w))
 
 
-def net_object_wrench(
-    contacts: ContactSet, center: np.ndarray, mass: float, gravity: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Net force (N) and torque about ``center`` (N m) on the object: hand contacts + gravity.
-
-    Gravity acts at the centre of mass, so with ``center`` = com it adds no torque.
-    """
-    force = mass * gravity
-    if contacts.count == 0:
-        return force.copy(), np.zeros(3)
-    f = contacts.forces
-    r = contacts.positions - center
-    force = force + f.sum(axis=0)
-    # r x f summed, written out: np.cross costs ~10x more for these tiny arrays
-    torque = np.array([
-        float(r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1]),
-        float(r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2]),
-        float(r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0]),
-    ])
-    return force, torque
-
-
-def equilibrium_residual(
-    force: np.ndarray, torque: np.ndarray, weight: float, length: float
-) -> float:
-    """Dimensionless wrench residual ``sqrt(|F|^2 + (|tau|/L)^2) / W``.
-
-    0 means the hand's contact forces exactly balance gravity; 1 is an unsupported
-    object (free fall). ``length`` (m) turns torques into forces; the environments use
-    the object's largest half-dimension so a torque of ``W L`` counts like a force ``W``.
-    """
-    if weight <= 0.0 or length <= 0.0:
-        raise ValueError(f"weight and length must be > 0, got weight={weight}, length={length}")
-    f2 = float(force @ force)
-    t2 = float(torque @ torque) / (length * length)
-    return float(np.sqrt(f2 + t2)) / weight
-
-
 def warning_counts(data: mujoco.MjData) -> np.ndarray:
     """Counts of MuJoCo's instability warnings (bad qacc/qvel/qpos/ctrl) so far."""
     return data.warning.number[_WARN_IDX].astype(np.int64)
@@ -407,10 +371,27 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     MuJoCo resets the data itself when it detects a bad qacc, so checking only for
     NaN would miss the blow-up; the warning counters catch it. Not finite: any NaN/inf in
     qpos or qvel, or a sum of their squares that overflows (one compiled pass,
-    ``kernels.instability``).
+    :func:`instability`).
     """
     before = np.asarray(counts_before, dtype=np.int64)  # no copy for warning_counts' own
     return bool(instability(data.warning.number, _WARN_IDX, before, data.qpos, data.qvel))
+
+
+@numba.njit(cache=True)
+def instability(numbers, idx, before, qpos, qvel):
+    """True if a warning count ``numbers[idx[i]]`` moved from ``before[i]`` or the state is
+    not finite: a NaN/inf entry, or a sum of squares that overflows (:func:`sim_is_unstable`'s
+    test, where ``q @ q`` is not finite)."""
+    for i in range(idx.shape[0]):
+        if numbers[idx[i]] != before[i]:
+            return True
+    for q in (qpos, qvel):
+        s = 0.0
+        for i in range(q.shape[0]):
+            s += q[i] * q[i]
+        if not math.isfinite(s):
+            return True
+    return False
 
 
 def object_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
@@ -426,44 +407,6 @@ def object_com(data: mujoco.MjData, ids: SceneIds) -> np.ndarray:
 def palm_pose(data: mujoco.MjData, ids: SceneIds) -> tuple[np.ndarray, np.ndarray]:
     """Palm frame origin (3,) and rotation (3, 3), world (copies)."""
     return data.xpos[ids.palm_body].copy(), data.xmat[ids.palm_body].reshape(3, 3).copy()
-
-
-class ContactMetrics(NamedTuple):
-    """Per-step contact quantities (see :func:`contact_summary`)."""
-
-    residual: float
-    fingers_in_contact: int
-    tip_gaps: np.ndarray
-    p_local: np.ndarray
-    n_local: np.ndarray
-
-
-def contact_summary(data: mujoco.MjData, ids: SceneIds, contacts: ContactSet, mass: float,
-                    gravity: np.ndarray, length: float, half_width: float,
-                    half_height: float) -> ContactMetrics:
-    """One compiled pass (``kernels.contact_metrics``, tested against numpy) over the step's
-    contacts: the wrench residual (:func:`equilibrium_residual` of the hand forces + gravity
-    about the com, torques / ``length``), distinct fingers in contact, each fingertip's gap
-    (m) to the object's bounding cylinder (``half_width`` x ``half_height``) and the contact
-    points (about the com) and normals in the object frame."""
-    cs, d = contacts, data
-    return ContactMetrics(*contact_metrics(
-        cs.positions, cs.forces, cs.normals, cs.fingers, ids.n_fingers, d.xipos, d.xmat, d.xpos,
-        ids.object_body, mass, gravity, length, d.site_xpos, ids.tip_sites, half_width,
-        half_height))
-
-
-def observation_into(buf: np.ndarray, data: mujoco.MjData, ids: SceneIds,
-                     tension_fraction: np.ndarray, phase: float, time: float,
-                     dims: np.ndarray) -> None:
-    """Write the observation (layout ``envs.observation.observation_layout``) into ``buf``:
-    MuJoCo state in the palm frame, then the task's ``tension_fraction``, ``phase``, ``time``
-    and object ``dims`` (compiled, ``kernels.fill_observation``)."""
-    d = data
-    fill_observation(buf, d.qpos, d.qvel, ids.hand_qpos, ids.hand_dof, d.ten_length,
-                     ids.tendons, tension_fraction, d.site_xpos, ids.tip_sites, d.xpos, d.xmat,
-                     d.xquat, ids.palm_body, ids.object_body, ids.object_dof, d.sensordata,
-                     ids.touch_all, phase, time, dims)
 
 
 def deepest_hand_contact(data: mujoco.MjData,
@@ -482,8 +425,22 @@ def deepest_hand_contact(data: mujoco.MjData,
 
 def geom_object_contacts(data: mujoco.MjData, geom: int, object_geom_mask: np.ndarray) -> int:
     """Number of active contacts (not excluded, with constraint rows) between ``geom`` (e.g.
-    the table) and the object's geoms (compiled: ``kernels.pair_contact_count``)."""
+    the table) and the object's geoms (compiled: :func:`pair_contact_count`)."""
     if data.ncon == 0:
         return 0
     con = data.contact
     return pair_contact_count(con.geom, con.exclude, con.efc_address, geom, object_geom_mask)
+
+
+@numba.njit(_I64(_CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _I64, _MASK), cache=True)
+def pair_contact_count(geom, exclude, efc_address, other, obj_mask):
+    """Active contacts (not excluded, with constraint rows) between geom ``other`` and any
+    geom in ``obj_mask`` (:func:`geom_object_contacts`)."""
+    n = 0
+    for i in range(geom.shape[0]):
+        if exclude[i] != 0 or efc_address[i] < 0:
+            continue
+        g1, g2 = geom[i, 0], geom[i, 1]
+        if (g1 == other and obj_mask[g2]) or (g2 == other and obj_mask[g1]):
+            n += 1
+    return n

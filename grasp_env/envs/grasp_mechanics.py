@@ -16,7 +16,9 @@ since the last evaluation; otherwise the cached values are returned.
 (``mechanics.load_margin`` and ``mechanics.friction_margin``, compiled in one pass by
 ``mechanics.applied_margins``); the forces change every step, so they are not cached.
 
-This is the only place the env calls mechanics; the scripted agent calls the same ``assess``.
+:func:`assess_hand_contacts` is the one assembly of "hand contacts -> load -> assess" that the
+env, the scripted agents and the probes share (compiled for the env's step, the numpy
+reference for the agents).
 """
 
 from __future__ import annotations
@@ -25,17 +27,16 @@ import math
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 
 from grasp_env.envs.features import ContactSet
-from grasp_env.envs.kernels import within
-from grasp_env.mechanics import applied_compiled as applied_kernels
-from grasp_env.mechanics import applied_margins
-from grasp_env.mechanics.assess import assess_contacts
+from grasp_env.mechanics import applied_compiled, applied_margins, assess
+from grasp_env.mechanics.assess import GraspQuality, assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "NO_CONTACT_FORCES", "AppliedMetrics",
-           "GraspMechanics", "GraspMetrics"]
+           "GraspMechanics", "GraspMetrics", "assess_hand_contacts", "within"]
 
 #: Contact movement in the object frame (m) below which the cached result is reused.
 CACHE_POS_TOL = 1e-3
@@ -70,6 +71,32 @@ class AppliedMetrics:
 NO_CONTACT_FORCES = AppliedMetrics(load_margin=-1.0, friction_margin=0.0)
 
 
+def assess_hand_contacts(contacts: ContactSet, com: np.ndarray, load_force: np.ndarray,
+                         statics: TendonStatics, data: mujoco.MjData, geom_body: np.ndarray, *,
+                         backend: str = "compiled", quality: bool = True,
+                         torque_scale: float | None = None, num_edges: int = CONE_EDGES,
+                         max_tension: np.ndarray | None = None) -> GraspQuality:
+    """``mechanics.assess`` of the hand's ``contacts`` (world frame) carrying ``load_force``
+    (3,) at ``com``, the tendon statics at ``data`` included (``geom_body``: the model's
+    ``geom_bodyid``).
+
+    The compiled backend with ``quality`` and no ``max_tension`` (the env's per-step call)
+    runs ``mechanics.assess_contacts`` on the raw contact arrays, the same figures bit for
+    bit as ``assess`` of the Grasp; anything else builds the Grasp and calls ``assess``.
+    """
+    cs = contacts
+    load = np.zeros(6)
+    load[:3] = load_force
+    bodies = geom_body[cs.hand_geoms]
+    if backend == "compiled" and quality and max_tension is None and torque_scale is not None:
+        return assess_contacts(cs.positions, cs.normals, cs.mu, cs.torsion, com, load,
+                               model=cs.contact_model, torque_scale=torque_scale,
+                               statics=statics, data=data, bodies=bodies, num_edges=num_edges)
+    return assess(cs.as_grasp(com, torque_scale), load, num_edges=num_edges, backend=backend,
+                  quality=quality, statics=statics, data=data, bodies=bodies,
+                  max_tension=max_tension)
+
+
 class GraspMechanics:
     """Cached mechanics for one scene (tendon statics prepared once from the model)."""
 
@@ -82,6 +109,11 @@ class GraspMechanics:
             raise ValueError(self._statics.compiled_unsupported)
         self._geom_body = model.geom_bodyid.astype(np.int64)  # the kernels' index type
         self.reset()
+
+    @property
+    def statics(self) -> TendonStatics:
+        """The hand's tendon statics, prepared once from the model."""
+        return self._statics
 
     def reset(self) -> GraspMetrics:
         """Forget the cache (a new episode); returns the metrics of no contact."""
@@ -106,13 +138,8 @@ class GraspMechanics:
             if within(p_local, p0, CACHE_POS_TOL, n_local, n0, CACHE_NORMAL_TOL):
                 return self.metrics
         self._key, self._local = key, (p_local, n_local)
-        load = np.zeros(6)
-        load[:3] = weight_force
-        # = assess(cs.as_grasp(com, torque_scale), load, ...), in one compiled pass
-        quality = assess_contacts(cs.positions, cs.normals, cs.mu, cs.torsion, com, load,
-                                  model=cs.contact_model, torque_scale=torque_scale,
-                                  statics=self._statics, data=data,
-                                  bodies=self._geom_body[cs.hand_geoms], num_edges=CONE_EDGES)
+        quality = assess_hand_contacts(cs, com, weight_force, self._statics, data,
+                                       self._geom_body, torque_scale=torque_scale)
         self.metrics = GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
@@ -127,11 +154,29 @@ class GraspMechanics:
         MuJoCo's contact normals are unit already, so the compiled twin runs on the contact
         arrays without building a Grasp (~1 us instead of ~15); equal to
         ``mechanics.applied_margins(contacts.as_grasp(com), ...)`` to 1e-12 (tested)."""
-        status, load_m, spare = applied_kernels.applied_margins(
+        status, load_m, spare = applied_compiled.applied_margins(
             contacts.normals, contacts.mu, contacts.forces, weight_force)
-        if status != applied_kernels.OK:  # the reference raises, naming the bad value
+        if status != applied_compiled.OK:  # the reference raises, naming the bad value
             load = np.zeros(6)
             load[:3] = weight_force
             return AppliedMetrics(*applied_margins(contacts.as_grasp(com), contacts.forces,
                                                    load))
         return AppliedMetrics(load_m, spare)
+
+
+@numba.njit(cache=True)
+def within(a, b, tol_a, c, d, tol_c):
+    """``np.abs(a - b).max(initial=0.0) <= tol_a and np.abs(c - d).max(initial=0.0) <= tol_c``
+    over same-shape 2-D arrays (False on NaN; empty arrays compare 0.0): the mechanics cache
+    test in one pass."""
+    if not (0.0 <= tol_a and 0.0 <= tol_c):  # the initial 0.0 of the max
+        return False
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not abs(a[i, j] - b[i, j]) <= tol_a:
+                return False
+    for i in range(c.shape[0]):
+        for j in range(c.shape[1]):
+            if not abs(c[i, j] - d[i, j]) <= tol_c:
+                return False
+    return True

@@ -1,13 +1,16 @@
-"""The grasp envs' ``info`` contract: which keys every step reports, and what they mean.
+"""The engine's ``info`` contract: the keys every task's step reports, and what they mean.
 
-Plain data (no MuJoCo import), defined here once and imported by the env, by ``train``
+Plain data (no MuJoCo import), imported by the tasks (each adds its own keys: the hold
+tasks' ``STEP_INFO``, the lift tasks' ``STEP_INFO`` in ``grasp_env.tasks``), by ``train``
 (what it logs) and by ``eval`` (what it tabulates).
 """
 
 from __future__ import annotations
 
-#: Keys of ``info`` on every ``step`` (the unstable-step path included), with their meaning.
-STEP_INFO: dict[str, str] = {
+__all__ = ["ENGINE_RESET_INFO", "ENGINE_STEP_INFO", "METRIC_KEYS", "REWARD_PREFIX"]
+
+#: Keys of ``info`` on every ``step`` of every task (the unstable-step path included).
+ENGINE_STEP_INFO: dict[str, str] = {
     "epsilon": "Ferrari-Canny epsilon of the hand-object contacts (0 = no force closure)",
     "force_closure": "True if the contacts are force closure (epsilon > 0)",
     "wrench_residual": ("|net wrench of contact forces + gravity| / weight (0 balanced, "
@@ -24,23 +27,17 @@ STEP_INFO: dict[str, str] = {
     "friction_margin": ("1 - sum |friction force| / sum mu x normal force of the applied "
                         "contact forces (1 unused, 0 at the cone boundary; not in the reward)"),
     "is_success": "the episode's success flag (see the env's Episode End section)",
-    "released": "True once the support is gone and gravity acts",
     "sim_unstable": "True on the step where the physics blew up (the episode truncates)",
-    "disturbance_force": ("(3,) external force on the object's com during this step, world, N "
-                          "(zeros without disturbances)"),
-    "disturbance_torque": ("(3,) external torque on the object during this step, world, N m "
-                           "(zeros without disturbances)"),
     "grip_force": ("crush measure: total hand-object contact normal force, N, averaged over "
                    "the last crush_window steps"),
     "crushed": "True if grip_force exceeded the object's crush limit (the episode terminates)",
 }
 #: Keys of ``info`` on ``reset`` beside ``object`` (see the env's Episode End section).
-RESET_INFO: dict[str, str] = {
+ENGINE_RESET_INFO: dict[str, str] = {
     "crush_limit": "the object's crush limit on grip_force, N (inf when objects never crush)",
 }
-STEP_INFO_KEYS: tuple[str, ...] = tuple(STEP_INFO)
 
-#: Step-info keys the grasp envs report as metrics (logged as ``metrics/<key>``).
+#: Step-info keys the envs report as metrics (logged as ``metrics/<key>``).
 #: ``tension_needed`` is the env's analytic minimum of ``tendon_tension`` (tendon statics for
 #: the minimum grip); ``min_grip_force`` is the minimum total contact normal force.
 METRIC_KEYS: tuple[str, ...] = (
@@ -54,6 +51,3 @@ METRIC_KEYS: tuple[str, ...] = (
 )
 #: Step-info keys starting with this prefix are reward terms (logged as ``reward/<term>``).
 REWARD_PREFIX = "reward_"
-
-__all__ = ["RESET_INFO", "STEP_INFO", "STEP_INFO_KEYS", "METRIC_KEYS", "REWARD_PREFIX"]
-

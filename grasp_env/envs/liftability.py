@@ -8,7 +8,7 @@ A side grip on an upright object holds it by friction on its side faces. For fac
 weight on four contacts, one on each side face (at the object's mid-height; by symmetry the
 radius does not change the answer), with the object's own ``mu``. An object is *liftable*
 when that LP is feasible and needs at most ``max_grip_weights`` weights of squeeze; the lift
-tasks draw only liftable objects (``envs.lift_config``).
+tasks draw only liftable objects (``tasks.lift``).
 """
 
 from __future__ import annotations

@@ -1,25 +1,30 @@
-"""The grasp tasks' observation: its layout, the meaning of each block, and its assembly.
+"""The observation every task starts from: its layout, the meaning of each block, its assembly.
 
-The layout (:func:`observation_layout`) and :data:`OBSERVATION_DOC` are what the docstring's
-table is rendered from; :class:`ObservationBuilder` fills the vector from MuJoCo state
-(``features.observation_into``) and the task's own quantities.
+The engine's blocks (:func:`observation_layout`: hand, object in the palm frame, touch, phase,
+time, dimensions) are followed by the task's own (``Task.observation_extras``: the hold
+tasks' ``object_props``, the lift tasks' wrist and table blocks). :data:`OBSERVATION_DOC` is
+what the docstrings' tables are rendered from; :class:`ObservationBuilder` fills the vector
+from MuJoCo state in one compiled pass (:func:`fill_observation`, the twin of the readable
+assembly in ``tests/test_env_kernels.py``), lets the task write its blocks, then clips and
+casts (:func:`clipped_float32`).
 """
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
+from collections.abc import Callable, Mapping
 
 import mujoco
+import numba
 import numpy as np
 from gymnasium import spaces
 
 from grasp_env import constants as C
-from grasp_env.envs import features as F
-from grasp_env.envs.kernels import clipped_float32
+from grasp_env.envs.features import SceneIds
 
-__all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "observation_layout",
-           "observation_slice"]
+__all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "clipped_float32",
+           "fill_observation", "gather_into", "copy_into", "observation_into",
+           "observation_layout", "observation_slice"]
 
 #: Observation bound: values are clipped to +-OBS_CLIP (only a blown-up simulation reaches it).
 OBS_CLIP = 1e6
@@ -27,9 +32,9 @@ OBS_CLIP = 1e6
 
 def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_TENDONS),
                        n_fingers: int = len(C.FINGERS),
-                       object_props: bool = False) -> OrderedDict[str, int]:
-    """Ordered ``name -> size`` of the observation vector (the documented layout);
-    ``object_props`` appends the known object's weight, friction and crush limit (v1)."""
+                       extras: Mapping[str, int] | None = None) -> OrderedDict[str, int]:
+    """Ordered ``name -> size`` of the observation vector (the documented layout): the
+    engine's blocks, then a task's ``extras`` (name -> size)."""
     layout = OrderedDict(
         joint_pos=n_joints,
         joint_vel=n_joints,
@@ -45,8 +50,7 @@ def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_
         time=1,
         object_dims=2,
     )
-    if object_props:
-        layout["object_props"] = 3
+    layout.update(extras or {})
     return layout
 
 
@@ -73,31 +77,136 @@ OBSERVATION_DOC: dict[str, str] = {
     "phase": "0 before the support is released, 1 after",
     "time": "elapsed steps / the episode's step limit (see Episode End), in [0, 1]",
     "object_dims": "known shape: (radius or base side, height), m",
-    "object_props": "known object (``observe_object=True``, v1): weight m g (N), friction "
-                    "mu, crush limit (N of grip force, 0 when objects never crush)",
 }
+
+#: A task's writer of its own blocks: ``(buffer, index of its first block)``.
+ExtrasWriter = Callable[[np.ndarray, int], None]
 
 
 class ObservationBuilder:
     """The observation space of one scene and a reusable buffer to assemble it in."""
 
-    def __init__(self, ids: F.SceneIds, object_props: bool = False) -> None:
+    def __init__(self, ids: SceneIds, extras: Mapping[str, int] | None = None) -> None:
         self.layout = observation_layout(len(ids.hand_qpos), len(ids.tendons), ids.n_fingers,
-                                         object_props)
+                                         extras)
         self.size = sum(self.layout.values())
-        self._props_at = self.size - 3 if object_props else None
+        #: index of the first task block (the engine's blocks come first)
+        self.extras_at = self.size - sum((extras or {}).values())
         self.space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.size,), np.float32)
         self._buf = np.zeros(self.size)
 
-    def build(self, data: mujoco.MjData, ids: F.SceneIds, tension_fraction: np.ndarray,
+    def build(self, data: mujoco.MjData, ids: SceneIds, tension_fraction: np.ndarray,
               phase: float, time: float, dims: np.ndarray,
-              props: np.ndarray | None = None) -> np.ndarray:
-        """A new float32 observation (never sharing memory), finite and within the bounds;
-        ``props`` (weight N, mu, crush limit N) fills the ``object_props`` block if any."""
+              write_extras: ExtrasWriter | None = None) -> np.ndarray:
+        """A new float32 observation (never sharing memory), within the bounds: the engine's
+        blocks, then ``write_extras(buffer, extras_at)``; NaN reads 0 and +-inf the bound."""
         buf = self._buf
-        F.observation_into(buf, data, ids, tension_fraction, phase, time, dims)
-        if self._props_at is not None:
-            buf[self._props_at:] = props
-        if not math.isfinite(float(buf @ buf)):
-            np.nan_to_num(buf, copy=False, nan=0.0)
-        return clipped_float32(buf, OBS_CLIP)  # = np.clip(buf, -OBS_CLIP, OBS_CLIP) as float32
+        observation_into(buf, data, ids, tension_fraction, phase, time, dims)
+        if write_extras is not None:
+            write_extras(buf, self.extras_at)
+        return clipped_float32(buf, OBS_CLIP)  # = np.clip(nan_to_num(buf), +-OBS_CLIP), float32
+
+
+def observation_into(buf: np.ndarray, data: mujoco.MjData, ids: SceneIds,
+                     tension_fraction: np.ndarray, phase: float, time: float,
+                     dims: np.ndarray) -> None:
+    """Write the engine's blocks (:func:`observation_layout`) into ``buf``: MuJoCo state in
+    the palm frame, then the task's ``tension_fraction``, ``phase``, ``time`` and object
+    ``dims`` (compiled, :func:`fill_observation`)."""
+    d = data
+    fill_observation(buf, d.qpos, d.qvel, ids.hand_qpos, ids.hand_dof, d.ten_length,
+                     ids.tendons, tension_fraction, d.site_xpos, ids.tip_sites, d.xpos, d.xmat,
+                     d.xquat, ids.palm_body, ids.object_body, ids.object_dof, d.sensordata,
+                     ids.touch_all, phase, time, dims)
+
+
+@numba.njit(cache=True)
+def gather_into(buf, j, src, idx):
+    """``buf[j:j + n] = src[idx]``; returns the index after the block."""
+    for i in range(idx.shape[0]):
+        buf[j + i] = src[idx[i]]
+    return j + idx.shape[0]
+
+
+@numba.njit(cache=True)
+def copy_into(buf, j, src):
+    """``buf[j:j + n] = src``; returns the index after the block."""
+    for i in range(src.shape[0]):
+        buf[j + i] = src[i]
+    return j + src.shape[0]
+
+
+@numba.njit(cache=True)
+def fill_observation(buf, qpos, qvel, hand_qpos, hand_dof, ten_length, tendons, tension_frac,
+                     site_xpos, tip_sites, xpos, xmat, xquat, palm, obj, obj_dof,
+                     sensordata, touch_adr, phase, time, dims):
+    """Write the engine's blocks (layout of :func:`observation_layout`) into ``buf``.
+
+    Object velocities come from the free joint's qvel (linear: world frame at the body
+    origin; angular: body frame), rotated into the palm frame.
+    """
+    j = gather_into(buf, 0, qpos, hand_qpos)
+    j = gather_into(buf, j, qvel, hand_dof)
+    j = gather_into(buf, j, ten_length, tendons)
+    j = copy_into(buf, j, tension_frac)
+    rp = xmat[palm].reshape(3, 3)
+    pp = xpos[palm]
+    for s in range(tip_sites.shape[0]):
+        for q in range(3):
+            buf[j] = ((site_xpos[tip_sites[s], 0] - pp[0]) * rp[0, q]
+                      + (site_xpos[tip_sites[s], 1] - pp[1]) * rp[1, q]
+                      + (site_xpos[tip_sites[s], 2] - pp[2]) * rp[2, q])
+            j += 1
+    for q in range(3):
+        buf[j] = ((xpos[obj, 0] - pp[0]) * rp[0, q] + (xpos[obj, 1] - pp[1]) * rp[1, q]
+                  + (xpos[obj, 2] - pp[2]) * rp[2, q])
+        j += 1
+    # q_rel = conj(q_palm) * q_obj, w >= 0
+    aw, ax, ay, az = xquat[palm, 0], -xquat[palm, 1], -xquat[palm, 2], -xquat[palm, 3]
+    bw, bx, by, bz = xquat[obj, 0], xquat[obj, 1], xquat[obj, 2], xquat[obj, 3]
+    w = aw * bw - ax * bx - ay * by - az * bz
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
+    s = -1.0 if w < 0.0 else 1.0
+    buf[j] = s * w
+    buf[j + 1] = s * x
+    buf[j + 2] = s * y
+    buf[j + 3] = s * z
+    j += 4
+    for q in range(3):  # linear velocity (world) -> palm axes
+        buf[j] = (qvel[obj_dof] * rp[0, q] + qvel[obj_dof + 1] * rp[1, q]
+                  + qvel[obj_dof + 2] * rp[2, q])
+        j += 1
+    ro = xmat[obj].reshape(3, 3)
+    wx = ro[0, 0] * qvel[obj_dof + 3] + ro[0, 1] * qvel[obj_dof + 4] + ro[0, 2] * qvel[obj_dof + 5]
+    wy = ro[1, 0] * qvel[obj_dof + 3] + ro[1, 1] * qvel[obj_dof + 4] + ro[1, 2] * qvel[obj_dof + 5]
+    wz = ro[2, 0] * qvel[obj_dof + 3] + ro[2, 1] * qvel[obj_dof + 4] + ro[2, 2] * qvel[obj_dof + 5]
+    for q in range(3):  # angular velocity: body -> world -> palm axes
+        buf[j] = wx * rp[0, q] + wy * rp[1, q] + wz * rp[2, q]
+        j += 1
+    for i in range(touch_adr.shape[0]):
+        buf[j] = sensordata[touch_adr[i]]
+        j += 1
+    buf[j] = phase
+    buf[j + 1] = time
+    buf[j + 2] = dims[0]
+    buf[j + 3] = dims[1]
+    return j + 4
+
+
+@numba.njit(cache=True)
+def clipped_float32(buf, bound):
+    """``np.clip(nan_to_num(buf), -bound, bound).astype(float32)`` (NaN -> 0, +-inf -> +-bound),
+    a new array; the observation's last step."""
+    out = np.empty(buf.shape[0], np.float32)
+    for i in range(buf.shape[0]):
+        x = buf[i]
+        if x != x:
+            x = 0.0
+        elif x < -bound:
+            x = -bound
+        elif x > bound:
+            x = bound
+        out[i] = x
+    return out

@@ -1,14 +1,17 @@
-"""The compiled grasp scene and every write the task makes to it (no task logic).
+"""The compiled hand + object scene and the writes every task makes to it (no task logic).
 
 Resetting must take a few milliseconds, so the scene is compiled once and each episode's
 object is written into the compiled model by the shape's writer (``grasp_env.shapes``,
 checked against a fresh compile in ``tests/test_shapes.py``). Reads of MuJoCo state are
-``envs.features``; this module holds the writes: the object, its start pose, the settle
-phase's support and damper, the release, the tendon commands, the
-external disturbance wrench.
+``envs.features``; this module holds the writes all tasks share: the object (size, mass,
+friction, contact model), the reset to the hand's rest pose, the object's pose, the tendon
+commands and the reset after a blow-up. A task adds its own (the hold tasks' support and
+release, the lift tasks' wrist) in its module under ``grasp_env.tasks``.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -16,24 +19,16 @@ import numpy as np
 from grasp_env import constants as C
 from grasp_env.envs.features import SceneIds
 from grasp_env.hand.params import HandParams
-from grasp_env.hand.scene import build_scene, release_support
 from grasp_env.shapes import ObjectShape, SceneObject, ShapeWriter
 
-__all__ = ["SETTLE_DAMPING", "GraspScene", "compile_scene", "resolve_ids",
-           "tendon_max_tensions"]
-
-#: Settle phase: the object is weightless and held by a viscous "hand-over" damper on its
-#: free joint (N s/m for translation, N m s/rad for rotation), so closing fingers can
-#: centre it but not knock it away. Both are removed at release.
-SETTLE_DAMPING = (200.0, 2.0)
+__all__ = ["HandScene", "compile_scene", "resolve_ids", "tendon_max_tensions"]
 
 
-def compile_scene(params: HandParams, shape: ObjectShape) -> mujoco.MjModel:
-    """Compile the hand + object scene; ``shape`` is the reference every reset rescales.
-
-    A hand size MuJoCo cannot compile (degenerate links) raises ValueError naming it."""
+def compile_scene(build: Callable[[], mujoco.MjSpec], params: HandParams) -> mujoco.MjModel:
+    """Build (``build()``, a hand scene for ``params``) and compile the scene; a hand size
+    MuJoCo cannot compile (degenerate links) raises ValueError naming it."""
     try:
-        return build_scene(params, obj=SceneObject(shape)).compile()
+        return build().compile()
     except ValueError as exc:
         raise ValueError(f"hand_length={params.hand_length!r}, hand_breadth="
                          f"{params.hand_breadth!r}: MuJoCo cannot compile this hand "
@@ -85,74 +80,42 @@ def tendon_max_tensions(model: mujoco.MjModel, actuators: np.ndarray) -> np.ndar
     return -lo.copy()
 
 
-class GraspScene:
-    """The compiled model and data of one env, and the writes an episode makes to them."""
+class HandScene:
+    """The compiled model and data of one env, and the writes every episode makes to them."""
 
-    def __init__(self, params: HandParams, shape: ObjectShape, object_condim: int,
+    def __init__(self, model: mujoco.MjModel, shape: ObjectShape, object_condim: int,
                  torsion: float) -> None:
-        self.model = compile_scene(params, shape)
-        self.data = mujoco.MjData(self.model)
-        self.ids = resolve_ids(self.model)
-        m = self.model
+        self.model = m = model
+        self.data = mujoco.MjData(m)
+        self.ids: SceneIds = resolve_ids(m)
         self.object_geom = m.geom(C.OBJECT_GEOM).id
         m.geom_condim[self.object_geom] = object_condim
         m.geom_friction[self.object_geom, 1] = torsion
         self.writer: ShapeWriter = shape.bind(m, self.object_geom)
         self.t_max = tendon_max_tensions(m, self.ids.actuators)
         self.t_max.flags.writeable = False
-        self._support_mocap = int(m.body(C.SUPPORT_BODY).mocapid[0])
-        self._support_half_z = float(m.geom_size[m.geom(C.SUPPORT_GEOM).id, 2])
 
-    def load_object(self, obj: SceneObject) -> None:
-        """Write ``obj`` (size, mass, inertia, friction) into the model and start the settle
-        phase (weightless, damped); reset the data to the springs' rest pose."""
+    def write_object(self, obj: SceneObject) -> None:
+        """Write ``obj`` (size, mass, inertia, friction) into the model."""
+        self.writer.write(self.model, obj.shape, obj.mass)
+        self.model.geom_friction[self.object_geom, 0] = obj.mu
+
+    def reset_data(self) -> None:
+        """MuJoCo's default state with the hand at its springs' rest pose."""
         m, d, ids = self.model, self.data, self.ids
-        self.writer.write(m, obj.shape, obj.mass)
-        m.geom_friction[self.object_geom, 0] = obj.mu
-        m.body_gravcomp[ids.object_body] = 1.0
-        m.dof_damping[ids.object_dof:ids.object_dof + 3] = SETTLE_DAMPING[0]
-        m.dof_damping[ids.object_dof + 3:ids.object_dof + 6] = SETTLE_DAMPING[1]
         mujoco.mj_resetData(m, d)
         mujoco.mj_setConst(m, d)
-        d.qpos[ids.hand_qpos] = m.qpos_spring[ids.hand_qpos]  # the springs' rest pose
-        mujoco.mj_kinematics(m, d)
+        d.qpos[ids.hand_qpos] = m.qpos_spring[ids.hand_qpos]
 
-    def place_object(self, shape: ObjectShape, pos: np.ndarray, quat: np.ndarray) -> None:
-        """Object at ``pos``/``quat`` (world); a shape that rests on the support gets the
-        support column under it, others have it parked. Runs ``mj_forward``."""
-        m, d, ids = self.model, self.data, self.ids
+    def set_object_pose(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """The object's free joint at ``pos`` / ``quat`` (world; no forward pass)."""
+        d, ids = self.data, self.ids
         d.qpos[ids.object_qpos:ids.object_qpos + 3] = pos
         d.qpos[ids.object_qpos + 3:ids.object_qpos + 7] = quat
-        if shape.rests_on_support:
-            top = pos[2] - 0.5 * shape.height
-            d.mocap_pos[self._support_mocap] = [pos[0], pos[1], top - self._support_half_z]
-        else:
-            release_support(m, d)
-        mujoco.mj_forward(m, d)
-
-    def shift_object(self, shape: ObjectShape, shift: np.ndarray) -> None:
-        """Translate the object (and the support under it, if it rests on one); mj_forward."""
-        d, ids = self.data, self.ids
-        d.qpos[ids.object_qpos:ids.object_qpos + 3] += shift
-        if shape.rests_on_support:
-            d.mocap_pos[self._support_mocap] += shift
-        mujoco.mj_forward(self.model, d)
-
-    def release(self) -> None:
-        """End of the settle phase: support, damper and gravity compensation removed."""
-        m, ids = self.model, self.ids
-        release_support(m, self.data)
-        m.body_gravcomp[ids.object_body] = 0.0
-        m.dof_damping[ids.object_dof:ids.object_dof + 6] = 0.0
 
     def command(self, tension: np.ndarray) -> None:
         """Tendon tensions (N, >= 0) to the motors (a pulling cable is a negative force)."""
         self.data.ctrl[self.ids.actuators] = -tension
-
-    def push_object(self, wrench: np.ndarray) -> None:
-        """External wrench on the object (world force N, torque N m, about its com) for the
-        next physics steps: ``data.xfrc_applied`` (``envs.disturbance`` decides it)."""
-        self.data.xfrc_applied[self.ids.object_body] = wrench
 
     def reset_to_finite_state(self) -> None:
         """After a blow-up: MuJoCo's default state, so the last observation is finite."""

@@ -2,7 +2,7 @@
 
 Per Lift id, ``N_RANDOM`` episodes of seeded uniform actions and ``N_SCRIPTED`` of the
 shipped reference (``agents.scripted_lift.ScriptedLiftAgent``). Per step: the action, reward,
-termination flags and every numeric ``info`` entry (``lift_info.LIFT_STEP_INFO``); per
+termination flags and every numeric ``info`` entry (``tasks.lift.STEP_INFO``); per
 episode the final MuJoCo state; observations as SHA-256 digests. Replayed by
 ``tests/test_golden_lift.py`` with the recorded actions (the scripted agent's own action
 recomputed beside them).
@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import digest, same, save  # noqa: E402,F401  (the hold recording's helpers)
 
 import grasp_env  # noqa: E402,F401  (registers the envs)
-from grasp_env.envs.lift_info import LIFT_STEP_INFO_KEYS  # noqa: E402
+from grasp_env.tasks.lift import STEP_INFO_KEYS as LIFT_STEP_INFO_KEYS  # noqa: E402
 
 ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
 N_RANDOM = 12

@@ -1,104 +1,47 @@
-"""The env classes' docstrings (the specification), rendered from the definitions the code uses.
+"""The hold tasks' docstrings (the specification), rendered from the definitions the code uses.
 
 Numbers come from where they are defined: the observation layout (``envs.observation``), the
-reward terms and constants (``envs.rewards``), the arguments and their defaults
-(``envs.config``), the settle damper (``envs.scene``), the mechanics cache
-(``envs.grasp_mechanics``), the hand's timestep. ``tests/test_env_spec.py`` checks the
-rendered text against the spaces and these definitions.
+task's reward terms, arguments, settle damper and info keys (``tasks.hold``), the shared
+reward constants (``tasks.rewards``), the mechanics cache (``envs.grasp_mechanics``), the
+hand's timestep. ``tests/test_env_spec.py`` checks the rendered text against the spaces and
+these definitions.
 """
 
 from __future__ import annotations
 
-import re
-import textwrap
-from collections import OrderedDict
-
 from grasp_env import MAX_EPISODE_STEPS
-from grasp_env.envs import config as K
-from grasp_env.envs import rewards as R
+from grasp_env.envs import config
 from grasp_env.envs.disturbance import LOW_FRACTION
 from grasp_env.envs.fragility import CRUSH_MULTIPLES
 from grasp_env.envs.grasp_mechanics import CACHE_POS_TOL, CONE_EDGES
-from grasp_env.envs.observation import OBS_CLIP, OBSERVATION_DOC, observation_layout
-from grasp_env.envs.scene import SETTLE_DAMPING
+from grasp_env.envs.observation import OBSERVATION_DOC, observation_layout
 from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.scene import PALM_CLEARANCE
 from grasp_env.shapes import ObjectShape
+from grasp_env.tasks import hold
+from grasp_env.tasks.spec_doc import argument_list, clip_text, layout_table, refill, reward_list
 
 __all__ = ["render_doc"]
 
-_DEFAULT = {a.name: a.default for a in K.ARGUMENTS}
-
-
-def _layout_table(layout: OrderedDict[str, int],
-                  docs: dict[str, str] = OBSERVATION_DOC) -> str:
-    rule = "    ====  ==============  ====  ======================================"
-    lines = [rule, "    idx   name            size  meaning", rule]
-    start = 0
-    for name, size in layout.items():
-        lines.append(f"    {start:<4d}  {name:<14s}  {size:<4d}  {docs[name]}")
-        start += size
-    lines += [rule, f"    total size {start}"]
-    return "\n".join(lines)
-
-
-def _reward_list() -> str:
-    return "\n".join(f"    - ``{t}`` (default weight {R.DEFAULT_WEIGHTS[t]:g}): "
-                     f"{R.DEFINITIONS[t]}" for t in R.REWARD_TERMS)
+_DEFAULT = {a.name: a.default for a in hold.ARGUMENTS}
+_DOCS = {**OBSERVATION_DOC, "object_props": hold.OBJECT_PROPS_DOC}
 
 
 def _argument_list(shape: ObjectShape) -> str:
-    size_name = shape.size_name
-    lines = [f"    - ``{size_name}_range`` (default: see Starting State): (low, high) object "
-             f"{size_name}, m; outside the hand's limits ({_limits_text(shape)}) raises"]
-    for a in K.ARGUMENTS:
-        default = f": {a.default_doc}" if a.default_doc else f" {a.default!r}"
-        lines.append(f"    - ``{a.name}`` (default{default}): {a.doc}")
-    lines.append("    - ``<term>_weight`` for every reward term (see Rewards), |w| <= "
-                 f"{int(K.MAX_WEIGHT):,}")
-    return "\n".join(lines)
-
-
-def _refill(text: str, width: int = 92) -> str:
-    """Re-fill the paragraphs and bullets (inserted text makes lines uneven); the title,
-    headings and the observation table stay as they are."""
-    out: list[str] = []
-    para: list[str] = []
-    hang = "    "
-
-    def flush() -> None:
-        if para:
-            out.append(textwrap.fill(" ".join(para), width, initial_indent="    ",
-                                     subsequent_indent=hang, break_on_hyphens=False,
-                                     break_long_words=False))
-            para.clear()
-
-    for i, line in enumerate(text.split("\n")):
-        s = line.strip()
-        verbatim = (i == 0 or not s or s.startswith(("## ", "====", "idx ", "total size"))
-                    or re.match(r"\d+\s+[a-z_]+\s+\d+\s{2}", s) is not None)
-        if verbatim or s.startswith("- "):
-            flush()
-        if verbatim:
-            out.append(line)
-            continue
-        if s.startswith("- "):
-            hang = "      "
-        elif not para:
-            hang = "    "
-        para.append(s)
-    flush()
-    return "\n".join(out)
+    size_line = (f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
+                 f"object {shape.size_name}, m; outside the hand's limits "
+                 f"({_limits_text(shape)}) raises")
+    return argument_list(size_line, hold.ARGUMENTS)
 
 
 def _limits_text(shape: ObjectShape) -> str:
-    lim = K.OBJECT_LIMITS_HL[shape.kind]
+    lim = config.OBJECT_LIMITS_HL[shape.kind]
     return (f"{shape.size_name} {lim['size'][0]:g}-{lim['size'][1]:g} HL, height "
             f"{lim['height'][0]:g}-{lim['height'][1]:g} HL")
 
 
 def _ranges_text(shape: ObjectShape) -> str:
-    r = K.DEFAULT_RANGES[shape.kind]
+    r = config.DEFAULT_RANGES[shape.kind]
     return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
             "``hand_length / 0.19``: the defaults are for the default 190 mm hand and scale "
             f"with it; ``env.unwrapped.object_ranges`` holds the resolved ranges), mass "
@@ -124,7 +67,7 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     object by friction until the episode ends. Every step: tendon commands -> MuJoCo ->
     hand-object contacts (``envs.features``) -> grasp mechanics (``envs.grasp_mechanics``:
     Ferrari-Canny epsilon, force closure, minimum grip forces, tendon statics) and the net
-    wrench residual -> reward terms (``envs.rewards``) -> ``info`` (``envs.info``).
+    wrench residual -> reward terms (``tasks.hold``) -> ``info`` (``tasks.hold.STEP_INFO``).
 
     ## Action Space
     ``Box(-1, 1, (16,), float32)``: one entry per tendon motor (``ALL_ACTUATORS`` order),
@@ -240,7 +183,7 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     - v0: initial version (2 ms x 20 physics, point contacts, no disturbances, no crush
       limit, no upright bound). Later additions that leave every v0 figure unchanged (the
       golden replay is bitwise): the ``success`` and ``margin`` reward terms, weight 0 by
-      default (issue 12's ablation arms).
+      default (the reward ablation's arms).
 {v1_history}
     """
 
@@ -254,18 +197,18 @@ _V1_PLANNED = ("    - v1 (planned, not registered yet): the v0 task on 5 ms x 8 
 
 
 def render_doc(shape: ObjectShape, env_id: str) -> str:
-    """The docstring of the task on ``shape`` registered as ``env_id``."""
+    """The docstring of the hold task on ``shape`` registered as ``env_id``."""
     layout = observation_layout()
     orientation, support = _SHAPE_TEXT[shape.kind]
     dt = TIMESTEP * _DEFAULT["frame_skip"]
-    return _refill(_DOC.format(
+    return refill(_DOC.format(
         article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind,
-        clip=f"{OBS_CLIP:.0e}".replace("e+0", "e"),
-        obs_size=sum(layout.values()), obs_table=_layout_table(layout),
-        dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3, reward_list=_reward_list(),
+        clip=clip_text(), obs_size=sum(layout.values()), obs_table=layout_table(layout, _DOCS),
+        dt_ms=TIMESTEP * 1e3, clear_mm=PALM_CLEARANCE * 1e3,
+        reward_list=reward_list(hold.REWARD_TERMS, hold.DEFAULT_WEIGHTS, hold.DEFINITIONS),
         edges=CONE_EDGES,
         cache_mm=CACHE_POS_TOL * 1e3, ranges=_ranges_text(shape), orientation=orientation,
-        damp_lin=SETTLE_DAMPING[0], damp_ang=SETTLE_DAMPING[1], support=support,
+        damp_lin=hold.SETTLE_DAMPING[0], damp_ang=hold.SETTLE_DAMPING[1], support=support,
         settle=_DEFAULT["settle_time"], settle_steps=round(_DEFAULT["settle_time"] / dt),
         size_name=shape.size_name, drop=_DEFAULT["drop_distance"], max_steps=MAX_EPISODE_STEPS,
         episode_s=MAX_EPISODE_STEPS * dt, hz=1.0 / dt, hold=_DEFAULT["hold_delay"],
@@ -273,6 +216,6 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         sa=_DEFAULT["success_angle"], env_id=env_id,
         argument_list=_argument_list(shape), low=LOW_FRACTION,
         multiples=", ".join(f"{k} {v:g}" for k, v in CRUSH_MULTIPLES.items()),
-        props_size=observation_layout(object_props=True)["object_props"],
+        props_size=hold.OBJECT_PROPS["object_props"],
         v1_history=_V1_PLANNED,
     ))

@@ -1,35 +1,33 @@
-"""The lift env classes' docstrings (the specification), rendered from the code's definitions.
+"""The lift tasks' docstrings (the specification), rendered from the code's definitions.
 
-Numbers come from where they are defined: the observation layout (``envs.lift_observation``),
-the reward terms (``envs.lift_rewards``), the arguments and their defaults
-(``envs.lift_config``), the wrist's gains, limits and speeds (``hand.wrist``), the table
-scene (``hand.scene``), the hand's timestep. ``tests/test_lift_env.py`` checks the rendered
-text against the spaces and these definitions.
+Numbers come from where they are defined: the observation layout (``envs.observation`` and
+the task's blocks), the reward terms, arguments and info keys (``tasks.lift``), the wrist's
+gains, limits and speeds (``hand.wrist``), the table scene (``hand.scene``), the hand's
+timestep. ``tests/test_lift_env.py`` checks the rendered text against the spaces and these
+definitions.
 """
 
 from __future__ import annotations
 
-from grasp_env.envs import config as K
-from grasp_env.envs import lift_config as LC
-from grasp_env.envs import lift_rewards as LR
-from grasp_env.envs.lift_observation import LIFT_OBSERVATION_DOC, lift_observation_layout
+from grasp_env import LIFT_EPISODE_STEPS
 from grasp_env.envs.liftability import lift_grip_weights
 from grasp_env.envs.objects import MATERIALS
-from grasp_env.envs.observation import OBS_CLIP, observation_layout
-from grasp_env.envs.spec_doc import _layout_table, _refill
-from grasp_env.hand import wrist as W
+from grasp_env.envs.observation import observation_layout
+from grasp_env.hand import wrist
 from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.scene import GRASP_X_HL, TABLE_HAND_Y, TABLE_HAND_Z
 from grasp_env.shapes import ObjectShape
+from grasp_env.tasks import lift
+from grasp_env.tasks.spec_doc import argument_list, clip_text, layout_table, refill, reward_list
 
 __all__ = ["render_lift_doc"]
 
-_DEFAULT = {a.name: a.default for a in LC.LIFT_ARGUMENTS}
+_DEFAULT = {a.name: a.default for a in lift.ARGUMENTS}
 
 def _orientation(shape: ObjectShape) -> str:
     if shape.kind == "cylinder":
         return "upright (axis vertical), standing on its base"
-    r = LC.LIFT_DEFAULT_RANGES[shape.kind]
+    r = lift.LIFT_DEFAULT_RANGES[shape.kind]
     lo = 0.5 * r["size"][0] / r["height"][1]
     hi = 0.5 * r["size"][1] / r["height"][0]
     steepest = shape.resized(r["size"][0], r["height"][1])
@@ -45,27 +43,22 @@ def _orientation(shape: ObjectShape) -> str:
 
 
 def _argument_list(shape: ObjectShape) -> str:
-    lines = [f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
-             f"object {shape.size_name}, m; outside the hold tasks' limits raises"]
-    for a in LC.LIFT_ARGUMENTS:
-        default = f": {a.default_doc}" if a.default_doc else f" {a.default!r}"
-        lines.append(f"    - ``{a.name}`` (default{default}): {a.doc}")
-    lines.append("    - ``<term>_weight`` for every reward term (see Rewards), |w| <= "
-                 f"{int(K.MAX_WEIGHT):,}")
-    return "\n".join(lines)
+    size_line = (f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
+                 f"object {shape.size_name}, m; outside the hold tasks' limits raises")
+    return argument_list(size_line, lift.ARGUMENTS)
 
 
 def _ranges_text(shape: ObjectShape) -> str:
-    r = LC.LIFT_DEFAULT_RANGES[shape.kind]
+    r = lift.LIFT_DEFAULT_RANGES[shape.kind]
     return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
             f"``hand_length / 0.19``), mass U{r['mass']} kg")
 
 
 def _wrist_ranges() -> str:
-    lim = W.WristLimits().ranges()
+    lim = wrist.WristLimits().ranges()
     parts = []
-    for name, (lo, hi) in zip(W.WRIST_JOINTS, lim, strict=True):
-        unit = "m" if name in W.WRIST_JOINTS[:3] else "rad"
+    for name, (lo, hi) in zip(wrist.WRIST_JOINTS, lim, strict=True):
+        unit = "m" if name in wrist.WRIST_JOINTS[:3] else "rad"
         parts.append(f"{name} [{lo:+.3g}, {hi:+.3g}] {unit}")
     return ", ".join(parts)
 
@@ -83,7 +76,7 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
     object-table contacts are never part of them) -> grasp mechanics
     (``envs.grasp_mechanics``: Ferrari-Canny epsilon, force closure, minimum grip forces,
     tendon statics) and the wrench residual of the hand's forces -> reward terms
-    (``envs.lift_rewards``) -> ``info`` (``envs.lift_info``).
+    (``tasks.lift``) -> ``info`` (``tasks.lift.STEP_INFO``).
 
     ## Action Space
     ``Box(-1, 1, ({n_act},), float32)``, entries clipped to [-1, 1]. Entries 0-5 move the
@@ -113,7 +106,7 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
 
 {reward_list}
 
-    The grasp terms are the hold tasks' (``envs.rewards``) on the hand-object contacts only:
+    The grasp terms are the hold tasks' (``tasks.rewards``) on the hand-object contacts only:
     the table's support is not part of the grasp, so before lift-off ``wrench_residual``
     says what the hand alone would carry (1: nothing, 0: the hand alone balances the
     weight) and the grip LP and tendon statics are those of the weight on the hand's
@@ -164,23 +157,22 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
 def render_lift_doc(shape: ObjectShape, env_id: str) -> str:
     """The docstring of the lift task on ``shape`` registered as ``env_id``."""
     hold = observation_layout()
-    layout = lift_observation_layout(hold)
+    layout = observation_layout(extras=lift.OBSERVATION_EXTRAS)
     dt = TIMESTEP * _DEFAULT["frame_skip"]
-    return _refill(_DOC.format(
+    return refill(_DOC.format(
         article="n" if shape.kind[0] in "aeiou" else "", kind=shape.kind,
-        n_act=len(W.WRIST_JOINTS) + hold["tendon_tension"],
-        v_lin=W.MAX_LINEAR_SPEED, v_ang=W.MAX_ANGULAR_SPEED, dt_s=dt,
-        wrist_ranges=_wrist_ranges(), kp_s=W.SLIDE_GAINS[0], kv_s=W.SLIDE_GAINS[1],
-        f_s=W.SLIDE_FORCE, kp_h=W.HINGE_GAINS[0], kv_h=W.HINGE_GAINS[1], f_h=W.HINGE_TORQUE,
-        clip=f"{OBS_CLIP:.0e}".replace("e+0", "e"), obs_size=sum(layout.values()),
-        hold_size=sum(hold.values()), obs_table=_layout_table(layout, LIFT_OBSERVATION_DOC),
-        reward_list="\n".join(f"    - ``{t}`` (default weight {LR.DEFAULT_WEIGHTS[t]:g}): "
-                              f"{LR.DEFINITIONS[t]}" for t in LR.LIFT_TERMS),
+        n_act=len(wrist.WRIST_JOINTS) + hold["tendon_tension"],
+        v_lin=wrist.MAX_LINEAR_SPEED, v_ang=wrist.MAX_ANGULAR_SPEED, dt_s=dt,
+        wrist_ranges=_wrist_ranges(), kp_s=wrist.SLIDE_GAINS[0], kv_s=wrist.SLIDE_GAINS[1],
+        f_s=wrist.SLIDE_FORCE, kp_h=wrist.HINGE_GAINS[0], kv_h=wrist.HINGE_GAINS[1],
+        f_h=wrist.HINGE_TORQUE, clip=clip_text(), obs_size=sum(layout.values()),
+        hold_size=sum(hold.values()), obs_table=layout_table(layout, lift.OBSERVATION_DOC),
+        reward_list=reward_list(lift.REWARD_TERMS, lift.DEFAULT_WEIGHTS, lift.DEFINITIONS),
         ranges=_ranges_text(shape), mgw=_DEFAULT["max_grip_weights"],
         orientation=_orientation(shape), pr=_DEFAULT["position_range"],
         hy=TABLE_HAND_Y, gx=GRASP_X_HL, hand_z=TABLE_HAND_Z, hj=_DEFAULT["hand_position_jitter"],
         hyj=_DEFAULT["hand_yaw_jitter"], size_name=shape.size_name,
-        max_steps=LC.LIFT_EPISODE_STEPS, episode_s=LC.LIFT_EPISODE_STEPS * dt, hz=1.0 / dt,
+        max_steps=LIFT_EPISODE_STEPS, episode_s=LIFT_EPISODE_STEPS * dt, hz=1.0 / dt,
         lo=_DEFAULT["lift_off_height"], dd=_DEFAULT["drop_distance"],
         lh=_DEFAULT["lift_height"], ht=_DEFAULT["hold_time"],
         hold_steps=round(_DEFAULT["hold_time"] / dt), env_id=env_id,

@@ -5,7 +5,7 @@ After release the grip yields while the weight comes on (soft contacts, finger s
 the *hold pose* is taken at the end of a load-transfer window (``hold_delay``); from then on
 the object is *held* while it stays within ``success_distance`` and ``success_angle`` (tilt
 of its axis; spin about the axis is ignored) of that pose and, with ``upright_angle`` set
-(planned for v1), within ``upright_angle`` of the axis it had at reset: a hold pose may not
+(v1 rules), within ``upright_angle`` of the axis it had at reset: a hold pose may not
 itself be tilted (a glass held 30 degrees off upright spills). Success: never dropped and
 held on every step from the hold pose to the end.
 """

@@ -1,0 +1,257 @@
+"""The one env class: the step loop every task runs on (``grasp_env.tasks`` are the tasks).
+
+:class:`TaskEnv` composes the engine's pieces and asks its task (``tasks.base.Task``) only
+what differs. One step reads top to bottom in :meth:`TaskEnv.step`: action -> tendon
+tensions (the task's map) -> MuJoCo -> hand-object contacts (``features``) -> the contact
+pass (``contact_summary``) -> grasp mechanics (``grasp_mechanics``) -> the task's outcome ->
+crush check (``fragility``) -> the task's reward terms -> info -> observation. Reset draws the
+object from the task's ranges, lets the task place it, then starts the mechanics cache and
+the crush monitor. The registered envs are thin subclasses that name their task
+(``envs.grasp``, ``envs.lift``); variants (physics, rules) are keyword arguments.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from grasp_env.envs import arguments, features
+from grasp_env.envs.config import RENDER_MODES
+from grasp_env.envs.contact_summary import contact_summary
+from grasp_env.envs.fragility import CrushMonitor, crush_limit
+from grasp_env.envs.grasp_mechanics import (
+    NO_CONTACT_FORCES,
+    AppliedMetrics,
+    GraspMechanics,
+    GraspMetrics,
+)
+from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.envs.observation import ObservationBuilder
+from grasp_env.envs.rendering import RendersScene, SceneRenderer
+from grasp_env.envs.view import AgentView
+from grasp_env.shapes import ObjectShape, SceneObject
+from grasp_env.tasks.base import Outcome, StepReadings, Task
+from grasp_env.tasks.rewards import scale_terms
+
+__all__ = ["TaskEnv"]
+
+
+class TaskEnv(RendersScene, gym.Env):
+    """A task (:attr:`task_type`) on any :class:`~grasp_env.shapes.ObjectShape`, built from
+    ``gymnasium.make`` keyword arguments (the task's arguments; see its env's docstring)."""
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 25}
+    #: the task this env runs (subclasses set it)
+    task_type: ClassVar[type[Task]]
+
+    def __init__(self, shape: ObjectShape, **kwargs: Any) -> None:
+        self.task = task = self.task_type(shape, kwargs)
+        self.config = cfg = task.config
+        self.weights = dict(cfg.weights)
+        self.params = cfg.hand
+        self.frame_skip = cfg.frame_skip
+        self.render_mode = cfg.render_mode
+        self.camera, self.width, self.height = cfg.camera, cfg.width, cfg.height
+
+        self.scene = task.build_scene()
+        self.model, self.data, self.ids = self.scene.model, self.scene.data, self.scene.ids
+        m, ids = self.model, self.ids
+        self._t_max = self.scene.t_max
+        self._t_max_sum = float(self._t_max.sum())
+        m.opt.timestep = cfg.timestep
+        self._gravity = m.opt.gravity.copy()
+        self._mechanics = GraspMechanics(m, ids.tendons, ids.hand_dof, ids.hand_qpos)
+        self.dt = float(m.opt.timestep) * self.frame_skip
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.dt)))
+        task.bind(self.scene, self.dt)
+        self._crush = CrushMonitor(cfg.fragility.window)
+        self._horizon = cfg.max_episode_steps_hint
+        self._obs = ObservationBuilder(ids, task.observation_extras)
+        self._write_extras = task.write_observation_extras if task.observation_extras else None
+        self.obs_layout = self._obs.layout
+        self.observation_space = self._obs.space
+        self.action_space = gym.spaces.Box(-1.0, 1.0, task.action_shape, np.float32)
+        self._renderer = None if self.render_mode is None else SceneRenderer(
+            m, self.render_mode, self.camera, self.width, self.height, self.scene.writer.mesh)
+        self.obj: SceneObject | None = None
+        self._obj_dims = np.zeros(2)
+        self._step = 0
+        self._tension = np.zeros(len(ids.actuators))
+        self._outcome: Outcome | None = None
+
+    # ------------------------------------------------------------------ public views
+    @property
+    def object_ranges(self) -> dict[str, object]:
+        """The resolved sampling ranges (defaults scaled to this hand), by argument name."""
+        return self.config.ranges.describe()
+
+    @property
+    def agent_view(self) -> AgentView:
+        """What privileged agents may read: MuJoCo state, ids, T_max, the true object."""
+        return AgentView(self.model, self.data, self.ids, self.config.shape, self._t_max,
+                         self.obj)
+
+    @property
+    def mechanics(self) -> GraspMechanics:
+        """The cached grasp mechanics of the step (``metrics``: the last evaluation)."""
+        return self._mechanics
+
+    @property
+    def step_count(self) -> int:
+        """Env steps since the last reset."""
+        return self._step
+
+    @property
+    def tensions(self) -> np.ndarray:
+        """The tendon tensions applied on the last step (N; a copy; zeros after reset)."""
+        return self._tension.copy()
+
+    @property
+    def outcome(self) -> Outcome | None:
+        """The task's outcome of the last step (None before the first step of an episode)."""
+        return self._outcome
+
+    @property
+    def crush_limit(self) -> float:
+        """This episode's crush limit on ``info["grip_force"]``, N (inf: objects never crush)."""
+        return self._crush.limit
+
+    def set_crush_limit(self, limit: float) -> None:
+        """Replace this episode's crush limit (N) and restart its window (a probe's rule)."""
+        self._crush.start(float(limit))
+
+    @property
+    def time_horizon(self) -> int:
+        """Steps the ``time`` observation counts to 1 over (the episode's step limit)."""
+        return self._horizon
+
+    def set_time_horizon(self, steps: int) -> None:
+        """Set the ``time`` observation's horizon (``gymnasium.make`` does it from the
+        TimeLimit, see ``envs.horizon``)."""
+        self._horizon = arguments.integer(steps, "max_episode_steps", 1, 10**9)
+
+    def observe(self) -> np.ndarray:
+        """The observation of the current state (what ``step`` would return now)."""
+        return self._observation()
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        task, rng = self.task, self.np_random
+        obj = self.config.ranges.sample(rng)
+        self.obj = obj
+        shape = obj.shape
+        self._obj_dims = np.array([shape.size, shape.height])
+        task.load_object(obj)
+        task.place(obj, rng)
+        self._step = 0
+        self._outcome = None
+        self._weight_force = obj.mass * self._gravity
+        self._length = shape.half_extent
+        self._mechanics.reset()
+        self._tension = np.zeros(len(self.ids.actuators))
+        weight = obj.mass * float(np.linalg.norm(self._gravity))
+        limit = crush_limit(self.config.fragility, obj.material, weight, obj.mu,
+                            shape.side_face_tilt)
+        self._crush.start(limit)
+        # drawn last, and only when the task's options are on, so v0's random stream holds
+        task.start(obj, weight, limit, self._horizon, rng)
+        info = {"object": obj.info(), **task.reset_info(), "sim_unstable": False,
+                "is_success": False, "crush_limit": limit}
+        obs = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    # ------------------------------------------------------------------ step
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self.obj is None:
+            raise RuntimeError("call reset() before step()")
+        task = self.task
+        tension = task.tensions(action)
+        m, d, ids, obj = self.model, self.data, self.ids, self.obj
+        task.before_physics(self._step)
+        self.scene.command(tension)
+        self._tension = tension
+        before = features.warning_counts(d)
+        mujoco.mj_step(m, d, nstep=self.frame_skip)
+        self._step += 1
+        if features.sim_is_unstable(d, before):
+            return self._unstable_step()
+
+        contacts = features.hand_object_contacts(m, d, ids.object_geom_mask, ids.geom_finger)
+        shape = obj.shape
+        summary = contact_summary(d, ids, contacts, obj.mass, self._gravity, self._length,
+                                  shape.half_width, 0.5 * shape.height)
+        com = features.object_com(d, ids)
+        grasp = self._mechanics.evaluate(d, contacts, com, summary.p_local, summary.n_local,
+                                         self._weight_force, self._length)
+        forces = self._mechanics.applied(contacts, com, self._weight_force)
+        outcome = task.outcome(self._step)
+        grip_force, crushed = self._crush.update(float(contacts.normal_forces.sum()))
+        if crushed:
+            outcome = task.crushed(outcome)
+        self._outcome = outcome
+        failed = outcome.dropped or crushed
+        applied = float(tension.sum())
+        terms = task.reward_terms(StepReadings(
+            self._step, self._horizon, ids.n_fingers, summary, grasp, forces, applied,
+            self._t_max_sum, failed), outcome)
+        scaled = scale_terms(terms, self.weights, task.reward_names)
+        reward = float(sum(scaled.values()))
+        info = self._step_info(contacts.count, summary.residual, summary.fingers_in_contact,
+                               grasp, forces, outcome.success, applied, scaled, grip_force,
+                               crushed)
+        task.add_step_info(info, outcome, True)
+        obs = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, failed, False, info
+
+    def _step_info(self, contact_count: int, residual: float, fingers_in_contact: int,
+                   grasp: GraspMetrics, forces: AppliedMetrics, success: bool,
+                   applied: float, scaled: dict[str, float], grip_force: float,
+                   crushed: bool, sim_unstable: bool = False) -> dict[str, Any]:
+        """The engine's keys of the step's ``info`` (``envs.info.ENGINE_STEP_INFO``) and the
+        scaled reward terms; the task adds its own."""
+        info: dict[str, Any] = {
+            "epsilon": grasp.epsilon,
+            "force_closure": grasp.force_closure,
+            "wrench_residual": residual,
+            "contact_count": contact_count,
+            "fingers_in_contact": int(fingers_in_contact),
+            "min_grip_force": grasp.min_grip_force,
+            "grip_feasible": grasp.grip_feasible,
+            "tendon_tension": applied,
+            "tension_needed": grasp.tension_needed,
+            "load_margin": forces.load_margin,
+            "friction_margin": forces.friction_margin,
+            "is_success": success,
+            "sim_unstable": sim_unstable,
+            "grip_force": grip_force,
+            "crushed": crushed,
+        }
+        for k, v in scaled.items():
+            info[REWARD_PREFIX + k] = v
+        return info
+
+    def _unstable_step(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The physics blew up: a finite state, no grasp, every reward term 0, truncate."""
+        self.scene.reset_to_finite_state()
+        outcome = self.task.unstable()
+        self._outcome = outcome
+        info = self._step_info(0, 0.0, 0, GraspMetrics(), NO_CONTACT_FORCES, False,
+                               float(self._tension.sum()),
+                               dict.fromkeys(self.task.reward_names, 0.0), 0.0, False,
+                               sim_unstable=True)
+        self.task.add_step_info(info, outcome, False)
+        return self._observation(), 0.0, False, True, info
+
+    def _observation(self) -> np.ndarray:
+        return self._obs.build(self.data, self.ids, self._tension / self._t_max,
+                               self.task.phase(), self._step / self._horizon, self._obj_dims,
+                               self._write_extras)

@@ -1,0 +1,87 @@
+"""The grasp reward terms every task builds on: their formulas, constants and scaling.
+
+A task's reward is a table of terms (name -> default weight, one-line definition) and a
+function of the step's readings (``tasks.base.StepReadings``); the terms below are the
+hand-object grasp the hold and lift tasks share: ``approach`` (fingertips to the object),
+``contact``, ``closure`` (epsilon), ``force_closure``, ``equilibrium`` and ``hold`` (on once
+the task says the object's weight is on the hand, and while it is held), ``effort`` and
+``drop``. The engine multiplies every term by its weight (kwarg ``<term>_weight``), reports
+it in ``info`` as ``reward_<term>`` and returns their sum, in the task's term order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = ["APPROACH_SCALE", "EPSILON_SCALE", "GRASP_TERMS", "MARGIN_SCALE", "RESIDUAL_CAP",
+           "grasp_terms", "margin_term", "scale_terms", "term_table"]
+
+#: Fingertip distance (m) beyond which ``approach`` is at its floor of -1.
+APPROACH_SCALE = 0.05
+#: Ferrari-Canny epsilon at which ``closure`` saturates at 1.
+EPSILON_SCALE = 0.05
+#: Wrench residual at which ``equilibrium`` saturates at -RESIDUAL_CAP.
+RESIDUAL_CAP = 2.0
+#: Load margin (spare friction along the weight, in weights) at which ``margin`` saturates at 1.
+MARGIN_SCALE = 1.0
+
+#: The shared terms: name -> (default weight, one-line definition used in the docs).
+GRASP_TERMS: dict[str, tuple[float, str]] = {
+    "approach": (0.5, f"-mean_f min(d_f / {APPROACH_SCALE:g} m, 1): fingertip-to-object-"
+                      "surface distance d_f (to the object's bounding cylinder)"),
+    "contact": (0.5, "fingers touching the object / 4 (palm not counted)"),
+    "closure": (1.0, f"min(epsilon / {EPSILON_SCALE:g}, 1): Ferrari-Canny epsilon of the "
+                     "contacts"),
+    "force_closure": (0.5, "1 if the contacts are force closure, else 0"),
+    "equilibrium": (1.0, f"after release: -min(wrench residual, {RESIDUAL_CAP:g}); 0 before"),
+    "hold": (2.0, "after release: 1 while held (within the success tolerance of the hold pose)"),
+    "effort": (0.5, "-min(max(sum T - T_needed, 0) / sum T_max, 1): excess tendon tension"),
+    "drop": (10.0, "-1 on the step the object leaves the grasp region (terminates)"),
+}
+
+
+def term_table(terms: Mapping[str, tuple[float, str]]
+               ) -> tuple[tuple[str, ...], dict[str, float], dict[str, str]]:
+    """(names in order, default weights, definitions) of a task's term table."""
+    return (tuple(terms), {k: v[0] for k, v in terms.items()},
+            {k: v[1] for k, v in terms.items()})
+
+
+def grasp_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: int,
+                epsilon: float, force_closure: bool, residual: float, loaded: bool,
+                held_now: bool, failed: bool, applied_tension: float, tension_needed: float,
+                max_tension: float) -> dict[str, float]:
+    """The unscaled shared terms of one step (definitions in :data:`GRASP_TERMS`).
+
+    ``tip_gaps``: each fingertip's distance (m) to the object's bounding cylinder;
+    ``loaded``: the weight is on the hand (hold tasks: released; lift tasks: lifted off);
+    ``held_now``: the object is held on this step; ``failed``: dropped or crushed now;
+    ``max_tension``: sum of the tendons' T_max (N).
+    """
+    dist = float(np.minimum(tip_gaps, APPROACH_SCALE).sum()) / (APPROACH_SCALE * tip_gaps.size)
+    excess = max(applied_tension - tension_needed, 0.0) / max_tension
+    return {
+        "approach": -dist,
+        "contact": int(fingers_in_contact) / n_fingers,
+        "closure": min(epsilon / EPSILON_SCALE, 1.0),
+        "force_closure": 1.0 if force_closure else 0.0,
+        "equilibrium": -min(residual, RESIDUAL_CAP) if loaded else 0.0,
+        "hold": 1.0 if (loaded and held_now and not failed) else 0.0,
+        "effort": -min(excess, 1.0),
+        "drop": -1.0 if failed else 0.0,
+    }
+
+
+def margin_term(load_margin: float) -> float:
+    """``clip(load_margin / MARGIN_SCALE, -1, 1)``; a non-finite margin counts as no grip."""
+    margin = load_margin / MARGIN_SCALE if math.isfinite(load_margin) else -1.0
+    return min(max(margin, -1.0), 1.0)
+
+
+def scale_terms(terms: Mapping[str, float], weights: Mapping[str, float],
+                names: tuple[str, ...]) -> dict[str, float]:
+    """``{term: weight * value}`` over ``names`` (a missing key is a KeyError)."""
+    return {k: weights[k] * float(terms[k]) for k in names}
