@@ -63,10 +63,61 @@ class AgentEntry:
     description: str = ""
 
 
-_REGISTRY: dict[str, AgentEntry] = {}
-_PLUGIN_ERRORS: dict[str, str] = {}
-_DISCOVERED = False
-_CORE_MODULES = {"policies"}
+class AgentRegistry:
+    """The registered agents, and the discovery that imports the agent modules of a package
+    once so that they can register theirs (a module that fails to import is remembered, for
+    the "unknown agent" error)."""
+
+    def __init__(self, package: str = "agents",
+                 core_modules: frozenset[str] = frozenset({"policies"})) -> None:
+        self.package = package
+        self.core_modules = core_modules
+        self.entries: dict[str, AgentEntry] = {}
+        self.plugin_errors: dict[str, str] = {}
+        self.discovered = False
+
+    def register(self, name: str, factory: AgentFactory, *, needs_checkpoint: bool = False,
+                 description: str = "", overwrite: bool = False) -> None:
+        """Register ``factory(env, checkpoint=None, seed=0) -> Agent`` under ``name``."""
+        if not isinstance(name, str) or not name or any(c.isspace() for c in name):
+            raise ValueError(f"agent name must be a non-empty string without spaces, got "
+                             f"{name!r}")
+        if not callable(factory):
+            raise ValueError(f"factory for agent {name!r} is not callable")
+        if name in self.entries and not overwrite and self.entries[name].factory is not factory:
+            raise ValueError(f"agent {name!r} is already registered (pass overwrite=True)")
+        self.entries[name] = AgentEntry(factory, needs_checkpoint, description)
+
+    def discover(self) -> None:
+        """Import the modules of the package once, so they can register agents."""
+        if self.discovered:
+            return
+        self.discovered = True
+        package = importlib.import_module(self.package)
+        for mod in pkgutil.iter_modules(package.__path__):
+            if mod.name in self.core_modules or mod.name.startswith("_"):
+                continue
+            try:
+                importlib.import_module(f"{self.package}.{mod.name}")
+            except Exception as exc:  # a broken plugin must not break the built-in agents
+                self.plugin_errors[mod.name] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+
+    def available(self) -> dict[str, AgentEntry]:
+        """All registered agents (after the discovery)."""
+        self.discover()
+        return dict(self.entries)
+
+    def copy(self) -> AgentRegistry:
+        """The same entries, with the discovery still to run (e.g. a test's own registry,
+        which sees agent modules added to the package's path)."""
+        other = AgentRegistry(self.package, self.core_modules)
+        other.entries = dict(self.entries)
+        return other
+
+
+#: The registry that :func:`register_agent`, :func:`available_agents` and :func:`make_agent`
+#: use (looked up at each call).
+REGISTRY = AgentRegistry()
 
 
 def register_agent(
@@ -78,35 +129,13 @@ def register_agent(
     overwrite: bool = False,
 ) -> None:
     """Register ``factory(env, checkpoint=None, seed=0) -> Agent`` under ``name``."""
-    if not isinstance(name, str) or not name or any(c.isspace() for c in name):
-        raise ValueError(f"agent name must be a non-empty string without spaces, got {name!r}")
-    if not callable(factory):
-        raise ValueError(f"factory for agent {name!r} is not callable")
-    if name in _REGISTRY and not overwrite and _REGISTRY[name].factory is not factory:
-        raise ValueError(f"agent {name!r} is already registered (pass overwrite=True)")
-    _REGISTRY[name] = AgentEntry(factory, needs_checkpoint, description)
-
-
-def _discover() -> None:
-    """Import the modules of the ``agents`` package once, so they can register agents."""
-    global _DISCOVERED
-    if _DISCOVERED:
-        return
-    _DISCOVERED = True
-    package = importlib.import_module("agents")
-    for mod in pkgutil.iter_modules(package.__path__):
-        if mod.name in _CORE_MODULES or mod.name.startswith("_"):
-            continue
-        try:
-            importlib.import_module(f"agents.{mod.name}")
-        except Exception as exc:  # a broken plugin must not break the built-in agents
-            _PLUGIN_ERRORS[mod.name] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+    REGISTRY.register(name, factory, needs_checkpoint=needs_checkpoint,
+                      description=description, overwrite=overwrite)
 
 
 def available_agents() -> dict[str, AgentEntry]:
     """All registered agents (after importing the agent modules of this package)."""
-    _discover()
-    return dict(_REGISTRY)
+    return REGISTRY.available()
 
 
 def make_agent(
@@ -120,8 +149,9 @@ def make_agent(
     agents = available_agents()
     if name not in agents:
         msg = f"--agent: unknown agent {name!r}; available: {', '.join(sorted(agents))}"
-        if _PLUGIN_ERRORS:
-            failed = "; ".join(f"agents.{m} ({e})" for m, e in sorted(_PLUGIN_ERRORS.items()))
+        if REGISTRY.plugin_errors:
+            failed = "; ".join(f"agents.{m} ({e})"
+                               for m, e in sorted(REGISTRY.plugin_errors.items()))
             msg += f"; modules that failed to import: {failed}"
         raise UsageError(msg)
     entry = agents[name]

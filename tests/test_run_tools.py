@@ -298,9 +298,7 @@ def test_agent_registry_and_plugin_discovery(tmp_path: Path, monkeypatch) -> Non
     # registry restored after this test must already hold them, or later tests lose them.
     policies.available_agents()
     monkeypatch.setattr(agents, "__path__", [*agents.__path__, str(plugin_dir)])
-    monkeypatch.setattr(policies, "_DISCOVERED", False)
-    monkeypatch.setattr(policies, "_REGISTRY", dict(policies._REGISTRY))
-    monkeypatch.setattr(policies, "_PLUGIN_ERRORS", {})
+    monkeypatch.setattr(policies, "REGISTRY", policies.REGISTRY.copy())
     env = gym.make("Pendulum-v1")
     names = policies.available_agents()
     assert {"random", "ppo", "zz_zero"} <= set(names)
