@@ -49,7 +49,9 @@ from scipy.stats import rankdata
 
 import grasp_env  # noqa: F401  (registers the envs)
 from agents.scripted import MechanicsGripAgent
-from grasp_env.envs import features as F
+from grasp_env.envs import features
+from grasp_env.mechanics import grasp_matrix
+from grasp_env.mechanics.contacts import edge_trig
 from grasp_env.mechanics.statics import TendonStatics
 
 ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
@@ -67,7 +69,7 @@ METRICS: dict[str, int] = {
     # not analytic qualities, for comparison: how hard it squeezes, how many fingers touch
     "tendon_tension": +1,
     "fingers_in_contact": +1,
-    # the benchmark's own LP (not in info; hold envs, the two moments only): _lp_utilisation
+    # the benchmark's own LP (not in info; hold envs, the two moments only): lp_utilisation
     "lp_utilisation": -1,
 }
 #: The per-step sweep reads these (info keys, and tension_ratio computed from two of them).
@@ -77,7 +79,7 @@ CALIBRATED = ("epsilon", "min_grip_force", "tension_ratio", "wrench_residual", "
               "friction_margin")
 POLICY_BY_SLOT = ("constant",) * 4 + ("scripted",) * 3 + ("random", "max_squeeze",
                                                          "constant_jitter")
-VERSION = 3  # of the record format and the policy mix: a change invalidates the cache
+VERSION = 4  # of the record format, the policy mix and the LP: a change invalidates the cache
 
 
 # --------------------------------------------------------------------------- episodes
@@ -92,13 +94,14 @@ def _read(info: dict, env: gym.Env, statics: TendonStatics) -> dict[str, float]:
     out = {k: float(info[k]) for k in METRICS if k in info}
     out["tension_ratio"] = _tension_ratio(info)
     v = env.unwrapped.agent_view
-    cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
+    cs = features.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
     g = v.model.opt.gravity
     fn = np.einsum("ij,ij->i", cs.forces, cs.normals)
     out["push"] = float(fn @ (cs.normals @ g)) / (v.object.mass * float(g @ g))
     out["tension_posture"] = float(statics.tensions(
         v.data, v.model.geom_bodyid[cs.hand_geoms], cs.positions, np.zeros((cs.count, 3))).sum())
-    out["lp_utilisation"] = _lp_utilisation(cs, F.object_com(v.data, v.ids), v.object.mass * g)
+    out["lp_utilisation"] = lp_utilisation(cs.positions, cs.normals, cs.mu, cs.normal_forces,
+                                           features.object_com(v.data, v.ids), v.object.mass * g)
     return out
 
 
@@ -107,37 +110,39 @@ def _tension_ratio(info: dict) -> float:
     return info["tendon_tension"] / max(info["tension_needed"], 1e-9)
 
 
-_LP_SIDES = 8
+LP_SIDES = 8
+"""Sides of the polygon inscribed in each friction circle (``edge_trig``'s edge angles)."""
+LP_MOMENT_ARM = 0.05
+"""Torque scale of the LP's moment rows (m): moments in N x (5 cm) keep the rows comparable."""
 
 
-def _lp_utilisation(cs: F.ContactSet, com: np.ndarray, weight: np.ndarray) -> float:
-    """Least s such that friction t_i (tangent plane, inside s x the inscribed 8-gon of
-    contact i's cone at its applied normal force) balances the applied normal forces plus the
-    weight, forces and moments about the com; inf when no s does (or no contact)."""
-    k = cs.count
+def lp_utilisation(positions: np.ndarray, normals: np.ndarray, mu: np.ndarray,
+                   normal_forces: np.ndarray, com: np.ndarray, weight: np.ndarray) -> float:
+    """Least s such that friction t_i (tangent plane, inside s x the inscribed
+    :data:`LP_SIDES`-gon of contact i's cone at its applied normal force) balances the applied
+    normal forces plus the weight, forces and moments about the com; inf when no s does (or no
+    contact). The tangent frames and wrench columns are the mechanics package's
+    (``grasp_matrix``, point model: per contact the columns n, t1, t2), the polygon's side
+    normals its cone-edge angles (``edge_trig``)."""
+    k = positions.shape[0]
     if k == 0:
         return math.inf
-    n, fn = cs.normals, np.maximum(cs.normal_forces, 0.0)
-    helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    e1 = np.cross(n, helper)
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    tangents = np.stack([e1, np.cross(n, e1)], axis=1)  # (k, 2, 3)
-    arm = (cs.positions - com) / 0.05  # moments in N x (5 cm) keep the rows comparable
+    fn = np.maximum(normal_forces, 0.0)
+    columns = grasp_matrix(positions, normals, center=com,
+                           torque_scale=LP_MOMENT_ARM).reshape(6, k, 3)
     a_eq = np.zeros((6, 2 * k + 1))
-    a_eq[:3, :-1] = tangents.reshape(2 * k, 3).T
-    a_eq[3:, :-1] = np.cross(np.repeat(arm, 2, axis=0), tangents.reshape(2 * k, 3)).T
-    push = fn[:, None] * n
-    b_eq = -np.concatenate([push.sum(0) + weight, np.cross(arm, push).sum(0)])
-    angles = 2 * np.pi * np.arange(_LP_SIDES) / _LP_SIDES
-    a_ub = np.zeros((k * _LP_SIDES, 2 * k + 1))
+    a_eq[:, :-1] = columns[:, :, 1:].reshape(6, 2 * k)  # the friction components t1, t2
+    b_eq = -(columns[:, :, 0] @ fn + np.concatenate([weight, np.zeros(3)]))
+    cos_side, sin_side = edge_trig(LP_SIDES)
+    a_ub = np.zeros((k * LP_SIDES, 2 * k + 1))
     for i in range(k):
-        rows = slice(i * _LP_SIDES, (i + 1) * _LP_SIDES)
-        a_ub[rows, 2 * i] = np.cos(angles)
-        a_ub[rows, 2 * i + 1] = np.sin(angles)
-        a_ub[rows, -1] = -cs.mu[i] * fn[i] * np.cos(np.pi / _LP_SIDES)
+        rows = slice(i * LP_SIDES, (i + 1) * LP_SIDES)
+        a_ub[rows, 2 * i] = cos_side
+        a_ub[rows, 2 * i + 1] = sin_side
+        a_ub[rows, -1] = -mu[i] * fn[i] * np.cos(np.pi / LP_SIDES)
     cost = np.zeros(2 * k + 1)
     cost[-1] = 1.0
-    res = linprog(cost, A_ub=a_ub, b_ub=np.zeros(k * _LP_SIDES), A_eq=a_eq, b_eq=b_eq,
+    res = linprog(cost, A_ub=a_ub, b_ub=np.zeros(k * LP_SIDES), A_eq=a_eq, b_eq=b_eq,
                   bounds=[(None, None)] * (2 * k) + [(0.0, None)], method="highs")
     return float(res.x[-1]) if res.status == 0 else math.inf
 

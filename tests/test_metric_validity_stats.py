@@ -68,37 +68,44 @@ def test_lift_episodes_are_read_before_the_lift_and_at_lift_off():
     assert {row["moment"] for row in rows} <= set(metric_validity.LIFT_MOMENTS)
 
 
-def _contacts(positions, normals, fn, mu):
-    from grasp_env.envs.features import ContactSet
-
+def _lp(positions, normals, fn, mu, weight, com=(0.0, 0.0, 0.0)):
+    """``lp_utilisation`` of contacts with one normal force ``fn`` and friction ``mu``."""
     positions, normals = np.asarray(positions, float), np.asarray(normals, float)
     k = len(positions)
-    return ContactSet(positions=positions, normals=normals, mu=np.full(k, mu),
-                      torsion=np.zeros(k), condim=np.full(k, 3), forces=fn * normals,
-                      normal_forces=np.full(k, float(fn)), fingers=np.arange(k),
-                      hand_geoms=np.arange(k))
+    return metric_validity.lp_utilisation(positions, normals, np.full(k, mu),
+                                          np.full(k, float(fn)), np.asarray(com, float),
+                                          np.asarray(weight, float))
+
+
+PINCH = ([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]])
 
 
 def test_lp_utilisation_of_a_pinch_is_its_closed_form():
     """Two opposed contacts level with the com carry the weight W by friction alone, half
     each, along an edge normal of the inscribed 8-gon: s = W / (2 mu f_n cos(pi / 8))."""
-    mu, fn, weight = 0.5, 4.0, np.array([0.0, 0.0, -1.5])
-    cs = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], fn, mu)
+    mu, fn, weight = 0.5, 4.0, [0.0, 0.0, -1.5]
     want = 1.5 / (2 * mu * fn * np.cos(np.pi / 8))
-    assert metric_validity._lp_utilisation(cs, np.zeros(3), weight) == pytest.approx(want, rel=1e-7)
+    assert _lp(*PINCH, fn, mu, weight) == pytest.approx(want, rel=1e-7)
     # twice the squeeze halves it
-    double = _contacts([[0.03, 0, 0], [-0.03, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 2 * fn, mu)
-    halved = metric_validity._lp_utilisation(double, np.zeros(3), weight)
-    assert halved == pytest.approx(want / 2, rel=1e-7)
+    assert _lp(*PINCH, 2 * fn, mu, weight) == pytest.approx(want / 2, rel=1e-7)
+
+
+def test_lp_utilisation_on_the_mechanics_frames_equals_its_own_frames_on_axis_grasps():
+    """Built on ``grasp_matrix``'s tangent frames (before: its own helper-axis frames), the LP
+    gives the values it gave before on grasps whose normals lie on world axes (the two frames
+    then differ by a multiple of 45 degrees, a symmetry of the 8-gon): recorded before."""
+    assert _lp([[0, 0, 0.03], [0, 0, -0.03]], [[0, 0, -1], [0, 0, 1]], 4.0, 0.5,
+               [0.0, -1.5, 0.0]) == pytest.approx(0.40589707510964773, rel=1e-9)
+    tripod = ([[0.03, 0, 0], [-0.03, 0, 0], [0, 0.03, 0]], [[-1, 0, 0], [1, 0, 0], [0, -1, 0]])
+    assert _lp(*tripod, 4.0, 0.5, [0.0, 0.0, -1.5]) == pytest.approx(1.082392200292394,
+                                                                     rel=1e-9)
 
 
 def test_lp_utilisation_is_inf_when_friction_cannot_balance():
-    weight = np.array([0.0, 0.0, -1.0])
-    assert metric_validity._lp_utilisation(_contacts(np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.5),
-                              np.zeros(3), weight) == np.inf
+    weight = [0.0, 0.0, -1.0]
+    assert _lp(np.zeros((0, 3)), np.zeros((0, 3)), 1.0, 0.5, weight) == np.inf
     # one contact pushing sideways: nothing balances its normal push
-    one = _contacts([[0.03, 0, 0]], [[-1, 0, 0]], 2.0, 0.5)
-    assert metric_validity._lp_utilisation(one, np.zeros(3), weight) == np.inf
+    assert _lp([[0.03, 0, 0]], [[-1, 0, 0]], 2.0, 0.5, weight) == np.inf
 
 
 def test_per_step_table_counts_only_the_episodes_still_open_and_ranks_each_step():
