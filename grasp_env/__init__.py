@@ -1,7 +1,7 @@
 """grasp_env: a MuJoCo tendon-driven hand as Gymnasium grasping environments.
 
 Importing the package only registers the environments (the env modules, MuJoCo and numba
-load on ``gymnasium.make``; when they do, ``_numba_cache`` and ``_mujoco_log`` configure them):
+load on ``gymnasium.make``; when they do, ``numba_cache`` and ``mujoco_log`` configure them):
 
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
 * ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid.
@@ -16,14 +16,14 @@ import gymnasium
 
 from grasp_env.post_import_hooks import run_after_import
 
-#: Logger that receives MuJoCo's warnings once MuJoCo loads (``grasp_env._mujoco_log``); defined
+#: Logger that receives MuJoCo's warnings once MuJoCo loads (``grasp_env.mujoco_log``); defined
 #: before the hooks below, which may run at once when MuJoCo is already imported.
 MUJOCO_LOGGER = "grasp_env.mujoco"
 
 # numba: kernels cached outside the package, one compile at a time across processes;
 # MuJoCo: warnings to logging, no MUJOCO_LOG.TXT. Applied when each is first imported.
-run_after_import("numba", "grasp_env._numba_cache")
-run_after_import("mujoco", "grasp_env._mujoco_log")
+run_after_import("numba", "grasp_env.numba_cache")
+run_after_import("mujoco", "grasp_env.mujoco_log")
 
 __version__ = "0.1.0"
 

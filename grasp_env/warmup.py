@@ -2,7 +2,7 @@
 
 Why: a new process's first episode otherwise compiles the kernels first (20-40 s on a 2-core
 machine); ``make setup`` runs this once so that a later process only loads them from the
-cache (``grasp_env._numba_cache``), about 0.3 s. It drives the public APIs rather than naming
+cache (``grasp_env.numba_cache``), about 0.3 s. It drives the public APIs rather than naming
 kernels, so it keeps covering them wherever they move: for every registered ``grasp_env/``
 env id and both contact models (``object_condim`` 3 point, 4 soft finger), short episodes
 under random, half-tension (action 0) and max-squeeze (action +1) actions, and, on the
@@ -113,9 +113,9 @@ def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str,
             finally:
                 env.close()
     exercise_user_mechanics()
-    from grasp_env import _numba_cache  # imported by now: the envs import numba
+    from grasp_env import numba_cache  # imported by now: the envs import numba
 
-    stats = _numba_cache.kernel_stats()
+    stats = numba_cache.kernel_stats()
     return {"seconds": time.perf_counter() - t0, "episodes": episodes, **stats}
 
 
@@ -125,11 +125,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quiet", action="store_true", help="print only the summary line")
     args = parser.parse_args(argv)
     out = warm_up(verbose=not args.quiet)
-    from grasp_env import _numba_cache
+    from grasp_env import numba_cache
 
     print(f"grasp_env warm-up: {out['episodes']} episodes in {out['seconds']:.1f} s; kernel "
           f"signatures compiled {out['compiled']}, loaded from the cache {out['loaded']} "
-          f"(cache: {_numba_cache.cache_root()})")
+          f"(cache: {numba_cache.cache_root()})")
     return 0
 
 

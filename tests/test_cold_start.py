@@ -1,4 +1,4 @@
-"""numba cache location and cold start (grasp_env._numba_cache, grasp_env.warmup).
+"""numba cache location and cold start (grasp_env.numba_cache, grasp_env.warmup).
 
 Every process-level test runs a fresh interpreter on a copy of the package in a temporary
 directory, made read-only (``chmod``; root ignores it, so the tests also check that the copy
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from grasp_env import _numba_cache
+from grasp_env import numba_cache
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "grasp_env"
@@ -66,7 +66,7 @@ def readonly_package(tmp_path):
     site = tmp_path / "site"
     shutil.copytree(PACKAGE, site / "grasp_env",
                     ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc"))
-    (site / "grasp_env" / "_probe_kernel.py").write_text(PROBE)
+    (site / "grasp_env" / "probe_kernel.py").write_text(PROBE)
     _set_writable(site, False)
     before = _snapshot(site)
     yield site, before
@@ -94,11 +94,11 @@ def _json_line(out: str) -> dict:
 
 PROBE_RUN = """
     import json, grasp_env
-    from grasp_env import _numba_cache, _probe_kernel
+    from grasp_env import numba_cache, probe_kernel
     assert grasp_env.__file__.startswith({site!r}), grasp_env.__file__
-    value = _probe_kernel.probe(1.0)
-    print(json.dumps(dict(_numba_cache.kernel_stats(), value=value,
-                          cache=_probe_kernel.probe.stats.cache_path)))
+    value = probe_kernel.probe(1.0)
+    print(json.dumps(dict(numba_cache.kernel_stats(), value=value,
+                          cache=probe_kernel.probe.stats.cache_path)))
 """
 
 
@@ -115,7 +115,7 @@ def test_importing_the_package_loads_neither_numba_nor_mujoco(tmp_path, readonly
 
 # --------------------------------------------------------------------------- choosing the root
 def test_first_writable_root_wins_without_notice(tmp_path):
-    root, notice = _numba_cache.choose_root([("a", tmp_path / "a"), ("b", tmp_path / "b")])
+    root, notice = numba_cache.choose_root([("a", tmp_path / "a"), ("b", tmp_path / "b")])
     assert root == tmp_path / "a" and notice is None
     assert (tmp_path / "a").is_dir() and not (tmp_path / "b").exists()
 
@@ -123,7 +123,7 @@ def test_first_writable_root_wins_without_notice(tmp_path):
 def test_unwritable_root_falls_back_with_a_one_line_notice(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    root, notice = _numba_cache.choose_root([("NUMBA_CACHE_DIR", blocker / "sub"),
+    root, notice = numba_cache.choose_root([("NUMBA_CACHE_DIR", blocker / "sub"),
                                              ("user cache directory", tmp_path / "b")])
     assert root == tmp_path / "b"
     assert "\n" not in notice
@@ -133,7 +133,7 @@ def test_unwritable_root_falls_back_with_a_one_line_notice(tmp_path):
 def test_no_writable_root_gives_a_process_temporary_directory(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    root, notice = _numba_cache.choose_root([("user cache directory", blocker / "x")])
+    root, notice = numba_cache.choose_root([("user cache directory", blocker / "x")])
     try:
         assert root is not None and root.is_dir() and os.access(root, os.W_OK)
         assert "\n" not in notice
@@ -142,20 +142,20 @@ def test_no_writable_root_gives_a_process_temporary_directory(tmp_path):
         shutil.rmtree(root, ignore_errors=True)
 
 
-def test_default_roots_are_numba_cache_dir_then_the_user_cache(monkeypatch, tmp_path):
-    monkeypatch.setattr(_numba_cache.numba_config, "CACHE_DIR", str(tmp_path / "ncd"))
+def test_default_roots_arenumba_cache_dir_then_the_user_cache(monkeypatch, tmp_path):
+    monkeypatch.setattr(numba_cache.numba_config, "CACHE_DIR", str(tmp_path / "ncd"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert _numba_cache.default_roots() == [
+    assert numba_cache.default_roots() == [
         ("NUMBA_CACHE_DIR", tmp_path / "ncd"),
         ("user cache directory", tmp_path / "xdg" / "grasp_env" / "numba")]
-    monkeypatch.setattr(_numba_cache.numba_config, "CACHE_DIR", "")
-    assert [label for label, _ in _numba_cache.default_roots()] == ["user cache directory"]
+    monkeypatch.setattr(numba_cache.numba_config, "CACHE_DIR", "")
+    assert [label for label, _ in numba_cache.default_roots()] == ["user cache directory"]
 
 
 def test_only_package_files_are_ours():
-    assert _numba_cache.in_package(str(PACKAGE / "envs" / "kernels.py"))
-    assert not _numba_cache.in_package(str(REPO / "agents" / "scripted.py"))
-    assert not _numba_cache.in_package(str(PACKAGE) + "_elsewhere/x.py")
+    assert numba_cache.in_package(str(PACKAGE / "envs" / "kernels.py"))
+    assert not numba_cache.in_package(str(REPO / "agents" / "scripted.py"))
+    assert not numba_cache.in_package(str(PACKAGE) + "_elsewhere/x.py")
 
 
 # --------------------------------------------------------------------------- probe kernel
@@ -170,12 +170,12 @@ def test_readonly_package_caches_in_the_user_cache_directory(tmp_path, readonly_
     assert a["value"] == b["value"] == 3.0
     assert (a["compiled"], b["compiled"], b["loaded"]) == (2, 0, 1)  # probe and its callee
     assert a["cache"].startswith(str(tmp_path / "xdg" / "grasp_env" / "numba"))
-    assert list(Path(a["cache"]).glob("_probe_kernel.probe-*.nbi"))
+    assert list(Path(a["cache"]).glob("probe_kernel.probe-*.nbi"))
     assert "grasp_env:" not in first.stderr + second.stderr  # no fallback notice
     assert _snapshot(site) == before
 
 
-def test_numba_cache_dir_is_honoured(tmp_path, readonly_package):
+def testnumba_cache_dir_is_honoured(tmp_path, readonly_package):
     site, before = readonly_package
     env = _env(tmp_path, site, NUMBA_CACHE_DIR=str(tmp_path / "ncd"))
     r = _python(PROBE_RUN.format(site=str(site)), env, tmp_path)
@@ -206,13 +206,13 @@ def test_nowhere_to_write_still_works_with_one_notice(tmp_path, readonly_package
 WORKER = """
     import json, os, sys, time
     import grasp_env
-    from grasp_env import _numba_cache, _probe_kernel
+    from grasp_env import numba_cache, probe_kernel
     open(os.path.join({barrier!r}, "ready-" + sys.argv[1]), "w").close()
     while not os.path.exists(os.path.join({barrier!r}, "go")):
         time.sleep(0.005)
-    value = _probe_kernel.probe(1.0)
-    print(json.dumps(dict(value=value, compiled=_numba_cache.compiled_signatures(),
-                          loaded=_numba_cache.loaded_signatures())))
+    value = probe_kernel.probe(1.0)
+    print(json.dumps(dict(value=value, compiled=numba_cache.compiled_signatures(),
+                          loaded=numba_cache.loaded_signatures())))
 """
 
 
@@ -249,26 +249,26 @@ def test_workers_released_at_once_on_an_empty_cache_compile_once(tmp_path, reado
     outs = [_json_line(r.stdout) for r in results]
     assert {o["value"] for o in outs} == {3.0}
     compiled = sorted(o["compiled"] for o in outs)  # without the lock: each worker compiles
-    assert compiled == [[], [], [], ["grasp_env._probe_kernel.inner(float64,)",
-                                     "grasp_env._probe_kernel.probe(float64,)"]], compiled
-    assert sorted(o["loaded"] for o in outs).count(["grasp_env._probe_kernel.probe(float64,)"]) == 3
+    assert compiled == [[], [], [], ["grasp_env.probe_kernel.inner(float64,)",
+                                     "grasp_env.probe_kernel.probe(float64,)"]], compiled
+    assert sorted(o["loaded"] for o in outs).count(["grasp_env.probe_kernel.probe(float64,)"]) == 3
     assert _snapshot(site) == before
 
 
 # --------------------------------------------------------------------------- warm-up coverage
 WARMUP_RUN = """
     import json
-    from grasp_env import _numba_cache, warmup
+    from grasp_env import numba_cache, warmup
     warmup.warm_up(verbose=False)
-    print(json.dumps(dict(compiled=_numba_cache.compiled_signatures(),
-                          loaded=_numba_cache.loaded_signatures())))
+    print(json.dumps(dict(compiled=numba_cache.compiled_signatures(),
+                          loaded=numba_cache.loaded_signatures())))
 """
 
 AGENTS_RUN = """
     import json
     import gymnasium as gym
     from agents.policies import available_agents, make_agent
-    from grasp_env import _numba_cache, warmup
+    from grasp_env import numba_cache, warmup
 
     from run_tools.errors import UsageError
 
@@ -291,15 +291,15 @@ AGENTS_RUN = """
                     obs, _, terminated, truncated, info = env.step(agent.predict(obs))
                     done = terminated or truncated
     assert ran == set(names), set(names) - ran
-    print(json.dumps(dict(agents=names, compiled=_numba_cache.compiled_signatures(),
-                          loaded=_numba_cache.loaded_signatures())))
+    print(json.dumps(dict(agents=names, compiled=numba_cache.compiled_signatures(),
+                          loaded=numba_cache.loaded_signatures())))
 """
 
 
 MECHANICS_RUN = """
     import json
     import numpy as np
-    from grasp_env import _numba_cache
+    from grasp_env import numba_cache
     from grasp_env.mechanics import ferrari_canny, is_force_closure
 
     rng = np.random.default_rng(3)
@@ -308,8 +308,8 @@ MECHANICS_RUN = """
     for model in ("point", "soft"):
         ferrari_canny(p, n, 0.7, np.zeros(3), model=model, torsion=0.002)
         is_force_closure(p, n, np.full(6, 0.7), np.zeros(3), model=model, torsion=0.002)
-    print(json.dumps(dict(agents=["mechanics"], compiled=_numba_cache.compiled_signatures(),
-                          loaded=_numba_cache.loaded_signatures())))
+    print(json.dumps(dict(agents=["mechanics"], compiled=numba_cache.compiled_signatures(),
+                          loaded=numba_cache.loaded_signatures())))
 """
 
 

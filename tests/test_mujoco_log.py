@@ -1,4 +1,4 @@
-"""MuJoCo's warnings reach Python logging and no MUJOCO_LOG.TXT is written (grasp_env._mujoco_log).
+"""MuJoCo's warnings reach Python logging and no MUJOCO_LOG.TXT is written (grasp_env.mujoco_log).
 
 In-process (the handler is process-wide and installed when mujoco is imported with grasp_env
 loaded); under 1 s.
@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 import grasp_env  # noqa: F401 - registers the envs and installs the handler
-from grasp_env import _mujoco_log
+from grasp_env import mujoco_log
 
 REPO = Path(__file__).resolve().parents[1]
 FREE_BALL = '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>'
@@ -28,7 +28,7 @@ def _records(caplog) -> list[logging.LogRecord]:
 
 
 def test_the_handler_is_installed():
-    assert mujoco.get_mju_user_warning() is _mujoco_log.log_warning
+    assert mujoco.get_mju_user_warning() is mujoco_log.log_warning
 
 
 def test_unstable_env_step_logs_and_writes_no_log_file(tmp_path, monkeypatch, caplog):

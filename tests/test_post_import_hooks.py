@@ -70,13 +70,12 @@ def test_a_failing_installer_logs_one_line_and_the_import_still_works(modules, c
 
 def test_numba_imported_before_grasp_env_is_configured_too(tmp_path):
     code = textwrap.dedent("""
+        import sys
         import numba
-        from numba.core.caching import CacheImpl
-        from numba.core.dispatcher import Dispatcher
         import grasp_env
-        from grasp_env._numba_cache import PackageCacheLocator
-        print(CacheImpl._locator_classes[0] is PackageCacheLocator,
-              getattr(Dispatcher.compile, "grasp_env_locked", False))
+        configured = "grasp_env.numba_cache" in sys.modules  # by the hook, not by us
+        from grasp_env import numba_cache
+        print(configured, numba_cache.installed())
     """)
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120, env=dict(os.environ, PYTHONPATH=str(REPO)))

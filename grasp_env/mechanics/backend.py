@@ -26,7 +26,7 @@ Every mechanics computation that has a compiled (numba) twin takes ``backend``:
   is not unique it may return another optimal vertex than HiGHS, i.e. other contact forces;
   the hinge-chain tensions agree to 1e-7 (NNLS/BVLS). Functions that validate report any doubt
   as a status instead of raising; the caller then runs the numpy route, which raises the
-  documented ``ValueError``. ``cache=True`` everywhere (``grasp_env._numba_cache``).
+  documented ``ValueError``. ``cache=True`` everywhere (``grasp_env.numba_cache``).
 
 The hull route of ``ferrari_canny``/``is_force_closure``/``epsilon_from_wrenches`` is their
 ``method`` ("qhull"/"lp" reference, "auto" the certified kernel of ``hull_epsilon``, which

@@ -24,7 +24,7 @@ the largest wrench norm) of zero are reported as exactly 0.0 and "not force clos
 sets whose points all lie within that distance of one 5-flat (rank < 6, fewer than 7 points).
 
 The numba kernel is compiled on the first call (not at import: importing this module does not
-import numba) and cached on disk where ``grasp_env._numba_cache`` puts every kernel of the
+import numba) and cached on disk where ``grasp_env.numba_cache`` puts every kernel of the
 package: ``$NUMBA_CACHE_DIR`` or ``~/.cache/grasp_env/numba``, never the package directory,
 with an inter-process lock so that workers starting together compile each kernel once.
 ``make setup`` compiles everything ahead of time (``python -m grasp_env.warmup``); after that a

@@ -23,6 +23,12 @@ otherwise changed):
 Importing this module applies it; ``grasp_env/__init__.py`` imports it as soon as numba is
 imported (``post_import_hooks``). A ``NUMBA_CACHE_LOCATOR_CLASSES`` setting replaces numba's
 locator list and with it all of this.
+
+This is the one module that uses numba internals (no public API places a cache or locks a
+compile); :data:`NUMBA_INTERNALS` and :data:`DISPATCHER_INTERNALS` list them. A numba release
+that drops one makes importing this module raise ImportError naming the numba version and the
+missing attribute (``tests/testnumba_cache.py`` fails with that message; the post-import hook
+logs it and numba keeps its defaults).
 """
 
 from __future__ import annotations
@@ -39,8 +45,9 @@ from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
+import numba
+from numba.core import caching
 from numba.core import config as numba_config
-from numba.core.caching import CacheImpl, _CacheLocator, _SourceFileBackedLocatorMixin
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import Dispatcher
 from numba.misc.appdirs import AppDirs
@@ -50,8 +57,56 @@ try:
 except ImportError:  # not POSIX: numba's atomic file replacement only, no compile lock
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["PackageCacheLocator", "cache_root", "choose_root", "compiled_signatures",
-           "default_roots", "in_package", "install", "kernel_stats", "loaded_signatures"]
+__all__ = ["DISPATCHER_INTERNALS", "NUMBA_INTERNALS", "PackageCacheLocator", "cache_root",
+           "choose_root", "compiled_signatures", "default_roots", "in_package", "install",
+           "installed", "kernel_stats", "loaded_signatures", "missing_internals",
+           "require_internals"]
+
+#: numba internals used below, as ``module:attribute.path``.
+NUMBA_INTERNALS = (
+    "numba.core.caching:CacheImpl._locator_classes",
+    "numba.core.caching:_CacheLocator.from_function",
+    "numba.core.caching:_CacheLocator.get_suitable_cache_subpath",
+    "numba.core.caching:_SourceFileBackedLocatorMixin",
+)
+#: Attributes of a cached dispatcher that the compile lock reads (``Dispatcher.compile``).
+DISPATCHER_INTERNALS = ("_cache._impl.locator", "_cache_hits", "_cache_misses")
+
+
+def _has_path(obj: object, path: str) -> bool:
+    for name in path.split("."):
+        if not hasattr(obj, name):
+            return False
+        obj = getattr(obj, name)
+    return True
+
+
+def missing_internals(dispatcher: object = None) -> list[str]:
+    """The entries of :data:`NUMBA_INTERNALS` the installed numba lacks, and of
+    :data:`DISPATCHER_INTERNALS` that ``dispatcher`` (a ``cache=True`` kernel) lacks; [] when
+    everything this module uses is there."""
+    import importlib
+
+    missing = []
+    for entry in NUMBA_INTERNALS:
+        module, path = entry.split(":")
+        if not _has_path(importlib.import_module(module), path):
+            missing.append(entry)
+    if dispatcher is not None:
+        missing += [f"Dispatcher.{p}" for p in DISPATCHER_INTERNALS
+                    if not _has_path(dispatcher, p)]
+    return missing
+
+
+def require_internals() -> None:
+    """ImportError naming the numba version and what it lacks, unless nothing is missing."""
+    missing = missing_internals()
+    if missing:
+        raise ImportError(f"numba {numba.__version__} has no {', '.join(missing)}: "
+                          "grasp_env.numba_cache must be updated for this numba release")
+
+
+require_internals()
 
 LOGGER = logging.getLogger("grasp_env")
 PACKAGE_DIR = os.path.realpath(os.path.dirname(os.path.abspath(__file__)))
@@ -125,7 +180,7 @@ def in_package(py_file: str) -> bool:
     return os.path.commonpath([path, PACKAGE_DIR]) == PACKAGE_DIR
 
 
-class PackageCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
     """numba cache locator for functions defined in this package: under :func:`cache_root`."""
 
     def __init__(self, py_func, py_file: str) -> None:
@@ -207,10 +262,17 @@ def loaded_signatures() -> list[str]:
     return list(_LOADED)
 
 
+def installed() -> bool:
+    """Whether :func:`install` is in effect: our locator first, compiles locked."""
+    return (caching.CacheImpl._locator_classes[:1] == [PackageCacheLocator]
+            and getattr(Dispatcher.compile, "grasp_env_locked", False))
+
+
 def install() -> None:
     """Put :class:`PackageCacheLocator` first and lock compiles (idempotent; done on import)."""
-    if PackageCacheLocator not in CacheImpl._locator_classes:
-        CacheImpl._locator_classes.insert(0, PackageCacheLocator)
+    locators = caching.CacheImpl._locator_classes
+    if PackageCacheLocator not in locators:
+        locators.insert(0, PackageCacheLocator)
     if not getattr(Dispatcher.compile, "grasp_env_locked", False):
         Dispatcher.compile = _locked(Dispatcher.compile)
 
