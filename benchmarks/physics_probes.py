@@ -57,7 +57,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import grasp_env
 from agents.scripted import MechanicsGripAgent
 from eval.stats import Z_95, wilson_interval
-from grasp_env.envs import features as F
+from grasp_env.envs import features
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS
 
 ENV_IDS = tuple(grasp_env._ENVS)
@@ -163,7 +163,7 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
     t_start = timer.duration
     steps, unstable = 0, 0
     eps, closure, grip, needed, dist = [], [], [], [], []
-    hold_step = env._tracker.hold_step  # the env step whose pose is the hold pose
+    hold_step = env.hold_step  # the env step whose pose is the hold pose
     hold_pos = None
     info = {}
     while True:
@@ -183,7 +183,7 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
             needed.append(info["tension_needed"])
             if info["grip_feasible"]:
                 grip.append(info["min_grip_force"])
-        pos, _ = F.object_pose(env.data, env.ids)
+        pos, _ = features.object_pose(env.data, env.ids)
         if steps == hold_step:
             hold_pos = pos.copy()
         if hold_pos is not None:

@@ -9,8 +9,8 @@ with one pulse per episode straight down (``DUR`` steps, raised-cosine ramps of 
 steps) and an episode crush limit of C x m g / mu, and runs a reactive privileged grip (the
 scripted agent's latched grip for the weight, plus the LP grip for the sensed pulse, 1.3 x
 its value plus twice its trend; ``preview``: the pulse of the coming step instead of the
-last one) or a constant command. It reaches into the env's private state (``_pulses``,
-``_crush``): a probe, not an API.
+last one) or a constant command. It sets the episode's pulse and crush limit through the
+env's probe hooks (``set_disturbance``, ``set_crush_limit``).
 
     python benchmarks/pulse_reaction_probe.py K C WINDOW reactive|baseline|const:<a> \
         [EPISODES [DUR RAMP [preview]]]
@@ -28,9 +28,7 @@ import numpy as np
 
 import grasp_env  # noqa: F401  (registers the envs)
 from agents.scripted import MechanicsGripAgent
-from grasp_env.envs import features as F
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS
-from grasp_env.mechanics import assess
 
 K = float(sys.argv[1])  # pulse force, weights, straight down
 C = float(sys.argv[2])  # crush limit, multiples of G_min = m g / mu (window mean)
@@ -64,25 +62,9 @@ class Reactive(MechanicsGripAgent):
         super().reset(obs, info)
         self.prev = np.zeros(3)
 
-    def _tensions_for(self, extra: np.ndarray) -> np.ndarray | None:
-        e = self.env.agent_view
-        m, d, ids = e.model, e.data, e.ids
-        cs = F.hand_object_contacts(m, d, e.object_geom_mask, ids.geom_finger)
-        if cs.fingers_in_contact(ids.n_fingers) < self.min_fingers:
-            return self.closing.copy()
-        load = np.zeros(6)
-        load[:3] = self.safety * e.object.mass * m.opt.gravity + extra
-        q = assess(cs.as_grasp(d.xipos[ids.object_body]), load, backend="reference",
-                   quality=False, statics=self.statics, data=d,
-                   bodies=m.geom_bodyid[cs.hand_geoms], max_tension=self.t_max)
-        if not q.grip_feasible:
-            return None
-        return np.clip(np.maximum(q.tensions * self.tendon_scale, self.floor * self.closing),
-                       0, self.t_max)
-
     def predict(self, obs, deterministic=True):
         base = self.env
-        sensed = base._pulses.at(base._step + (1 if PREVIEW else 0))[:3]
+        sensed = base.disturbance.at(base.step_count + (1 if PREVIEW else 0))[:3]
         trend = sensed - self.prev
         self.prev = sensed
         t0 = self.tensions()
@@ -90,7 +72,7 @@ class Reactive(MechanicsGripAgent):
         self.latched = self.latched or bool(np.any(t != self.closing))
         self.last_tension = t
         if np.linalg.norm(sensed) > 0:
-            tp = self._tensions_for(1.3 * (sensed + 2 * trend))
+            tp = self.grip_tensions(1.3 * (sensed + 2 * trend))
             t = np.maximum(t, self.t_max if tp is None else tp)
         return (2.0 * t / self.t_max - 1.0).astype(np.float32)
 
@@ -106,9 +88,10 @@ def main() -> None:
         obs, info = env.reset(seed=9000 + ep)
         weight = info["object"]["mass"] * 9.81
         g_min = weight / info["object"]["mu"]
-        u._crush.start(C * g_min)
+        u.set_crush_limit(C * g_min)
         rng = np.random.default_rng(ep)
-        u._pulses = Pulse(int(rng.integers(u._tracker.hold_step + 2, u._horizon - DUR)), weight)
+        u.set_disturbance(Pulse(int(rng.integers(u.hold_step + 2, u.time_horizon - DUR)),
+                                weight))
         agent = None
         if WHO.startswith("const:"):
             action = np.full(16, float(WHO.split(":")[1]), np.float32)

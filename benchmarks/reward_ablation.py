@@ -69,7 +69,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 from eval.plots import read_progress, series  # noqa: E402
 from eval.trust_region import trust_region  # noqa: E402
-from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
+from grasp_env.tasks.hold import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
 
 #: The reward terms computed from the grasp analytics (epsilon, force closure, wrench
 #: residual, tendon statics); the others are task bookkeeping.

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import features as F
+from grasp_env.envs import features
 from grasp_env.envs.grasp_mechanics import NO_CONTACT_FORCES
-from grasp_env.envs.info import STEP_INFO
 from grasp_env.mechanics import Grasp, friction_margin, load_margin
+from grasp_env.tasks.hold import STEP_INFO
 
 
 @pytest.mark.parametrize("env_id", ["grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"])
@@ -23,7 +23,7 @@ def test_info_margins_are_the_mechanics_of_the_step_contacts(env_id):
     seen = 0
     for _ in range(20):
         _, _, term, _, info = env.step(a)
-        cs = F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
+        cs = features.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
         g = cs.as_grasp(v.data.xipos[v.ids.object_body])
         load = np.r_[v.object.mass * v.model.opt.gravity, 0.0, 0.0, 0.0]
         # the env's compiled pass on the raw contact arrays vs the references on the Grasp

@@ -6,7 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env.envs import features as F
+from grasp_env.envs import features
+from grasp_env.mechanics.grip import wrench_residual
+from grasp_env.mechanics.residual import relative_residual
 
 
 def _resting_scene(hand_type: str, obj_type: str, condim: int = 3, cone: str = "pyramidal"
@@ -47,14 +49,16 @@ def test_normals_into_object_and_forces_balance_gravity(hand_type, obj_type, obj
     m, d, obj_mask, geom_finger = _resting_scene(hand_type, obj_type, cone=cone)
     con = d.contact
     assert bool(obj_mask[con.geom[0, 0]]) is object_first  # both orderings are exercised
-    cs = F.hand_object_contacts(m, d, obj_mask, geom_finger)
+    cs = features.hand_object_contacts(m, d, obj_mask, geom_finger)
     assert cs.count >= 1
     np.testing.assert_allclose(cs.normals, np.tile([0.0, 0.0, 1.0], (cs.count, 1)), atol=1e-9)
     body = m.body("o").id
     mass = float(m.body_mass[body])
-    force, torque = F.net_object_wrench(cs, d.xipos[body], mass, m.opt.gravity)
+    load = np.r_[mass * m.opt.gravity, 0.0, 0.0, 0.0]
+    force = wrench_residual(cs.positions, cs.forces, d.xipos[body], load)[:3]
     np.testing.assert_allclose(force, 0.0, atol=1e-6 * mass * 9.81 + 1e-9)
-    assert F.equilibrium_residual(force, torque, mass * 9.81, 0.03) < 1e-5
+    assert relative_residual(cs.positions, cs.forces, d.xipos[body], mass * m.opt.gravity,
+                             mass * 9.81, 0.03) < 1e-5
     np.testing.assert_allclose(cs.normal_forces.sum(), mass * 9.81, rtol=1e-6)
     assert np.all(cs.normal_forces >= 0)
     np.testing.assert_allclose(np.einsum("ki,ki->k", cs.forces, cs.normals), cs.normal_forces,
@@ -74,7 +78,7 @@ def test_elliptic_fast_path_equals_mj_contact_force(condim):
     for _ in range(5):
         mujoco.mj_step(m, d)
     mujoco.mj_forward(m, d)
-    cs = F.hand_object_contacts(m, d, obj_mask, geom_finger)
+    cs = features.hand_object_contacts(m, d, obj_mask, geom_finger)
     f6 = np.zeros(6)
     ref = []
     for i in range(d.ncon):
@@ -86,7 +90,7 @@ def test_elliptic_fast_path_equals_mj_contact_force(condim):
 
 def test_condim4_gives_soft_finger_with_torsion():
     m, d, obj_mask, geom_finger = _resting_scene("plane", "box", condim=4)
-    cs = F.hand_object_contacts(m, d, obj_mask, geom_finger)
+    cs = features.hand_object_contacts(m, d, obj_mask, geom_finger)
     assert cs.contact_model == "soft"
     np.testing.assert_allclose(cs.torsion, 0.01)  # contact.friction[2], max of both geoms
 
@@ -94,18 +98,19 @@ def test_condim4_gives_soft_finger_with_torsion():
 def test_palm_contacts_do_not_count_as_fingers_and_non_hand_geoms_are_ignored():
     m, d, obj_mask, geom_finger = _resting_scene("plane", "box")
     geom_finger[m.geom("hand").id] = 5  # palm index == n_fingers
-    cs = F.hand_object_contacts(m, d, obj_mask, geom_finger)
+    cs = features.hand_object_contacts(m, d, obj_mask, geom_finger)
     assert cs.count >= 1 and cs.fingers_in_contact(5) == 0
     geom_finger[m.geom("hand").id] = -1  # not part of the hand (e.g. the support)
-    assert F.hand_object_contacts(m, d, obj_mask, geom_finger).count == 0
+    assert features.hand_object_contacts(m, d, obj_mask, geom_finger).count == 0
 
 
 def test_free_fall_residual_is_one_and_bad_arguments_raise():
-    empty = F.hand_object_contacts.__globals__["_empty_contacts"]()
-    force, torque = F.net_object_wrench(empty, np.zeros(3), 0.3, np.array([0, 0, -9.81]))
-    assert F.equilibrium_residual(force, torque, 0.3 * 9.81, 0.05) == pytest.approx(1.0)
+    empty = features.hand_object_contacts.__globals__["_empty_contacts"]()
+    weight = 0.3 * np.array([0, 0, -9.81])
+    assert relative_residual(empty.positions, empty.forces, np.zeros(3), weight, 0.3 * 9.81,
+                             0.05) == pytest.approx(1.0)
     with pytest.raises(ValueError, match="length"):
-        F.equilibrium_residual(force, torque, 1.0, 0.0)
+        relative_residual(empty.positions, empty.forces, np.zeros(3), weight, 1.0, 0.0)
 
 
 def test_frames_poses_and_velocities():
@@ -118,14 +123,14 @@ def test_frames_poses_and_velocities():
     d.qvel[:] = [1.0, 0.0, 0.0, 0.0, 0.0, 2.0]
     mujoco.mj_forward(m, d)
     palm, obj = m.body("palm").id, m.body("o").id
-    pos, q = F.body_pose_in_frame(d, obj, palm)
+    pos, q = features.body_pose_in_frame(d, obj, palm)
     # palm is rotated +90 deg about z: world +y is palm +x, world +x is palm -y
     np.testing.assert_allclose(pos, [0.1, 0.0, 0.0], atol=1e-12)
-    assert F.quat_angle(q) == pytest.approx(np.pi / 2)
-    lin, ang = F.body_velocity_in_frame(m, d, obj, palm)
+    assert features.quat_angle(q) == pytest.approx(np.pi / 2)
+    lin, ang = features.body_velocity_in_frame(m, d, obj, palm)
     np.testing.assert_allclose(lin, [0.0, -1.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(ang, [0.0, 0.0, 2.0], atol=1e-12)
-    np.testing.assert_allclose(F.points_in_frame(d, palm, d.xpos[palm]), 0.0, atol=1e-12)
+    np.testing.assert_allclose(features.points_in_frame(d, palm, d.xpos[palm]), 0.0, atol=1e-12)
 
 
 def test_instability_detected_from_warning_or_nan(tmp_path, monkeypatch):
@@ -134,15 +139,15 @@ def test_instability_detected_from_warning_or_nan(tmp_path, monkeypatch):
     </mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    before = F.warning_counts(d)
+    before = features.warning_counts(d)
     mujoco.mj_step(m, d)
-    assert not F.sim_is_unstable(d, before)
+    assert not features.sim_is_unstable(d, before)
     d.qvel[0] = 1e12  # over MuJoCo's bad-qvel threshold: it warns and resets the state
     mujoco.mj_step(m, d)
-    assert F.sim_is_unstable(d, before)
+    assert features.sim_is_unstable(d, before)
     d2 = mujoco.MjData(m)
     d2.qpos[0] = np.nan
-    assert F.sim_is_unstable(d2, F.warning_counts(d2))
+    assert features.sim_is_unstable(d2, features.warning_counts(d2))
 
 
 def test_instability_accepts_counts_as_any_integer_sequence():
@@ -150,9 +155,9 @@ def test_instability_accepts_counts_as_any_integer_sequence():
     </mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    counts = F.warning_counts(d)
+    counts = features.warning_counts(d)
     for before in (counts, counts.astype(np.int32), counts.tolist()):
-        assert not F.sim_is_unstable(d, before)
+        assert not features.sim_is_unstable(d, before)
     moved = counts.copy()
     moved[1] += 1
-    assert F.sim_is_unstable(d, moved.tolist())
+    assert features.sim_is_unstable(d, moved.tolist())

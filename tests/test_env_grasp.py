@@ -14,7 +14,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import grasp_env  # noqa: F401  (registers the ids)
 from grasp_env.envs.observation import observation_layout
-from grasp_env.envs.rewards import REWARD_TERMS
+from grasp_env.tasks.hold import REWARD_TERMS
 
 #: every registered hold task (v0 and v1)
 IDS = tuple(i for i in gym.registry if i.startswith("grasp_env/Grasp"))
@@ -263,14 +263,14 @@ def test_rgb_array_render_shows_the_hand():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_reset_never_starts_in_contact_with_the_hand(env_id):
-    from grasp_env.envs import features as F
+    from grasp_env.envs import features
 
     env = gym.make(env_id, yaw_jitter=0.5, position_jitter=0.005)
     u = env.unwrapped
     for seed in range(15):
         env.reset(seed=seed)
         view = u.agent_view
-        cs = F.hand_object_contacts(view.model, view.data, view.object_geom_mask,
+        cs = features.hand_object_contacts(view.model, view.data, view.object_geom_mask,
                                     view.ids.geom_finger)
         assert cs.count == 0, f"seed {seed}: object starts touching the hand"
 

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import features as F
+from grasp_env.envs import features
+from grasp_env.envs.contact_summary import contact_summary
 from grasp_env.envs.observation import OBS_CLIP
+from grasp_env.mechanics.residual import relative_residual
 
 
 def _observation_reference(u, released: bool, steps: int) -> np.ndarray:
@@ -26,13 +28,13 @@ def _observation_reference(u, released: bool, steps: int) -> np.ndarray:
     buf[sl["joint_vel"]] = d.qvel[ids.hand_dof]
     buf[sl["tendon_length"]] = d.ten_length[ids.tendons]
     buf[sl["tendon_tension"]] = -d.ctrl[ids.actuators] / v.t_max
-    buf[sl["fingertip_pos"]] = F.points_in_frame(d, palm, d.site_xpos[ids.tip_sites]).ravel()
-    opos, oquat = F.body_pose_in_frame(d, ids.object_body, palm)
+    buf[sl["fingertip_pos"]] = features.points_in_frame(d, palm, d.site_xpos[ids.tip_sites]).ravel()
+    opos, oquat = features.body_pose_in_frame(d, ids.object_body, palm)
     buf[sl["object_pos"]] = opos
     buf[sl["object_quat"]] = oquat
     q = d.qvel[ids.object_dof:ids.object_dof + 6]
-    buf[sl["object_linvel"]] = F.vectors_in_frame(d, palm, q[:3])  # free joint: world linear
-    buf[sl["object_angvel"]] = F.vectors_in_frame(
+    buf[sl["object_linvel"]] = features.vectors_in_frame(d, palm, q[:3])  # free joint: world linear
+    buf[sl["object_angvel"]] = features.vectors_in_frame(
         d, palm, d.xmat[ids.object_body].reshape(3, 3) @ q[3:])
     buf[sl["touch"]] = d.sensordata[ids.touch_all]
     buf[sl["phase"]] = 1.0 if released else 0.0
@@ -60,14 +62,14 @@ def test_kernels_match_numpy_references(env_id):
         d, ids, obj = v.data, v.ids, v.object
         gravity = v.model.opt.gravity
         length, half_width = obj.shape.half_extent, obj.shape.half_width
-        cs = F.hand_object_contacts(v.model, d, v.object_geom_mask, ids.geom_finger)
+        cs = features.hand_object_contacts(v.model, d, v.object_geom_mask, ids.geom_finger)
         com = d.xipos[ids.object_body]
         rot = d.xmat[ids.object_body].reshape(3, 3)
-        res, fingers, gap, p_loc, n_loc = F.contact_summary(
+        res, fingers, gap, p_loc, n_loc = contact_summary(
             d, ids, cs, obj.mass, gravity, length, half_width, 0.5 * obj.shape.height)
-        force, torque = F.net_object_wrench(cs, com, obj.mass, gravity)
         weight = obj.mass * float(np.linalg.norm(gravity))
-        assert res == pytest.approx(F.equilibrium_residual(force, torque, weight, length),
+        assert res == pytest.approx(relative_residual(cs.positions, cs.forces, com,
+                                                      obj.mass * gravity, weight, length),
                                     rel=1e-12)
         assert fingers == cs.fingers_in_contact(ids.n_fingers)
         np.testing.assert_allclose(p_loc, (cs.positions - com) @ rot, atol=1e-15)
@@ -86,8 +88,7 @@ def test_kernels_match_numpy_references(env_id):
 
 def test_action_tensions_is_numpy_bit_for_bit():
     """The compiled twin of ``envs.actions`` (the reference the lift tasks use)."""
-    from grasp_env.envs.actions import checked_action, command_to_tension
-    from grasp_env.envs.kernels import action_tensions
+    from grasp_env.envs.actions import action_tensions, checked_action, command_to_tension
 
     rng = np.random.default_rng(3)
     t_max = rng.uniform(5.0, 60.0, 16)
@@ -106,7 +107,7 @@ def test_action_tensions_is_numpy_bit_for_bit():
 
 
 def test_clipped_float32_is_the_numpy_clip_and_cast():
-    from grasp_env.envs.kernels import clipped_float32
+    from grasp_env.envs.observation import clipped_float32
 
     rng = np.random.default_rng(4)
     buf = np.concatenate([rng.normal(0, 1e3, 40), rng.normal(0, 1e7, 20),
@@ -123,7 +124,7 @@ def test_clipped_float32_is_the_numpy_clip_and_cast():
 
 
 def test_within_is_the_max_abs_difference_test():
-    from grasp_env.envs.kernels import within
+    from grasp_env.envs.grasp_mechanics import within
 
     rng = np.random.default_rng(5)
 
@@ -141,10 +142,9 @@ def test_within_is_the_max_abs_difference_test():
             assert within(a, b, ta, c, d, tc) == ref(a, b, ta, c, d, tc)
 
 
-def test_lift_action_is_numpy_bit_for_bit():
+def test_wrist_action_tensions_is_numpy_bit_for_bit():
     """The lift step's compiled command map against its ``envs.actions`` reference."""
-    from grasp_env.envs.actions import checked_action, command_to_tension
-    from grasp_env.envs.kernels import lift_action
+    from grasp_env.envs.actions import checked_action, command_to_tension, wrist_action_tensions
 
     rng = np.random.default_rng(6)
     n_wrist, n = 6, 22
@@ -161,7 +161,8 @@ def test_lift_action_is_numpy_bit_for_bit():
         target = rng.uniform(lo - 0.01, hi + 0.01)  # near and past the joint limits
         if k == 2:
             target = hi.copy()
-        bad, got_target, got_tension = lift_action(a, n_wrist, target, step, lo, hi, t_max)
+        bad, got_target, got_tension = wrist_action_tensions(a, n_wrist, target, step, lo, hi,
+                                                             t_max)
         c = checked_action(a, (n,))
         want_target = np.clip(target + c[:n_wrist] * step, lo, hi)
         want_tension = command_to_tension(c[n_wrist:], t_max)
@@ -171,7 +172,7 @@ def test_lift_action_is_numpy_bit_for_bit():
             assert np.array_equal(np.signbit(got), np.signbit(want))
     a = rng.uniform(-1, 1, n)
     a[[1, 15]] = [np.inf, np.nan]
-    assert lift_action(a, n_wrist, np.zeros(n_wrist), step, lo, hi, t_max)[0] == 2
+    assert wrist_action_tensions(a, n_wrist, np.zeros(n_wrist), step, lo, hi, t_max)[0] == 2
 
 
 def _lift_observation_reference(u) -> np.ndarray:
@@ -179,14 +180,17 @@ def _lift_observation_reference(u) -> np.ndarray:
     builder's vector, then the extras clipped and cast on their own."""
     from grasp_env.envs.observation import ObservationBuilder
 
-    d, ids, o = u.data, u.ids, u._outcome
-    hold = ObservationBuilder(ids).build(d, ids, u._tension / u._t_max,
-                                         1.0 if o.lifted else 0.0, u._step / u._horizon,
-                                         u._obj_dims)
-    w = u.scene.wrist
+    d, ids, v = u.data, u.ids, u.agent_view
+    o = u.outcome
+    lifted, rise = (False, 0.0) if o is None else (o.lifted, o.rise)
+    dims = np.array([v.object.shape.size, v.object.shape.height])
+    hold = ObservationBuilder(ids).build(d, ids, u.tensions / v.t_max,
+                                         1.0 if lifted else 0.0, u.step_count / u.time_horizon,
+                                         dims)
+    w = u.wrist
     quat = d.xquat[ids.object_body]
-    e = np.r_[d.qpos[w.qpos], d.qvel[w.dof], u._target, d.xpos[ids.object_body],
-              quat if quat[0] >= 0.0 else -quat, o.rise]
+    e = np.r_[d.qpos[w.qpos], d.qvel[w.dof], u.wrist_target, d.xpos[ids.object_body],
+              quat if quat[0] >= 0.0 else -quat, rise]
     if not np.all(np.isfinite(e)):
         np.nan_to_num(e, copy=False, nan=0.0)
     return np.concatenate([hold, np.clip(e, -OBS_CLIP, OBS_CLIP).astype(np.float32)])
@@ -217,27 +221,26 @@ def test_lift_observation_and_table_contacts_match_numpy(env_id):
     for _ in range(125):
         obs, _, term, trunc, info = env.step(agent.predict(obs))
         assert np.array_equal(obs, _lift_observation_reference(u))
-        want = _table_contacts_reference(u.data, u.scene.wrist.table_geom,
+        want = _table_contacts_reference(u.data, u.wrist.table_geom,
                                          u.ids.object_geom_mask)
         assert info["table_contact_count"] == want
         tables.add(want)
         if term or trunc:
             break
-    assert u._outcome.lifted and 0 in tables and max(tables) > 0  # on the table, then lifted
+    assert u.outcome.lifted and 0 in tables and max(tables) > 0  # on the table, then lifted
     u.data.qvel[0] = np.nan  # a non-finite state reads 0, as on the hold tasks
-    assert np.isfinite(u._observation()).all()
+    assert np.isfinite(u.observe()).all()
 
 
 def test_instability_is_the_warning_and_finite_test():
-    from grasp_env.envs.features import _WARN_IDX
-    from grasp_env.envs.kernels import instability
+    from grasp_env.envs.features import INSTABILITY_WARNINGS, instability
 
     rng = np.random.default_rng(7)
     numbers = rng.integers(0, 5, 8).astype(np.int32)
-    before = numbers[_WARN_IDX].astype(np.int64)
+    before = numbers[INSTABILITY_WARNINGS].astype(np.int64)
 
     def ref(num, qpos, qvel):
-        if (num[_WARN_IDX].astype(np.int64) != before).any():
+        if (num[INSTABILITY_WARNINGS].astype(np.int64) != before).any():
             return True
         with np.errstate(over="ignore", invalid="ignore"):
             return not (math.isfinite(float(qpos @ qpos)) and math.isfinite(float(qvel @ qvel)))
@@ -254,5 +257,5 @@ def test_instability_is_the_warning_and_finite_test():
         moved[k] += 1  # only the instability warnings count
         cases.append((moved, qpos, qvel))
     for num, qp, qv in cases:
-        assert instability(num, _WARN_IDX, before, qp, qv) == ref(num, qp, qv)
-    assert sum(instability(n, _WARN_IDX, before, p, v) for n, p, v in cases) == 10 + 4
+        assert instability(num, INSTABILITY_WARNINGS, before, qp, qv) == ref(num, qp, qv)
+    assert sum(instability(n, INSTABILITY_WARNINGS, before, p, v) for n, p, v in cases) == 10 + 4

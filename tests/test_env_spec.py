@@ -10,11 +10,9 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401  (registers the ids)
-from grasp_env.envs import rewards as R
-from grasp_env.envs.config import ARGUMENTS, argument_names
 from grasp_env.envs.grasp import GraspCylinderEnv, GraspPyramidEnv
-from grasp_env.envs.info import REWARD_PREFIX, STEP_INFO_KEYS
-from grasp_env.envs.scene import SETTLE_DAMPING
+from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.tasks import hold, rewards
 
 CLASSES = [GraspCylinderEnv, GraspPyramidEnv]
 
@@ -37,17 +35,17 @@ def test_documented_observation_layout_matches_space(cls):
 @pytest.mark.parametrize("cls", CLASSES)
 def test_doc_numbers_come_from_the_definitions(cls):
     doc = " ".join(cls.__doc__.split())  # the text is wrapped: compare on one line
-    for term in R.REWARD_TERMS:
-        assert f"``{term}`` (default weight {R.DEFAULT_WEIGHTS[term]:g}): " \
-               f"{' '.join(R.DEFINITIONS[term].split())}" in doc
-    for scale in (R.APPROACH_SCALE, R.EPSILON_SCALE, R.RESIDUAL_CAP):
+    for term in hold.REWARD_TERMS:
+        assert f"``{term}`` (default weight {hold.DEFAULT_WEIGHTS[term]:g}): " \
+               f"{' '.join(hold.DEFINITIONS[term].split())}" in doc
+    for scale in (rewards.APPROACH_SCALE, rewards.EPSILON_SCALE, rewards.RESIDUAL_CAP):
         assert f"{scale:g}" in doc
-    assert f"({SETTLE_DAMPING[0]:g} N s/m, {SETTLE_DAMPING[1]:g} N m s/rad" in doc
+    assert f"({hold.SETTLE_DAMPING[0]:g} N s/m, {hold.SETTLE_DAMPING[1]:g} N m s/rad" in doc
     shape = cls().config.shape
-    for name in argument_names(shape):
+    for name in hold.HoldTask.argument_names(shape):
         if not name.endswith("_weight"):
             assert f"``{name}``" in doc, name
-    for arg in ARGUMENTS:
+    for arg in hold.ARGUMENTS:
         if arg.default is not None:
             assert f"``{arg.name}`` (default {arg.default!r})" in doc, arg.name
 
@@ -56,7 +54,7 @@ def test_doc_numbers_come_from_the_definitions(cls):
 def test_every_step_info_has_the_contract_keys_unstable_step_included(env_id, tmp_path,
                                                                      monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo logs the blow-up to ./MUJOCO_LOG.TXT
-    want = {*STEP_INFO_KEYS, *(REWARD_PREFIX + t for t in R.REWARD_TERMS)}
+    want = {*hold.STEP_INFO_KEYS, *(REWARD_PREFIX + t for t in hold.REWARD_TERMS)}
     env = gym.make(env_id)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(16, np.float32))

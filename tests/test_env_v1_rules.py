@@ -25,9 +25,9 @@ from grasp_env.envs.fragility import (
     minimum_grip,
 )
 from grasp_env.envs.info import REWARD_PREFIX
-from grasp_env.envs.rewards import REWARD_TERMS
-from grasp_env.envs.success import HoldTracker
 from grasp_env.shapes import Cylinder, Pyramid
+from grasp_env.tasks.hold import REWARD_TERMS
+from grasp_env.tasks.hold_outcome import HoldTracker
 
 CYL, PYR = "grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0"
 KIND = {CYL: "cylinder", PYR: "pyramid"}
@@ -80,7 +80,7 @@ def test_same_seed_same_pulses_and_trajectory():
     obs_b, _, inf_b, _ = _episode(b)
     pushes = np.array([i["disturbance_force"] for i in inf_a[1:]])
     assert np.abs(pushes).sum() > 0.0  # the pulses really act
-    hold_step = a.unwrapped._tracker.hold_step
+    hold_step = a.unwrapped.hold_step
     assert not pushes[:hold_step].any()  # never before the hold pose is taken
     np.testing.assert_array_equal(pushes, [i["disturbance_force"] for i in inf_b[1:]])
     np.testing.assert_array_equal(np.array(obs_a), np.array(obs_b))
@@ -222,7 +222,7 @@ def test_horizon_shorter_than_the_hold_is_refused_with_pulses():
 
 
 def test_reset_info_has_the_documented_reset_keys():
-    from grasp_env.envs.info import RESET_INFO
+    from grasp_env.tasks.hold import RESET_INFO
 
     _, info = gym.make(PYR, crush_scale=1.0).reset(seed=0)
     assert set(RESET_INFO) <= set(info)

@@ -14,16 +14,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import grasp_env
-from grasp_env import constants as C
-from grasp_env.envs import lift_rewards as LR
+from grasp_env import constants
 from grasp_env.envs.fragility import minimum_grip
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.lift import WRIST_COMMANDS, LiftCylinderEnv, LiftPyramidEnv
-from grasp_env.envs.lift_config import LIFT_ARGUMENTS, lift_argument_names
-from grasp_env.envs.lift_info import LIFT_STEP_INFO_KEYS
 from grasp_env.envs.liftability import lift_grip_weights
-from grasp_env.hand import wrist as W
+from grasp_env.hand import wrist
 from grasp_env.shapes import Cylinder, Pyramid
+from grasp_env.tasks import lift
 
 IDS = ["grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0"]
 CLASSES = [LiftCylinderEnv, LiftPyramidEnv]
@@ -85,10 +83,10 @@ def test_seeded_resets_and_steps_are_deterministic(env_id, envs):
 def test_reward_is_the_sum_of_the_terms_and_info_keeps_the_contract(env_id, envs):
     env = envs[env_id]
     actions = np.random.default_rng(5).uniform(-1, 1, (40, 22)).astype(np.float32)
-    want = {*LIFT_STEP_INFO_KEYS, *(REWARD_PREFIX + t for t in LR.LIFT_TERMS)}
+    want = {*lift.STEP_INFO_KEYS, *(REWARD_PREFIX + t for t in lift.REWARD_TERMS)}
     for _, r, _, _, info in _run(env, actions, 2)[1:]:
         assert set(info) == want
-        assert r == pytest.approx(sum(info[REWARD_PREFIX + t] for t in LR.LIFT_TERMS),
+        assert r == pytest.approx(sum(info[REWARD_PREFIX + t] for t in lift.REWARD_TERMS),
                                   abs=1e-12)
 
 
@@ -118,17 +116,17 @@ def test_documented_sizes_are_the_spaces(cls):
                     "Starting State", "Episode End", "Arguments", "Version History"):
         assert f"## {section}" in cls.__doc__
     doc = " ".join(cls.__doc__.split())
-    for term in LR.LIFT_TERMS:
-        assert f"``{term}`` (default weight {LR.DEFAULT_WEIGHTS[term]:g}): " \
-               f"{' '.join(LR.DEFINITIONS[term].split())}" in doc
-    for name in lift_argument_names(env.config.shape):
+    for term in lift.REWARD_TERMS:
+        assert f"``{term}`` (default weight {lift.DEFAULT_WEIGHTS[term]:g}): " \
+               f"{' '.join(lift.DEFINITIONS[term].split())}" in doc
+    for name in lift.LiftTask.argument_names(env.config.shape):
         if not name.endswith("_weight"):
             assert f"``{name}``" in doc, name
-    for arg in LIFT_ARGUMENTS:
+    for arg in lift.ARGUMENTS:
         if arg.default is not None:
             assert f"``{arg.name}`` (default {arg.default!r})" in doc, arg.name
-    for number in (W.MAX_LINEAR_SPEED, W.MAX_ANGULAR_SPEED, *W.SLIDE_GAINS, *W.HINGE_GAINS,
-                   W.SLIDE_FORCE, W.HINGE_TORQUE):
+    for number in (wrist.MAX_LINEAR_SPEED, wrist.MAX_ANGULAR_SPEED, *wrist.SLIDE_GAINS,
+                   *wrist.HINGE_GAINS, wrist.SLIDE_FORCE, wrist.HINGE_TORQUE):
         assert f"{number:g}" in doc
     assert f"{grasp_env.LIFT_EPISODE_STEPS} steps" in doc
 
@@ -160,7 +158,7 @@ def test_wrist_limits_hold_and_nothing_goes_through_the_table(env_id, kind, envs
     env.reset(seed=21)
     lo, hi = u.wrist.ranges.T
     slack = np.array([0.01] * 3 + [0.05] * 3)
-    table = u.model.geom(C.TABLE_GEOM).id
+    table = u.model.geom(constants.TABLE_GEOM).id
     for k in range(grasp_env.LIFT_EPISODE_STEPS):
         if kind == "random":
             a = rng.uniform(-1, 1, 22)
@@ -190,7 +188,7 @@ def test_wrist_commands_move_targets_at_most_at_the_speed_limits():
     a = np.zeros(22, dtype=np.float32)
     a[:WRIST_COMMANDS] = [1.0, -1.0, 1.0, 0.5, -3.0, 1.0]  # -3 is clipped to -1
     env.step(a)
-    step = np.r_[[W.MAX_LINEAR_SPEED] * 3, [W.MAX_ANGULAR_SPEED] * 3] * u.dt
+    step = np.r_[[wrist.MAX_LINEAR_SPEED] * 3, [wrist.MAX_ANGULAR_SPEED] * 3] * u.dt
     np.testing.assert_allclose(u.wrist_target - t0, step * np.clip(a[:6], -1, 1), atol=1e-15)
 
 
@@ -204,7 +202,7 @@ def test_instability_truncates_with_a_finite_observation(env_id, tmp_path, monke
     obs, r, term, trunc, info = env.step(np.zeros(22, dtype=np.float32))
     assert trunc and not term and info["sim_unstable"]
     assert np.all(np.isfinite(obs)) and r == 0.0
-    assert all(info[REWARD_PREFIX + t] == 0.0 for t in LR.LIFT_TERMS)
+    assert all(info[REWARD_PREFIX + t] == 0.0 for t in lift.REWARD_TERMS)
     env.unwrapped.data.qpos[0] = np.nan  # a NaN state without a warning is caught too
     obs, _, _, trunc, info = env.step(np.zeros(22, dtype=np.float32))
     assert trunc and info["sim_unstable"] and np.all(np.isfinite(obs))
@@ -221,7 +219,7 @@ def test_table_contacts_are_not_part_of_the_grasp():
     assert not info["force_closure"] and not info["grip_feasible"]
     assert info["wrench_residual"] == pytest.approx(1.0)
     u = env.unwrapped
-    table = u.model.geom(C.TABLE_GEOM).id
+    table = u.model.geom(constants.TABLE_GEOM).id
     assert u.ids.geom_finger[table] == -1  # never classified as a hand geom
 
 
@@ -229,7 +227,7 @@ def test_a_grasped_object_on_the_table_is_judged_on_hand_contacts_only():
     """With the scripted grip closed on the object, still on the table: the metrics equal
     those of the hand-object contacts alone (recomputed here without the table)."""
     from agents.scripted_lift import ScriptedLiftAgent
-    from grasp_env.envs import features as F
+    from grasp_env.envs import features
     from grasp_env.mechanics import assess
 
     env = gym.make(IDS[0])
@@ -242,11 +240,11 @@ def test_a_grasped_object_on_the_table_is_judged_on_hand_contacts_only():
             break
     assert info["table_contact_count"] > 0 and info["fingers_in_contact"] >= 3
     u = env.unwrapped
-    cs = F.hand_object_contacts(u.model, u.data, u.ids.object_geom_mask, u.ids.geom_finger)
+    cs = features.hand_object_contacts(u.model, u.data, u.ids.object_geom_mask, u.ids.geom_finger)
     assert info["contact_count"] == cs.count
-    table = u.model.geom(C.TABLE_GEOM).id
+    table = u.model.geom(constants.TABLE_GEOM).id
     assert table not in cs.hand_geoms
-    com = F.object_com(u.data, u.ids)
+    com = features.object_com(u.data, u.ids)
     load = np.r_[u.obj.mass * u.model.opt.gravity, np.zeros(3)]
     q = assess(cs.as_grasp(com, u.obj.shape.half_extent), load, num_edges=8, quality=True)
     assert q.epsilon == pytest.approx(info["epsilon"], abs=1e-9)
@@ -338,7 +336,7 @@ def test_object_falling_from_the_hand_after_lift_off_terminates_as_a_drop():
         if term:
             break
     assert term and info["dropped"] and not info["is_success"]
-    assert info["reward_drop"] == -LR.DEFAULT_WEIGHTS["drop"]
+    assert info["reward_drop"] == -lift.DEFAULT_WEIGHTS["drop"]
 
 
 def test_soft_finger_contacts_reach_the_grasp_metrics():

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand import build_hand
 from grasp_env.hand.model import REST_KEY
 from grasp_env.hand.scene import build_table_scene
@@ -50,12 +50,12 @@ def test_wrist_joints_come_first_with_their_servos():
         assert model.actuator_trnid[act.id, 0] == model.joint(joint).id
         np.testing.assert_array_equal(model.actuator_ctrlrange[act.id],
                                       model.jnt_range[model.joint(joint).id])
-    assert model.body_gravcomp[model.body(C.PALM_BODY).id] == 1.0
+    assert model.body_gravcomp[model.body(constants.PALM_BODY).id] == 1.0
 
 
 def test_slides_move_along_world_axes_and_hinges_turn_as_documented():
     model, data = _scene()
-    palm = model.body(C.PALM_BODY).id
+    palm = model.body(constants.PALM_BODY).id
     x0 = data.xpos[palm].copy()
     r0 = data.xmat[palm].reshape(3, 3).copy()
     for i in range(3):
@@ -107,13 +107,13 @@ def test_object_rests_flat_on_the_table(obj):
     model, data = _scene(obj)
     for _ in range(1000):
         mujoco.mj_step(model, data)
-    body = model.body(C.OBJECT_BODY).id
+    body = model.body(constants.OBJECT_BODY).id
     assert abs(data.xpos[body][2] - 0.5 * obj.shape.height) < 1e-3  # sits on z = 0
     assert data.xquat[body][0] > np.cos(0.5 * 0.01)  # upright within 0.01 rad
-    table = model.geom(C.TABLE_GEOM).id
+    table = model.geom(constants.TABLE_GEOM).id
     pairs = {tuple(sorted(g)) for g in data.contact.geom[:data.ncon]}
-    assert (table, model.geom(C.OBJECT_GEOM).id) in pairs or (
-        model.geom(C.OBJECT_GEOM).id, table) in pairs
+    assert (table, model.geom(constants.OBJECT_GEOM).id) in pairs or (
+        model.geom(constants.OBJECT_GEOM).id, table) in pairs
     assert data.ncon >= 3  # a face on the table, not a point
     _assert_no_warnings(data)
 
@@ -125,11 +125,11 @@ def test_the_hand_cannot_pass_through_the_table():
     for _ in range(1500):
         mujoco.mj_step(model, data)
     hand = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0
-            and model.geom_bodyid[g] != model.body(C.OBJECT_BODY).id
+            and model.geom_bodyid[g] != model.body(constants.OBJECT_BODY).id
             and model.geom_contype[g] != 0]
     lowest = min(data.geom_xpos[g][2] - model.geom_rbound[g] for g in hand)
     assert lowest < 0.0  # bounding spheres reach below the plane (a sanity check) ...
-    table = model.geom(C.TABLE_GEOM).id
+    table = model.geom(constants.TABLE_GEOM).id
     touching = [c for c in data.contact[:data.ncon] if table in c.geom]
     assert touching and min(c.dist for c in touching) > -0.005  # ... the geoms do not
     _assert_no_warnings(data)

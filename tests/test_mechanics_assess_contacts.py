@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import features as F
+from grasp_env.envs import features
 from grasp_env.mechanics import Grasp, assess, closure
 from grasp_env.mechanics.assess import assess_contacts
 
@@ -20,10 +20,10 @@ ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 def _inputs(u):
     """The env's contact arrays, com, load, torque scale, statics and bodies at this state."""
     d, ids = u.data, u.ids
-    cs = F.hand_object_contacts(u.model, d, ids.object_geom_mask, ids.geom_finger)
+    cs = features.hand_object_contacts(u.model, d, ids.object_geom_mask, ids.geom_finger)
     load = np.zeros(6)
     load[:3] = u.obj.mass * u.model.opt.gravity
-    statics = u._mechanics._statics
+    statics = u.mechanics.statics
     bodies = u.model.geom_bodyid[cs.hand_geoms].astype(np.int64)
     return cs, d.xipos[ids.object_body], load, float(u.obj.shape.half_extent), statics, bodies
 

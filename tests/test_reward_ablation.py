@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from benchmarks import reward_ablation
-from grasp_env.envs.rewards import DEFAULT_WEIGHTS, REWARD_TERMS
+from grasp_env.tasks.hold import DEFAULT_WEIGHTS, REWARD_TERMS
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401
-from grasp_env.envs import rewards as R
+from grasp_env.tasks import hold
+from grasp_env.tasks.rewards import MARGIN_SCALE
 
 _COMMON = dict(tip_gaps=np.zeros(4), fingers_in_contact=4, n_fingers=4, epsilon=0.01,
                force_closure=True, residual=0.0, released=True, held_now=True, dropped=False,
@@ -15,20 +16,20 @@ _COMMON = dict(tip_gaps=np.zeros(4), fingers_in_contact=4, n_fingers=4, epsilon=
 
 
 @pytest.mark.parametrize(("load_margin", "want"), [
-    (0.0, 0.0), (0.5, 0.5 / R.MARGIN_SCALE), (-0.25, -0.25 / R.MARGIN_SCALE),
+    (0.0, 0.0), (0.5, 0.5 / MARGIN_SCALE), (-0.25, -0.25 / MARGIN_SCALE),
     (7.0, 1.0), (-1.0, -1.0), (-3.0, -1.0), (float("nan"), -1.0), (float("inf"), -1.0)])
 def test_margin_is_the_clipped_load_margin(load_margin, want):
-    assert R.reward_terms(**_COMMON, load_margin=load_margin)["margin"] == want
+    assert hold.reward_terms(**_COMMON, load_margin=load_margin)["margin"] == want
 
 
 def test_margin_changes_no_other_term():
-    a = R.reward_terms(**_COMMON, load_margin=-1.0)
-    b = R.reward_terms(**_COMMON, load_margin=0.7)
+    a = hold.reward_terms(**_COMMON, load_margin=-1.0)
+    b = hold.reward_terms(**_COMMON, load_margin=0.7)
     assert {k for k in a if a[k] != b[k]} == {"margin"}
 
 
 def test_margin_is_off_by_default():
-    assert R.DEFAULT_WEIGHTS["margin"] == 0.0
+    assert hold.DEFAULT_WEIGHTS["margin"] == 0.0
 
 
 @pytest.mark.parametrize("env_id", ["grasp_env/GraspPyramid-v0", "grasp_env/GraspCylinder-v0"])
@@ -41,9 +42,9 @@ def test_env_rewards_the_load_margin_it_reports(env_id):
         level = -0.9 if len(seen) < 8 else 0.6  # relaxed (little grip), then a squeeze
         a = np.clip(level + 0.3 * rng.standard_normal(16), -1, 1).astype(np.float32)
         _, r, term, trunc, info = env.step(a)
-        want = 2.0 * min(max(info["load_margin"] / R.MARGIN_SCALE, -1.0), 1.0)
+        want = 2.0 * min(max(info["load_margin"] / MARGIN_SCALE, -1.0), 1.0)
         assert info["reward_margin"] == want
-        assert r == pytest.approx(sum(info["reward_" + t] for t in R.REWARD_TERMS), abs=1e-12)
+        assert r == pytest.approx(sum(info["reward_" + t] for t in hold.REWARD_TERMS), abs=1e-12)
         seen.append(want)
         if term or trunc:
             break

@@ -49,6 +49,7 @@ __all__ = [
     "warning_counts",
     "sim_is_unstable",
     "instability",
+    "INSTABILITY_WARNINGS",
     "pair_contact_count",
 ]
 
@@ -59,7 +60,8 @@ _WARN_INSTABILITY = (
     int(mujoco.mjtWarning.mjWARN_BADQPOS),
     int(mujoco.mjtWarning.mjWARN_BADCTRL),
 )
-_WARN_IDX = np.array(_WARN_INSTABILITY)
+#: ``data.warning`` indices of the instability warnings (bad qacc/qvel/qpos/ctrl).
+INSTABILITY_WARNINGS = np.array(_WARN_INSTABILITY)
 
 
 @dataclass(frozen=True)
@@ -362,7 +364,7 @@ def quat_angle(q: np.ndarray) -> float:
 
 def warning_counts(data: mujoco.MjData) -> np.ndarray:
     """Counts of MuJoCo's instability warnings (bad qacc/qvel/qpos/ctrl) so far."""
-    return data.warning.number[_WARN_IDX].astype(np.int64)
+    return data.warning.number[INSTABILITY_WARNINGS].astype(np.int64)
 
 
 def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
@@ -374,7 +376,7 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     :func:`instability`).
     """
     before = np.asarray(counts_before, dtype=np.int64)  # no copy for warning_counts' own
-    return bool(instability(data.warning.number, _WARN_IDX, before, data.qpos, data.qvel))
+    return bool(instability(data.warning.number, INSTABILITY_WARNINGS, before, data.qpos, data.qvel))
 
 
 @numba.njit(cache=True)
