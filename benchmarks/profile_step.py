@@ -23,7 +23,7 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
   wall time, the part MuJoCo's ``step`` timer covers), ``unst`` (instability check),
   ``cont`` (hand-object contact extraction), ``summ`` (contact metrics), ``mech`` (mechanics:
   epsilon, LP, statics, with the cache), ``appl`` (applied-force margins), ``outc`` (object
-  and palm pose, outcome tracker, crush monitor), ``rew`` (reward terms and their scaling),
+  com, the task's outcome), ``rew`` (reward terms and their scaling),
   ``table`` (lift: table-object contacts), ``info``, ``obs``, ``glue``; ``over`` = (the whole
   ``env.step``) / ``phys``; ``recomp`` = the fraction of steps on which the mechanics cache
   missed. The timers themselves add ~0.3 us per wrapped call (~15 per step) to ``over``.
@@ -69,28 +69,25 @@ from benchmarks.bench_setup import (
     registered_env_ids,
     scripted_agent,
 )
-from grasp_env.envs import features as F
-from grasp_env.envs import lift_rewards as LR
-from grasp_env.envs import rewards as R
+from grasp_env.envs import engine, features
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
 #: part -> what it wraps: (owner, attribute) pairs; an owner string names an attribute path
 #: of the env ("scene" = env.scene), a module object is patched as it is.
 PARTS: dict[str, tuple[tuple[Any, str], ...]] = {
-    "act": (("", "_tensions"), ("", "_commands")),
-    "cmd": (("scene", "command"), ("scene", "push_object")),
+    "act": (("task", "tensions"),),
+    "cmd": (("scene", "command"), ("task", "before_physics")),
     "phys": ((mujoco, "mj_step"),),
-    "unst": ((F, "warning_counts"), (F, "sim_is_unstable")),
-    "cont": ((F, "hand_object_contacts"),),
-    "summ": ((F, "contact_summary"),),
-    "mech": (("_mechanics", "evaluate"),),
-    "appl": (("_mechanics", "applied"),),
-    "outc": ((F, "object_pose"), (F, "object_com"), (F, "palm_pose"), ("_tracker", "update"),
-             ("_tracker", "fail"), ("_crush", "update")),
-    "rew": ((R, "reward_terms"), (LR, "lift_reward_terms"), (R, "scale_terms")),
-    "table": ((F, "geom_object_contacts"),),
-    "info": (("", "_step_info"),),
+    "unst": ((features, "warning_counts"), (features, "sim_is_unstable")),
+    "cont": ((features, "hand_object_contacts"),),
+    "summ": ((engine, "contact_summary"),),
+    "mech": (("mechanics", "evaluate"),),
+    "appl": (("mechanics", "applied"),),
+    "outc": ((features, "object_com"), ("task", "outcome"), ("task", "crushed")),
+    "rew": (("task", "reward_terms"), (engine, "scale_terms")),
+    "table": ((features, "geom_object_contacts"),),
+    "info": (("", "_step_info"), ("task", "add_step_info")),
     "obs": (("", "_observation"),),
 }
 COLUMNS = (*PARTS, "glue")
@@ -187,7 +184,7 @@ def timed_parts(env, prof: StepProfile) -> Iterator[None]:
 
 def profiled_step(env, action, prof: StepProfile):
     """One ``env.step`` of ``env`` (unwrapped) with its parts timed into ``prof``."""
-    mech = env._mechanics
+    mech = env.mechanics
     before = mech.metrics
     with timed_parts(env, prof):
         prof.begin()
@@ -270,7 +267,7 @@ def warm_overhead(env_id: str, pollute: int, recompute: bool, physics: str = "v0
             if pollute:
                 real(env.model, other, nstep=pollute)
             if recompute:
-                env._mechanics.reset()
+                env.mechanics.reset()
             mujoco.mj_step = lambda m, d, nstep=1: None
             t0 = time.perf_counter_ns()
             env.step(action)
