@@ -30,6 +30,12 @@ def parse_key_values(items: Iterable[str], arg: str) -> dict[str, Any]:
     return out
 
 
+def field_help(text: str, **extra: Any) -> dict[str, Any]:
+    """A dataclass field's metadata for :func:`dataclass_parser`: its ``--help`` text and,
+    optionally, ``metavar`` and ``choices``."""
+    return {"help": text, **extra}
+
+
 def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 

@@ -31,7 +31,6 @@ from run_tools.errors import CheckpointError
 
 #: Written into every file; a reader refuses any other value.
 FORMAT = "grasp_env.exported_policy/1"
-POLICY_SUFFIX = "_policy.pt"
 _ACTIVATIONS = ("tanh", "relu", "elu", "silu", "linear")
 _REQUIRED = ("format", "layers", "activation", "log_std", "obs_mean", "obs_std", "obs_eps",
              "obs_clip", "action_low", "action_high", "meta")

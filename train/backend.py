@@ -15,11 +15,12 @@ from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, ClassVar
 
-from run_tools.argparse_bridge import parse_dataclass
+from run_tools.argparse_bridge import parse_dataclass, parse_key_values
 from run_tools.errors import Interrupted
 from run_tools.run_lock import RunFolderLock
 from run_tools.runtime import InterruptFlag
 from run_tools.writable import check_writable
+from train.run_folder import check_target
 
 
 @dataclasses.dataclass
@@ -39,6 +40,20 @@ class RunPlan:
     @property
     def resuming(self) -> bool:
         return self.cfg.resume is not None
+
+    @classmethod
+    def settle(cls, run_dir: Path, cfg: Any, raw: dict[str, Any], hp: Any,
+               state: dict[str, Any], where: str) -> RunPlan:
+        """The plan of a prepared run: the timestep target (``--timesteps``, else
+        ``n_timesteps`` of the hyperparameters ``where`` names; above the steps done on
+        resume) and the env kwargs (the hyperparameters', then ``--env-kwargs``)."""
+        start = int(state["num_timesteps"]) if cfg.resume is not None else 0
+        target = check_target(cfg.timesteps or hp.n_timesteps, start, cfg.resume is not None,
+                              run_dir, where)
+        env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
+        return cls(run_dir=run_dir, cfg=cfg, raw=raw, hp=hp, state=state,
+                   session=len(state["sessions"]), start=start, target=target,
+                   env_kwargs=env_kwargs)
 
 
 class Backend(ABC):

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from run_tools.argparse_bridge import parse_dataclass, parse_key_values
+from run_tools.argparse_bridge import field_help, parse_dataclass, parse_key_values
 from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
 from run_tools.envs import make_env
 from run_tools.errors import UsageError, run_cli
@@ -59,65 +59,63 @@ DAGGER_LOG = "dagger_log.csv"
 TRAINING_DATA = "training_data.npz"
 
 
-def _help(text: str, **extra: Any) -> dict[str, Any]:
-    return {"help": text, **extra}
-
 
 @dataclasses.dataclass
 class BCConfig:
     """Arguments of one behaviour-cloning run."""
 
-    dataset: str = field(metadata=_help(
+    dataset: str = field(metadata=field_help(
         "Minari dataset id (python -m eval.collect writes one), e.g. "
         "grasp_env/LiftCylinder-scripted-v0.", metavar="ID"))
-    run_dir: str = field(metadata=_help("Run folder to create (must not exist or be empty).",
+    run_dir: str = field(metadata=field_help("Run folder to create (must not exist or be empty).",
                                         metavar="DIR"))
-    datasets_path: str | None = field(default=None, metadata=_help(
+    datasets_path: str | None = field(default=None, metadata=field_help(
         "Folder of the Minari datasets (default: $MINARI_DATASETS_PATH, else "
         "~/.minari/datasets).", metavar="DIR"))
-    hyperparams: str = field(default=DEFAULT_HYPERPARAMS, metadata=_help(
+    hyperparams: str = field(default=DEFAULT_HYPERPARAMS, metadata=field_help(
         "YAML file of PPO hyperparameters keyed by env id: the policy network and "
         "normalisation of the dataset's env are taken from it.", metavar="FILE"))
-    hp: list[str] = field(default_factory=list, metadata=_help(
+    hp: list[str] = field(default_factory=list, metadata=field_help(
         "Override one hyperparameter, KEY=VALUE (repeatable), as in python -m train.",
         metavar="KEY=VALUE"))
-    epochs: int = field(default=100, metadata=_help("Passes over the training demonstrations."))
-    batch_size: int = field(default=256, metadata=_help("Minibatch size (transitions)."))
-    learning_rate: float = field(default=1e-3, metadata=_help("Adam learning rate."))
-    val_fraction: float = field(default=0.1, metadata=_help(
+    epochs: int = field(default=100, metadata=field_help(
+        "Passes over the training demonstrations."))
+    batch_size: int = field(default=256, metadata=field_help("Minibatch size (transitions)."))
+    learning_rate: float = field(default=1e-3, metadata=field_help("Adam learning rate."))
+    val_fraction: float = field(default=0.1, metadata=field_help(
         "Share of the episodes held out to pick the best epoch, in [0, 0.5)."))
-    successes_only: bool = field(default=True, metadata=_help(
+    successes_only: bool = field(default=True, metadata=field_help(
         "Clone only the episodes that succeeded (info is_success on their last step)."))
-    dagger_rounds: int = field(default=0, metadata=_help(
+    dagger_rounds: int = field(default=0, metadata=field_help(
         "DAgger rounds after the first fit: the cloned policy drives --dagger-episodes "
         "episodes, the expert labels every state it visits, the policy is refitted on all "
         "the labelled data (0: plain behaviour cloning)."))
-    dagger_episodes: int = field(default=50, metadata=_help("Episodes per DAgger round."))
-    noise_episodes: int = field(default=0, metadata=_help(
+    dagger_episodes: int = field(default=50, metadata=field_help("Episodes per DAgger round."))
+    noise_episodes: int = field(default=0, metadata=field_help(
         "DART episodes before the DAgger rounds: the expert drives with Gaussian noise of "
         "std --noise-std on its actions and labels every state with its clean action, "
         "which widens the states the clone learns from (0: none)."))
-    noise_std: float = field(default=0.1, metadata=_help(
+    noise_std: float = field(default=0.1, metadata=field_help(
         "Std of the DART action noise (action units, the bounds are [-1, 1])."))
-    dagger_epochs: int = field(default=30, metadata=_help("Epochs of each DAgger refit."))
-    dagger_beta: float = field(default=0.5, metadata=_help(
+    dagger_epochs: int = field(default=30, metadata=field_help("Epochs of each DAgger refit."))
+    dagger_beta: float = field(default=0.5, metadata=field_help(
         "DAgger mixing: in round r each step executes the expert's action with probability "
         "beta ** r, else the clone's (0: the clone alone drives), in [0, 1)."))
-    expert: str | None = field(default=None, metadata=_help(
+    expert: str | None = field(default=None, metadata=field_help(
         "Agent that labels the DAgger states (default: the dataset's algorithm name, e.g. "
         "scripted_lift).", metavar="NAME"))
-    obs_std_floor: float = field(default=0.0, metadata=_help(
+    obs_std_floor: float = field(default=0.0, metadata=field_help(
         "Least standard deviation (observation units) of the normalisation statistics: an "
         "entry nearly constant in the demonstrations (a finger at rest) would otherwise be "
         "scaled up so far that the small deviations of the clone's own states saturate "
         "it."))
-    input_noise: float = field(default=0.0, metadata=_help(
+    input_noise: float = field(default=0.0, metadata=field_help(
         "Std of Gaussian noise added to the normalised observations of each training "
         "minibatch (in units of each entry's std): a cheap way to make the clone tolerate "
         "states a little off the demonstrations."))
-    seed: int = field(default=0, metadata=_help("Seed of the split, the network init, the "
+    seed: int = field(default=0, metadata=field_help("Seed of the split, the network init, the "
                                                 "minibatch order and the DAgger episodes."))
-    torch_threads: int = field(default=1, metadata=_help("Torch intra-op threads."))
+    torch_threads: int = field(default=1, metadata=field_help("Torch intra-op threads."))
 
     def validate(self) -> None:
         """Cheap checks; a UsageError names the flag and the bad value."""

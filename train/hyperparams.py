@@ -80,20 +80,26 @@ class ResolvedHyperparams:
     env_kwargs: dict[str, Any]
 
 
+def read_hyperparams_file(path: str | Path) -> tuple[Path, Any]:
+    """The path found (as given, else relative to the repository, for a command run from
+    another directory) and its parsed YAML (UsageError naming ``--hyperparams`` otherwise)."""
+    path = Path(path)
+    if not path.is_file() and not path.is_absolute() and (REPO_ROOT / path).is_file():
+        path = REPO_ROOT / path
+    if not path.is_file():
+        raise UsageError(f"--hyperparams: {path} does not exist")
+    try:
+        return path, yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        msg = " ".join(str(exc).split())
+        raise UsageError(f"--hyperparams: {path} is not valid YAML ({msg})") from None
+
+
 def load_hyperparams(
     path: str | Path, env_id: str, overrides: dict[str, Any] | None = None
 ) -> dict[str, Any]:
     """The YAML entry for ``env_id`` (bare id, without a ``module:`` prefix) plus overrides."""
-    path = Path(path)
-    if not path.is_file() and not path.is_absolute() and (REPO_ROOT / path).is_file():
-        path = REPO_ROOT / path  # a repository-relative path, run from another directory
-    if not path.is_file():
-        raise UsageError(f"--hyperparams: {path} does not exist")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        msg = " ".join(str(exc).split())
-        raise UsageError(f"--hyperparams: {path} is not valid YAML ({msg})") from None
+    path, data = read_hyperparams_file(path)
     if not isinstance(data, dict):
         raise UsageError(f"--hyperparams: {path} must map env ids to mappings")
     bare = env_id.rpartition(":")[2]

@@ -43,7 +43,6 @@ from train.rllib.hyperparams import (
 from train.rllib.recorder import BACKEND, RllibRunRecorder
 from train.run_folder import (
     MUJOCO_LOG,
-    check_target,
     command_line,
     merge_resumed_config,
     new_run_dir,
@@ -97,14 +96,7 @@ class RllibBackend(Backend):
         num_env_runners, envs_per_runner = runner_counts(cfg, hp)
         check_n_envs(max(num_env_runners, 1) * envs_per_runner,
                      arg="--num-env-runners x --envs-per-runner")
-        resuming = cfg.resume is not None
-        start = int(state["num_timesteps"]) if resuming else 0
-        target = check_target(cfg.timesteps or hp.n_timesteps, start, resuming, run_dir,
-                              "the rllib entry")
-        env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
-        return RunPlan(run_dir=run_dir, cfg=cfg, raw=raw, hp=hp, state=state,
-                       session=len(state["sessions"]), start=start, target=target,
-                       env_kwargs=env_kwargs)
+        return RunPlan.settle(run_dir, cfg, raw, hp, state, "the rllib entry")
 
     def start(self, plan: RunPlan) -> RllibLearner:
         """Check the cluster and one env before Ray starts, then build (or restore) the

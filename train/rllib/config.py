@@ -6,62 +6,59 @@ import dataclasses
 from dataclasses import field
 from typing import Any
 
+from run_tools.argparse_bridge import field_help
 from run_tools.errors import UsageError
 from run_tools.seeds import MAX_ENVS
 from train.hyperparams import DEFAULT_HYPERPARAMS
 from train.run_folder import check_run_flags
 
 
-def _help(text: str, **extra: Any) -> dict[str, Any]:
-    return {"help": text, **extra}
-
-
 @dataclasses.dataclass
 class RllibTrainConfig:
     """Arguments of one RLlib PPO run (or of resuming one)."""
 
-    env: str | None = field(default=None, metadata=_help(
+    env: str | None = field(default=None, metadata=field_help(
         "Gymnasium env id, e.g. grasp_env/GraspPyramid-v0 ('module:' prefix imported first; "
         "each Ray worker imports the env's package itself). Required unless --resume.",
         metavar="ID"))
-    timesteps: int | None = field(default=None, metadata=_help(
+    timesteps: int | None = field(default=None, metadata=field_help(
         "Total env steps of the run (a target; on --resume training continues up to it). "
         "RLlib trains whole batches, so the run ends on the first batch at or past it. "
         "Default: n_timesteps of the rllib entry.", metavar="N"))
-    seed: int = field(default=0, metadata=_help(
+    seed: int = field(default=0, metadata=field_help(
         "Run seed in [0, 100000): torch/NumPy of the driver and runners, and env rank r of "
         "session k starts from seed*100000 + k*100 + r (docs/training.md)."))
-    num_env_runners: int | None = field(default=None, metadata=_help(
+    num_env_runners: int | None = field(default=None, metadata=field_help(
         "Ray actors that sample (one CPU each; 0 = sample in the driver). Default: "
         "num_env_runners of the rllib entry.", metavar="N"))
-    envs_per_runner: int | None = field(default=None, metadata=_help(
+    envs_per_runner: int | None = field(default=None, metadata=field_help(
         "Envs stepped by each runner (a gymnasium sync vector env). Default: "
         "envs_per_runner of the rllib entry.", metavar="K"))
-    address: str | None = field(default=None, metadata=_help(
+    address: str | None = field(default=None, metadata=field_help(
         "Ray cluster to join: 'auto' (the one started on this node by ray start), "
         "HOST:PORT of a head node, or ray://HOST:PORT (Ray Client). Default: start a local "
         "Ray instance with this machine's CPU count.", metavar="ADDR"))
-    run_dir: str | None = field(default=None, metadata=_help(
+    run_dir: str | None = field(default=None, metadata=field_help(
         "Run folder to create. Default: runs/<env>_s<seed>_<UTC time>.", metavar="DIR"))
-    resume: str | None = field(default=None, metadata=_help(
+    resume: str | None = field(default=None, metadata=field_help(
         "Continue the run in this folder from the checkpoint state.json names (timestep "
         "count, optimiser and observation-filter statistics continue).", metavar="RUN_DIR"))
-    checkpoint_freq: int = field(default=50_000, metadata=_help(
+    checkpoint_freq: int = field(default=50_000, metadata=field_help(
         "Write a checkpoint (RLlib checkpoint folder + exported policy) whenever the run's "
         "timesteps pass a multiple of this (0: only at the end). Ctrl-C / SIGTERM also "
         "write one after the current iteration, then exit (130 / 143)."))
-    hyperparams: str = field(default=DEFAULT_HYPERPARAMS, metadata=_help(
+    hyperparams: str = field(default=DEFAULT_HYPERPARAMS, metadata=field_help(
         "YAML file whose 'rllib:' section maps env ids to RLlib PPO hyperparameters.",
         metavar="FILE"))
-    hp: list[str] = field(default_factory=list, metadata=_help(
+    hp: list[str] = field(default_factory=list, metadata=field_help(
         "Override one rllib hyperparameter, KEY=VALUE with a YAML value (repeatable), e.g. "
         "--hp train_batch_size=512.", metavar="KEY=VALUE"))
-    env_kwargs: list[str] = field(default_factory=list, metadata=_help(
+    env_kwargs: list[str] = field(default_factory=list, metadata=field_help(
         "Keyword argument for gym.make, KEY=VALUE with a YAML value (repeatable).",
         metavar="KEY=VALUE"))
-    torch_threads: int = field(default=1, metadata=_help(
+    torch_threads: int = field(default=1, metadata=field_help(
         "Torch intra-op threads of the driver, where the learner runs."))
-    verbose: int = field(default=1, metadata=_help(
+    verbose: int = field(default=1, metadata=field_help(
         "0 quiet, 1 one line per training iteration."))
 
     def validate(self) -> None:

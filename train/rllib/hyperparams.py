@@ -14,12 +14,9 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from run_tools.errors import UsageError
-from run_tools.provenance import REPO_ROOT
 from run_tools.seeds import check_n_envs
-from train.hyperparams import check_range, parse_schedule
+from train.hyperparams import check_range, parse_schedule, read_hyperparams_file
 
 #: The top-level key of the YAML file that holds the RLlib entries.
 RLLIB_SECTION = "rllib"
@@ -99,16 +96,7 @@ class RllibHyperparams:
 def load_rllib_hyperparams(path: str | Path, env_id: str,
                            overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``rllib`` entry for ``env_id`` (without a ``module:`` prefix) plus overrides."""
-    path = Path(path)
-    if not path.is_file() and not path.is_absolute() and (REPO_ROOT / path).is_file():
-        path = REPO_ROOT / path
-    if not path.is_file():
-        raise UsageError(f"--hyperparams: {path} does not exist")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise UsageError(f"--hyperparams: {path} is not valid YAML "
-                         f"({' '.join(str(exc).split())})") from None
+    path, data = read_hyperparams_file(path)
     section = data.get(RLLIB_SECTION) if isinstance(data, dict) else None
     if not isinstance(section, dict):
         raise UsageError(f"--hyperparams: {path} has no '{RLLIB_SECTION}:' mapping of env ids "

@@ -47,7 +47,6 @@ from train.backend import Backend, RunPlan
 from train.hyperparams import load_hyperparams, resolve_hyperparams
 from train.run_folder import (
     MUJOCO_LOG,
-    check_target,
     command_line,
     merge_resumed_config,
     new_run_dir,
@@ -95,14 +94,7 @@ class Sb3Backend(Backend):
         hp = resolve_hyperparams(raw)
         # the worker count is checked here, before anything is written
         check_n_envs(cfg.n_envs or hp.n_envs or 1)
-        resuming = cfg.resume is not None
-        start = int(state["num_timesteps"]) if resuming else 0
-        target = check_target(cfg.timesteps or hp.n_timesteps, start, resuming, run_dir,
-                              "the hyperparameters")
-        env_kwargs = {**hp.env_kwargs, **parse_key_values(cfg.env_kwargs, "--env-kwargs")}
-        return RunPlan(run_dir=run_dir, cfg=cfg, raw=raw, hp=hp, state=state,
-                       session=len(state["sessions"]), start=start, target=target,
-                       env_kwargs=env_kwargs)
+        return RunPlan.settle(run_dir, cfg, raw, hp, state, "the hyperparameters")
 
     def start(self, plan: RunPlan) -> Sb3Learner:
         import warnings
