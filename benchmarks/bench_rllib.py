@@ -66,12 +66,24 @@ def sb3_sampling(model: Any, venv: Any, steps: int) -> float:
 
 
 def sb3_learner(model: Any) -> float:
-    """Batch env steps per second of one SB3 PPO update (a freshly collected rollout)."""
-    _, callback = model._setup_learn(BATCH, callback=None, reset_num_timesteps=True)
-    model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
-    t0 = time.perf_counter()
-    model.train()
-    return BATCH / (time.perf_counter() - t0)
+    """Batch env steps per second of one SB3 PPO update (a freshly collected rollout).
+
+    ``learn`` for one rollout of BATCH steps (collect, then one ``train``), with ``train``
+    timed by a wrapper on the instance (SB3's public API only; removed afterwards)."""
+    seconds = []
+    train = model.train
+
+    def timed_train() -> None:
+        t0 = time.perf_counter()
+        train()
+        seconds.append(time.perf_counter() - t0)
+
+    model.train = timed_train
+    try:
+        model.learn(total_timesteps=BATCH, reset_num_timesteps=True)
+    finally:
+        del model.train
+    return BATCH / seconds[0]
 
 
 def _rllib(env_id: str, runners: int, batch: int) -> Any:

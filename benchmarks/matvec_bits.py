@@ -20,7 +20,8 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _loops(r, x):
+def looped_products(r, x):
+    """(R @ x, x @ R) of a 3x3 R and a 3-vector x as plain loops, left to right."""
     mv = np.empty(3)
     vm = np.empty(3)
     for i in range(3):
@@ -35,7 +36,7 @@ def mismatch_shares(trials: int, seed: int = 0) -> tuple[float, float]:
     bad_mv = bad_vm = 0
     for _ in range(trials):
         x, r = rng.normal(size=3), rng.normal(size=(3, 3))
-        mv, vm = _loops(r, x)
+        mv, vm = looped_products(r, x)
         bad_mv += not np.array_equal(r @ x, mv)
         bad_vm += not np.array_equal(x @ r, vm)
     return bad_mv / trials, bad_vm / trials

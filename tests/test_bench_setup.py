@@ -165,7 +165,7 @@ def test_matvec_bits_loops_are_the_products_and_the_script_runs():
     rng = np.random.default_rng(0)
     for _ in range(20):
         r, x = rng.normal(size=(3, 3)), rng.normal(size=3)
-        mv, vm = matvec_bits._loops(r, x)
+        mv, vm = matvec_bits.looped_products(r, x)
         np.testing.assert_allclose(mv, r @ x, rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(vm, x @ r, rtol=1e-14, atol=1e-14)
     out = _script("-m", "benchmarks.matvec_bits", "--trials", "50")

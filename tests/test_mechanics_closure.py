@@ -293,7 +293,7 @@ def test_per_contact_mu():
 def test_without_the_compiled_kernel_auto_falls_back(monkeypatch):
     from grasp_env.mechanics import closure
 
-    monkeypatch.setattr(closure, "_hull_kernel", None)
+    monkeypatch.setattr(closure, "hull_kernel", None)
     p, n = equator(3)
     ref = ferrari_canny(p, n, 0.5, O, method="qhull")
     assert ferrari_canny(p, n, 0.5, O) == ref
@@ -304,7 +304,7 @@ def test_without_the_compiled_kernel_auto_falls_back(monkeypatch):
 
 # ----------------------------------------------------------------------------- auto: rank rule
 # method="auto" trusts a certified kernel epsilon without the SVD only when it exceeds
-# _RANK_SAFETY * RANK_TOL * |W|_F (then sigma_min >= eps already proves rank 6); a smaller one
+# RANK_SAFETY * RANK_TOL * |W|_F (then sigma_min >= eps already proves rank 6); a smaller one
 # goes through the SVD, and rank < 6 there gives 0.0 exactly as the qhull reference does.
 def heavy_flat_cross(s, k, seed=0):
     """+-e_i squashed to half-width s along e_5, plus k copies of +e_0, randomly rotated.
@@ -325,9 +325,9 @@ def cross_epsilon(s):
 
 
 def skip_threshold(w):
-    from grasp_env.mechanics.closure import _RANK_SAFETY, RANK_TOL
+    from grasp_env.mechanics.closure import RANK_SAFETY, RANK_TOL
 
-    return _RANK_SAFETY * RANK_TOL * np.linalg.norm(w)
+    return RANK_SAFETY * RANK_TOL * np.linalg.norm(w)
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from grasp_env.mechanics import Grasp, ferrari_canny, is_force_closure, min_grip_forces
-from grasp_env.mechanics.grasp import _checked_fields, _compiled_fields
+from grasp_env.mechanics.grasp import checked_fields, compiled_fields
 
 P = np.array([[0.03, 0.0, 0.0], [-0.015, 0.026, 0.0], [-0.015, -0.026, 0.01]])
 N = -P / np.linalg.norm(P, axis=1, keepdims=True)
@@ -47,9 +47,9 @@ def test_compiled_validation_gives_the_numpy_fields_bitwise(seed):
         tor = float(rng.uniform(0, 0.01)) if trial % 3 else rng.uniform(0, 0.01, k)
         scale = None if trial % 4 else float(rng.uniform(0.01, 1.0))
         args = (p, n, mu, c, "point", tor, scale)
-        fast = _compiled_fields(*args)
+        fast = compiled_fields(*args)
         assert fast is not None
-        assert _same(fast, _checked_fields(*args))
+        assert _same(fast, checked_fields(*args))
 
 
 @pytest.mark.parametrize(

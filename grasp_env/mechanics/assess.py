@@ -165,7 +165,7 @@ def assess_contacts(
     """
     twin = compiled_twin("assess")
     k = positions.shape[0] if type(positions) is np.ndarray and positions.ndim == 2 else 0
-    if (twin is None or k == 0 or closure._hull_kernel is not hull_epsilon
+    if (twin is None or k == 0 or closure.hull_kernel is not hull_epsilon
             or statics is None or data is None or statics.compiled_unsupported is not None
             or type(model) is not str or model not in MODELS or model == "frictionless"
             or not _plain(positions, (k, 3)) or not _plain(normals, (k, 3))

@@ -47,15 +47,17 @@ RANK_TOL = 1e-10
 ORIGIN_TOL = 1e-12
 """Epsilon <= ORIGIN_TOL * max_i |w_i| means the origin is on the boundary: reported 0.0.
 (The fast kernel certifies force closure with the same relative margin.)"""
-_RANK_SAFETY = 2.0
+RANK_SAFETY = 2.0
 """Factor over RANK_TOL by which a certified depth must exceed |W|_F to skip the SVD."""
 LP_TOL = 1e-9
 """LP force-closure test: the smallest weight t of a convex combination equal to 0 must exceed
 this (weights sum to 1)."""
 METHODS = ("auto", "qhull", "fast")
 
-_hull_kernel = hull_epsilon
-"""The certified kernel's module (None: qhull/LP only; the tests set it so)."""
+hull_kernel = hull_epsilon
+"""The certified kernel's module, tried first under ``method="auto"``/``"fast"``; None: the
+qhull/LP reference only (what the tests set to compare the routes; ``assess_contacts`` then
+takes the Python route too)."""
 
 
 def _call_kernel(name: str, w: np.ndarray) -> tuple | None:
@@ -64,10 +66,10 @@ def _call_kernel(name: str, w: np.ndarray) -> tuple | None:
     A failure (not merely an uncertified answer) is reported as a RuntimeWarning, since it
     means a broken install (no numba) or kernel rather than a hard input.
     """
-    if _hull_kernel is None:
+    if hull_kernel is None:
         return None
     try:
-        return getattr(_hull_kernel, name)(np.ascontiguousarray(w))
+        return getattr(hull_kernel, name)(np.ascontiguousarray(w))
     except Exception as exc:  # any kernel failure falls back to the reference
         warnings.warn(f"hull_epsilon.{name} failed ({exc!r}); using the reference", RuntimeWarning,
                       stacklevel=3)
@@ -146,12 +148,12 @@ def _rank_is_full(depth: float, w: np.ndarray) -> bool:
     """True when an origin-centred ball of radius ``depth`` in conv(w) proves rank(w) == 6.
 
     For any unit v, max_i |v.w_i| >= depth (the ball lies in the hull), so the smallest
-    singular value of w is >= depth while the largest is <= |w|_F: depth > _RANK_SAFETY *
+    singular value of w is >= depth while the largest is <= |w|_F: depth > RANK_SAFETY *
     RANK_TOL * |w|_F passes the rank test with room for the SVD's rounding. Lets the fast path
     skip the SVD without changing any answer; small depths still get the SVD.
     """
     flat = w.reshape(-1)
-    return depth > _RANK_SAFETY * RANK_TOL * math.sqrt(float(np.dot(flat, flat)))
+    return depth > RANK_SAFETY * RANK_TOL * math.sqrt(float(np.dot(flat, flat)))
 
 
 def _epsilon(w: np.ndarray, method: str) -> float:
@@ -179,7 +181,7 @@ def certified_epsilon(eps: float, w: np.ndarray) -> float:
     sq = np.einsum("ij,ij->i", w, w)
     if not eps > ORIGIN_TOL * math.sqrt(float(sq.max())):
         return 0.0  # = _clip(eps, w)
-    if eps > _RANK_SAFETY * RANK_TOL * math.sqrt(float(sq.sum())) or rank(w) == w.shape[1]:
+    if eps > RANK_SAFETY * RANK_TOL * math.sqrt(float(sq.sum())) or rank(w) == w.shape[1]:
         return float(eps)
     return 0.0
 
@@ -335,8 +337,10 @@ def ferrari_canny_planar(positions: object, normals: object, mu: object, center:
 __all__ = [
     "LP_TOL",
     "ORIGIN_TOL",
+    "RANK_SAFETY",
     "RANK_TOL",
     "certified_epsilon",
+    "hull_kernel",
     "epsilon_from_wrenches",
     "ferrari_canny",
     "ferrari_canny_linf",

@@ -122,9 +122,9 @@ class Grasp:
     def __init__(self, positions: object, normals: object, mu: object, center: object,
                  model: str = "point", torsion: object = 0.0,
                  torque_scale: float | None = None) -> None:
-        fields = _compiled_fields(positions, normals, mu, center, model, torsion, torque_scale)
+        fields = compiled_fields(positions, normals, mu, center, model, torsion, torque_scale)
         if fields is None:
-            fields = _checked_fields(positions, normals, mu, center, model, torsion,
+            fields = checked_fields(positions, normals, mu, center, model, torsion,
                                      torque_scale)
         put = object.__setattr__
         put(self, "positions", fields[0])
@@ -160,7 +160,7 @@ class Grasp:
                 f"torque_scale={self.torque_scale!r}, center={self.center.tolist()})")
 
 
-def _checked_fields(positions, normals, mu, center, model, torsion, torque_scale) -> tuple:
+def checked_fields(positions, normals, mu, center, model, torsion, torque_scale) -> tuple:
     """The fields in slot order, validated by numpy (every documented ValueError)."""
     p = as_vectors(positions, "positions")
     n = unit_normals(normals)
@@ -193,12 +193,12 @@ def _coefficient(x: object, k: int) -> tuple[float, np.ndarray] | None:
     return None
 
 
-def _compiled_fields(positions, normals, mu, center, model, torsion, torque_scale):
+def compiled_fields(positions, normals, mu, center, model, torsion, torque_scale):
     """The fields through the compiled checker (bitwise what numpy gives), or None.
 
     Takes the common case (C-contiguous float64 (k, 3) arrays, k >= 1, float or (k,) float64
     coefficients, a float torque scale or None); anything else, or any value it doubts, goes
-    to :func:`_checked_fields`, which raises the documented errors. Why: numpy validation
+    to :func:`checked_fields`, which raises the documented errors. Why: numpy validation
     costs ~20 us, more than the compiled mechanics that follow on small grasps.
     """
     p, n, c = positions, normals, center
@@ -285,6 +285,8 @@ __all__ = [
     "MODELS",
     "Grasp",
     "check_model",
+    "checked_fields",
+    "compiled_fields",
     "grasp_call",
     "squared_norms",
     "torque_scale_for",
