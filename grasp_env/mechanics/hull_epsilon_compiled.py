@@ -38,6 +38,12 @@ horizon, local non-convexity beyond tolerance, capacity) returns ``UNCERTAIN`` a
 falls back to qhull.
 
 Status codes returned in ``out_i[0]``: see the constants below.
+
+Why one file of ~800 lines (the package's one module over 500): it is one algorithm. The
+helpers below are inlined into the kernel (``inline="always"``) and keep its invariants
+(closed surface, paired sub-ridges, vertex residuals within TOL_RES) only together; the
+argument above that makes the answer certified is about all of them at once, and the
+tolerances are shared. Split, each part would be a fragment of one proof.
 """
 
 from __future__ import annotations
