@@ -32,7 +32,7 @@ interact; ``--env`` runs one env per process.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --episodes 20   # quick screen
     MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --env GraspPyramid-v0 \
-        --episodes 200 --hold-episodes 100 --random-episodes 20 --only "5 ms x 8"  # issue 9's bar
+        --episodes 200 --hold-episodes 100 --random-episodes 20 --only "5 ms x 8"  # the bar
 
 The adoption bar also needs ``grasp_env.hand.measure``'s load sweep at the same solver options
 (``--timestep``, ``--iterations``, ``--tolerance``). Results: docs/environments.md
@@ -60,7 +60,8 @@ from eval.stats import Z_95, wilson_interval
 from grasp_env.envs import features
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS
 
-ENV_IDS = tuple(grasp_env._ENVS)
+#: the hold tasks (the probes measure the hold: release, hold pose, creep)
+ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 SEED_BASE = 900_000  # held out: the golden replay, bench_env and eval use other seeds
 _CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
           "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
@@ -93,7 +94,7 @@ CANDIDATES = (
     PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8),
     PhysicsSetting("4 ms x 10, impratio 10", timestep=0.004, frame_skip=10, impratio=10.0),
     PhysicsSetting("impratio 10, noslip 3", impratio=10.0, noslip_iterations=3),
-    # issue 9's adoption-bar pair (docs/environments.md "Candidate v1 physics"):
+    # the adoption-bar pair (docs/environments.md "Candidate v1 physics"):
     PhysicsSetting("5 ms x 8, iter 20, tol 1e-6", timestep=0.005, frame_skip=8,
                    iterations=20, tolerance=1e-6),
     PhysicsSetting("4 ms x 10, iter 20, tol 1e-6", timestep=0.004, frame_skip=10,

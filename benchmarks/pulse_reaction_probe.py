@@ -1,4 +1,4 @@
-"""Feasibility probe (issue 10, not a benchmark): can strong downward pulses and a
+"""Feasibility probe (not a benchmark): can strong downward pulses and a
 window-mean crush limit separate a reactive grip from a constant one on GraspCylinder?
 
 Idea: a crush limit on the grip force averaged over ``WINDOW`` steps, below the grip a

@@ -4,10 +4,12 @@ Importing the package only registers the environments (the env modules, MuJoCo a
 load on ``gymnasium.make``; when they do, ``numba_cache`` and ``mujoco_log`` configure them):
 
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
-* ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid.
+* ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid;
+* ``grasp_env/LiftCylinder-v0``, ``grasp_env/LiftPyramid-v0``: lift one off a table.
 
-Both run at 25 Hz (frame_skip 20 x 2 ms) for 40 steps (1.6 s; the support is released at
-0.2 s). See ``docs/environments.md`` and the env classes' docstrings.
+All run at 25 Hz (frame_skip 20 x 2 ms): the hold tasks for 40 steps (1.6 s; the support is
+released at 0.2 s), the lift tasks for 125 (5 s). See ``docs/environments.md``, ``docs/lift.md``
+and the env classes' docstrings.
 """
 
 from __future__ import annotations
@@ -28,10 +30,17 @@ run_after_import("mujoco", "grasp_env.mujoco_log")
 __version__ = "0.1.0"
 
 MAX_EPISODE_STEPS = 40
+LIFT_EPISODE_STEPS = 125
 
-_ENVS = {
-    "grasp_env/GraspCylinder-v0": "grasp_env.envs.grasp:GraspCylinderEnv",
-    "grasp_env/GraspPyramid-v0": "grasp_env.envs.grasp:GraspPyramidEnv",
+#: Every registered id: (entry point, step limit). A task is a module in ``grasp_env.tasks``
+#: with a thin env class (``grasp_env.envs.grasp``, ``grasp_env.envs.lift``) and one row
+#: here; a variant of a task (other physics, other rules) is a row with ``kwargs``.
+_ENVS: dict[str, tuple[str, int]] = {
+    "grasp_env/GraspCylinder-v0": ("grasp_env.envs.grasp:GraspCylinderEnv", MAX_EPISODE_STEPS),
+    "grasp_env/GraspPyramid-v0": ("grasp_env.envs.grasp:GraspPyramidEnv", MAX_EPISODE_STEPS),
+    # lift tasks: grasp an object from a table with the hand on an actuated wrist
+    "grasp_env/LiftCylinder-v0": ("grasp_env.envs.lift:LiftCylinderEnv", LIFT_EPISODE_STEPS),
+    "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS),
 }
 
 #: Applied by ``gymnasium.make`` outside its TimeLimit: tells the env the step limit the caller
@@ -39,18 +48,7 @@ _ENVS = {
 _HORIZON = gymnasium.envs.registration.WrapperSpec(
     name="SyncTimeHorizon", entry_point="grasp_env.envs.horizon:SyncTimeHorizon", kwargs={})
 
-for _id, _entry in _ENVS.items():
+for _id, (_entry, _steps) in _ENVS.items():
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=MAX_EPISODE_STEPS,
-                           additional_wrappers=(_HORIZON,))
-
-# Lift tasks (issue 11): grasp an object from a table with the hand on an actuated wrist.
-LIFT_EPISODE_STEPS = 125
-_LIFT_ENVS = {
-    "grasp_env/LiftCylinder-v0": "grasp_env.envs.lift:LiftCylinderEnv",
-    "grasp_env/LiftPyramid-v0": "grasp_env.envs.lift:LiftPyramidEnv",
-}
-for _id, _entry in _LIFT_ENVS.items():
-    if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=LIFT_EPISODE_STEPS,
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_steps,
                            additional_wrappers=(_HORIZON,))

@@ -153,7 +153,7 @@ def test_default_roots_arenumba_cache_dir_then_the_user_cache(monkeypatch, tmp_p
 
 
 def test_only_package_files_are_ours():
-    assert numba_cache.in_package(str(PACKAGE / "envs" / "kernels.py"))
+    assert numba_cache.in_package(str(PACKAGE / "envs" / "actions.py"))
     assert not numba_cache.in_package(str(REPO / "agents" / "scripted.py"))
     assert not numba_cache.in_package(str(PACKAGE) + "_elsewhere/x.py")
 

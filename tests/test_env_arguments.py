@@ -1,4 +1,4 @@
-"""Env arguments (issue 14, items 1-7): every bad value fails at make, naming the argument.
+"""Env arguments: every bad value fails at make, naming the argument.
 
 Each test here failed on the code before the fix (checked on c5823cb).
 """

@@ -1,4 +1,4 @@
-"""The candidate v1 rules (issue 10) as env kwargs: disturbances, crush limit, upright bound.
+"""The candidate v1 rules as env kwargs: disturbances, crush limit, upright bound.
 
 v0 with the options off is guarded bitwise by ``test_golden_episodes.py``; here: the options
 do what they say, are deterministic, off means off, and every bad value fails at make.
@@ -266,7 +266,7 @@ def test_observed_crush_limit_is_zero_when_objects_never_crush():
     assert info["crush_limit"] == math.inf and obs[-1] == 0.0
 
 
-# the sparse success term (issue 12's ablation) -----------------------------------------------
+# the sparse success term (the reward ablation) -----------------------------------------------
 @pytest.mark.parametrize("policy", ["scripted", "max_squeeze"])
 def test_success_term_pays_once_on_the_last_step_of_a_successful_episode(policy):
     env = gym.make(PYR, success_weight=3.0)

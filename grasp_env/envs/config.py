@@ -57,12 +57,12 @@ DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
 HAND_LENGTH_RANGE = (0.15, 0.22)
 HAND_BREADTH_RANGE = (0.065, 0.10)
 
-#: The v1 physics (issue 9's probes, docs/environments.md "Candidate v1 physics"): 5 ms x 8
+#: The v1 physics (the physics probes, docs/environments.md "Candidate v1 physics"): 5 ms x 8
 #: substeps per 40 ms env step, ~0.5x the physics cost of v0's 2 ms x 20, scripted success and
 #: slip within the adoption bar.
 V1_PHYSICS: dict[str, Any] = {"timestep": 0.005, "frame_skip": 8}
 
-#: The candidate v1 rules (issue 10; not registered yet): the v1 ids will be the v1 physics
+#: The candidate v1 rules (not registered yet): the v1 ids will be the v1 physics
 #: plus these kwargs once the scripted reference holds >= 85 % and no trivial policy > 20 %
 #: (``benchmarks/trivial_policies.py``; table and probes: docs/environments.md, "Candidate v1
 #: rules"). Soft-finger contacts (condim 4, the paper's soft-finger model: with point contacts

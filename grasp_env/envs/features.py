@@ -376,7 +376,8 @@ def sim_is_unstable(data: mujoco.MjData, counts_before: np.ndarray) -> bool:
     :func:`instability`).
     """
     before = np.asarray(counts_before, dtype=np.int64)  # no copy for warning_counts' own
-    return bool(instability(data.warning.number, INSTABILITY_WARNINGS, before, data.qpos, data.qvel))
+    return bool(instability(data.warning.number, INSTABILITY_WARNINGS, before, data.qpos,
+                            data.qvel))
 
 
 @numba.njit(cache=True)

@@ -27,13 +27,6 @@ _DEFAULT = {a.name: a.default for a in hold.ARGUMENTS}
 _DOCS = {**OBSERVATION_DOC, "object_props": hold.OBJECT_PROPS_DOC}
 
 
-def _argument_list(shape: ObjectShape) -> str:
-    size_line = (f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
-                 f"object {shape.size_name}, m; outside the hand's limits "
-                 f"({_limits_text(shape)}) raises")
-    return argument_list(size_line, hold.ARGUMENTS)
-
-
 def _limits_text(shape: ObjectShape) -> str:
     lim = config.OBJECT_LIMITS_HL[shape.kind]
     return (f"{shape.size_name} {lim['size'][0]:g}-{lim['size'][1]:g} HL, height "
@@ -214,7 +207,8 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
         episode_s=MAX_EPISODE_STEPS * dt, hz=1.0 / dt, hold=_DEFAULT["hold_delay"],
         hold_steps=round(_DEFAULT["hold_delay"] / dt), sd=_DEFAULT["success_distance"],
         sa=_DEFAULT["success_angle"], env_id=env_id,
-        argument_list=_argument_list(shape), low=LOW_FRACTION,
+        argument_list=argument_list(
+            shape, hold.ARGUMENTS, f"the hand's limits ({_limits_text(shape)})"), low=LOW_FRACTION,
         multiples=", ".join(f"{k} {v:g}" for k, v in CRUSH_MULTIPLES.items()),
         props_size=hold.OBJECT_PROPS["object_props"],
         v1_history=_V1_PLANNED,

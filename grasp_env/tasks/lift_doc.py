@@ -42,12 +42,6 @@ def _orientation(shape: ObjectShape) -> str:
             + " pyramids are drawn)")
 
 
-def _argument_list(shape: ObjectShape) -> str:
-    size_line = (f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
-                 f"object {shape.size_name}, m; outside the hold tasks' limits raises")
-    return argument_list(size_line, lift.ARGUMENTS)
-
-
 def _ranges_text(shape: ObjectShape) -> str:
     r = lift.LIFT_DEFAULT_RANGES[shape.kind]
     return (f"{shape.size_name} U{r['size']} m, height U{r['height']} m (both times "
@@ -176,5 +170,5 @@ def render_lift_doc(shape: ObjectShape, env_id: str) -> str:
         lo=_DEFAULT["lift_off_height"], dd=_DEFAULT["drop_distance"],
         lh=_DEFAULT["lift_height"], ht=_DEFAULT["hold_time"],
         hold_steps=round(_DEFAULT["hold_time"] / dt), env_id=env_id,
-        argument_list=_argument_list(shape),
+        argument_list=argument_list(shape, lift.ARGUMENTS, "the hold tasks' limits"),
     ))

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 from grasp_env.envs.config import MAX_WEIGHT, Argument
 from grasp_env.envs.observation import OBS_CLIP
+from grasp_env.shapes import ObjectShape
 
 __all__ = ["argument_list", "clip_text", "layout_table", "refill", "reward_list"]
 
@@ -43,10 +44,11 @@ def reward_list(names: tuple[str, ...], weights: Mapping[str, float],
                      for t in names)
 
 
-def argument_list(size_line: str, arguments: tuple[Argument, ...]) -> str:
-    """One bullet per argument (``size_line`` first: the shape's size range), then the
-    reward weights."""
-    lines = [size_line]
+def argument_list(shape: ObjectShape, arguments: tuple[Argument, ...], limits: str) -> str:
+    """One bullet per argument: the shape's size range first (``limits``: what it must stay
+    within), then ``arguments``, then the reward weights."""
+    lines = [f"    - ``{shape.size_name}_range`` (default: see Starting State): (low, high) "
+             f"object {shape.size_name}, m; outside {limits} raises"]
     for a in arguments:
         default = f": {a.default_doc}" if a.default_doc else f" {a.default!r}"
         lines.append(f"    - ``{a.name}`` (default{default}): {a.doc}")

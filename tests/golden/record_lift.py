@@ -9,7 +9,7 @@ recomputed beside them).
 
     python tests/golden/record_lift.py       # writes tests/golden/episodes_lift_v0.npz
 
-Recorded at commit 24e2b2f (session 7), before the Lift step's overhead work.
+Recorded at commit 24e2b2f, before the Lift step's overhead work.
 """
 
 from __future__ import annotations
