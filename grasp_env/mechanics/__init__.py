@@ -4,7 +4,9 @@ A :class:`Grasp` (contacts, model, centre, torque scale; validated once) is what
 function takes; :func:`assess` gives the figures an env or agent needs in one call
 (:class:`GraspQuality`; ``assess_contacts``: the same from raw contact arrays in one compiled
 pass, for per-step callers); ``load_margin`` and ``friction_margin`` grade the contact forces
-actually applied (``applied``; both at once, compiled: ``applied_margins``).
+actually applied (``applied``; both at once, compiled: ``applied_margins``);
+``wrench_residual`` and ``relative_residual`` (``residual``: the same as one number, with its
+compiled twin) say how far contact forces are from balancing a load.
 ``backend="compiled" | "reference"`` selects the compiled twins or the numpy references
 (``grasp_env.mechanics.backend``). SI units; conventions in ``grasp``, ``contacts`` and
 docs/mechanics.md (normals point into the object, cone edges with unit normal
@@ -33,6 +35,7 @@ from grasp_env.mechanics.contacts import (
 )
 from grasp_env.mechanics.grasp import Grasp
 from grasp_env.mechanics.grip import GripResult, min_grip_forces, wrench_residual
+from grasp_env.mechanics.residual import relative_residual
 
 __all__ = [
     "BACKENDS",
@@ -54,6 +57,7 @@ __all__ = [
     "min_grip_forces",
     "planar_primitive_wrenches",
     "primitive_wrenches",
+    "relative_residual",
     "tangent_basis",
     "wrench_residual",
 ]
