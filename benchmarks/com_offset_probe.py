@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from benchmarks import trivial_policies as T
+from benchmarks import trivial_policies
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS
 from grasp_env.shapes import refresh_body_bvh
 
@@ -50,7 +50,7 @@ def offset_com(env, offset: np.ndarray) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--env", choices=sorted(T.ENVS), default="cylinder")
+    ap.add_argument("--env", choices=sorted(trivial_policies.ENVS), default="cylinder")
     ap.add_argument("--offset", type=float, default=0.012, help="com offset, m")
     ap.add_argument("--episodes", type=int, default=20, help="held-out episodes per cell")
     ap.add_argument("--search-episodes", type=int, default=10)
@@ -60,21 +60,22 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     kwargs = dict(V1_CANDIDATE_KWARGS[args.env])
     kwargs.pop("observe_object", None)
-    held_out = range(T.HELD_OUT_SEED_BASE, T.HELD_OUT_SEED_BASE + args.episodes)
+    first = trivial_policies.HELD_OUT_SEED_BASE
+    held_out = range(first, first + args.episodes)
     envs = {}
     for name in args.directions:
-        env = T.ENVS[args.env](max_episode_steps_hint=args.horizon, **kwargs)
+        env = trivial_policies.ENVS[args.env](max_episode_steps_hint=args.horizon, **kwargs)
         dx, dy = DIRECTIONS[name]
         offset_com(env, args.offset * np.array([dx, dy, 0.0]))
         envs[name] = env
     best: dict[str, np.ndarray] = {}
     t0 = time.perf_counter()
     for name, env in envs.items():
-        a, rate = T.search_per_tendon(env, args.search, args.search_episodes, args.horizon,
-                                      np.random.default_rng(0))
+        a, rate = trivial_policies.search_per_tendon(env, args.search, args.search_episodes,
+                                                     args.horizon, np.random.default_rng(0))
         best[name] = a
-        sc = T.run(env, T.scripted(env), held_out, args.horizon)
-        print(f"{name}: search {rate:.0%}, scripted {T.row('', sc)}  "
+        sc = trivial_policies.run(env, trivial_policies.scripted(env), held_out, args.horizon)
+        print(f"{name}: search {rate:.0%}, scripted {trivial_policies.row('', sc)}  "
               f"({time.perf_counter() - t0:.0f} s)", flush=True)
         print(f"    best {np.round(a, 2).tolist()}", flush=True)
     print(f"\nrows: constant found for direction; columns: evaluated in direction "
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> None:
     for found, a in best.items():
         cells = []
         for env in envs.values():
-            c = T.run(env, T.constant(a), held_out, args.horizon)
+            c = trivial_policies.run(env, trivial_policies.constant(a), held_out, args.horizon)
             cells.append(f"{c['success'] / c['n']:6.0%}")
         print(f"{found:>12s} " + " ".join(cells), flush=True)
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand import (
     DH_SYMBOLIC,
     DOF,
@@ -34,7 +34,7 @@ def test_dh_tables_use_the_seed_link_lengths(hand_params):
     lengths = hand_params.link_lengths()
     for finger in FINGERS:
         t = dh_table(hand_params, finger)
-        assert t.joints == C.JOINT_NAMES[finger]
+        assert t.joints == constants.JOINT_NAMES[finger]
         assert len(t.a) == len(DH_SYMBOLIC[finger]) == DOF[finger]
         nonzero = [a for a in t.a if a != 0.0]
         if finger in ("index", "middle"):
@@ -89,7 +89,7 @@ def test_mujoco_fingertips_equal_dh_fk(hand_params):
     data = mujoco.MjData(model)
     rng = np.random.default_rng(1234)
     qadr = {
-        f: [model.jnt_qposadr[model.joint(j).id] for j in C.JOINT_NAMES[f]] for f in FINGERS
+        f: [model.jnt_qposadr[model.joint(j).id] for j in constants.JOINT_NAMES[f]] for f in FINGERS
     }
     worst = 0.0
     for _ in range(100):
@@ -99,9 +99,9 @@ def test_mujoco_fingertips_equal_dh_fk(hand_params):
         mujoco.mj_kinematics(model, data)
         for f in FINGERS:
             fk = forward_kinematics(hand_params, f, qs[f])
-            worst = max(worst, np.abs(data.site(C.FINGERTIP_SITES[f]).xpos - fk.tip).max())
+            worst = max(worst, np.abs(data.site(constants.FINGERTIP_SITES[f]).xpos - fk.tip).max())
             # every DH joint frame origin is the MuJoCo joint anchor of the next joint
-            for i, j in enumerate(C.JOINT_NAMES[f]):
+            for i, j in enumerate(constants.JOINT_NAMES[f]):
                 anchor = data.xanchor[model.joint(j).id]
                 assert np.abs(anchor - fk.frames[i, :3, 3]).max() < 1e-9
                 axis = data.xaxis[model.joint(j).id]
@@ -121,12 +121,12 @@ def test_scene_mount_preserves_palm_frame_kinematics():
     rng = np.random.default_rng(5)
     for f in FINGERS:
         q = _random_in_range(rng, f)
-        for j, v in zip(C.JOINT_NAMES[f], q, strict=True):
+        for j, v in zip(constants.JOINT_NAMES[f], q, strict=True):
             data.joint(j).qpos[0] = v
     mujoco.mj_kinematics(model, data)
-    rot = data.body(C.PALM_BODY).xmat.reshape(3, 3)
-    origin = data.body(C.PALM_BODY).xpos
+    rot = data.body(constants.PALM_BODY).xmat.reshape(3, 3)
+    origin = data.body(constants.PALM_BODY).xpos
     for f in FINGERS:
-        q = np.array([data.joint(j).qpos[0] for j in C.JOINT_NAMES[f]])
-        in_palm = rot.T @ (data.site(C.FINGERTIP_SITES[f]).xpos - origin)
+        q = np.array([data.joint(j).qpos[0] for j in constants.JOINT_NAMES[f]])
+        in_palm = rot.T @ (data.site(constants.FINGERTIP_SITES[f]).xpos - origin)
         np.testing.assert_allclose(in_palm, forward_kinematics(params, f, q).tip, atol=1e-12)

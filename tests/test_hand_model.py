@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand import (
     DOF,
     FINGERS,
@@ -45,18 +45,18 @@ def test_dof_layout(hand):
         assert int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)
         assert model.jnt_limited[j]
     names = tuple(model.joint(j).name for j in range(model.njnt))
-    assert names == C.ALL_JOINTS
+    assert names == constants.ALL_JOINTS
     for finger in FINGERS:
-        assert tuple(s.name for s in JOINTS[finger]) == C.JOINT_NAMES[finger]
-        assert all(n.startswith(f"{finger}_") for n in C.JOINT_NAMES[finger])
+        assert tuple(s.name for s in JOINTS[finger]) == constants.JOINT_NAMES[finger]
+        assert all(n.startswith(f"{finger}_") for n in constants.JOINT_NAMES[finger])
     # the ring's palm-arch CMC has 2 DoF, the thumb's TM has 2 DoF
-    assert sum("cmc" in n for n in C.JOINT_NAMES["ring"]) == 2
-    assert sum("cmc" in n for n in C.JOINT_NAMES["thumb"]) == 2
+    assert sum("cmc" in n for n in constants.JOINT_NAMES["ring"]) == 2
+    assert sum("cmc" in n for n in constants.JOINT_NAMES["thumb"]) == 2
 
 
 def test_wrist_is_fixed(hand):
     _, model = hand
-    palm = model.body(C.PALM_BODY)
+    palm = model.body(constants.PALM_BODY)
     assert palm.jntnum[0] == 0 and palm.parentid[0] == 0
 
 
@@ -84,23 +84,23 @@ def test_everything_is_named_and_unique(builder):
 
 def test_constants_match_model(hand):
     _, model = hand
-    assert tuple(model.tendon(i).name for i in range(model.ntendon)) == C.ALL_TENDONS
-    assert tuple(model.actuator(i).name for i in range(model.nu)) == C.ALL_ACTUATORS
-    assert model.nu == C.NUM_ACTUATORS == len(TENDONS)
+    assert tuple(model.tendon(i).name for i in range(model.ntendon)) == constants.ALL_TENDONS
+    assert tuple(model.actuator(i).name for i in range(model.nu)) == constants.ALL_ACTUATORS
+    assert model.nu == constants.NUM_ACTUATORS == len(TENDONS)
     for f in FINGERS:
-        for b in C.BODY_NAMES[f]:
+        for b in constants.BODY_NAMES[f]:
             model.body(b)
-        for g in C.LINK_GEOMS[f]:
+        for g in constants.LINK_GEOMS[f]:
             model.geom(g)
-        model.geom(C.PAD_GEOMS[f])
-        model.site(C.FINGERTIP_SITES[f])
-        model.site(C.TOUCH_SITES[f])
-        s = model.sensor(C.TOUCH_SENSORS[f])
+        model.geom(constants.PAD_GEOMS[f])
+        model.site(constants.FINGERTIP_SITES[f])
+        model.site(constants.TOUCH_SITES[f])
+        s = model.sensor(constants.TOUCH_SENSORS[f])
         assert int(s.type[0]) == int(mujoco.mjtSensor.mjSENS_TOUCH)
-        assert model.sensor_objid[s.id] == model.site(C.TOUCH_SITES[f]).id
-    model.sensor(C.PALM_TOUCH_SENSOR)
-    model.geom(C.PALM_GEOM)
-    model.site(C.PALM_SITE)
+        assert model.sensor_objid[s.id] == model.site(constants.TOUCH_SITES[f]).id
+    model.sensor(constants.PALM_TOUCH_SENSOR)
+    model.geom(constants.PALM_GEOM)
+    model.site(constants.PALM_SITE)
 
 
 def test_every_actuator_is_a_pulling_tendon_motor(hand):
@@ -122,8 +122,8 @@ def test_every_joint_is_moved_by_a_tendon_in_both_directions_or_spring(hand):
     params, model = hand
     k = joint_stiffness(params)
     driven = {j for t in TENDONS for j, _, _ in t.moves}
-    assert driven == set(C.ALL_JOINTS)
-    for j in C.ALL_JOINTS:
+    assert driven == set(constants.ALL_JOINTS)
+    for j in constants.ALL_JOINTS:
         jid = model.joint(j).id
         assert model.jnt_stiffness[jid] == pytest.approx(k[j]) and k[j] > 0
         assert model.qpos_spring[model.jnt_qposadr[jid]] == pytest.approx(rest_qpos()[jid])
@@ -183,10 +183,10 @@ def test_flexors_flex_all_their_joints(hand):
     params, model = hand
     for f in FINGERS:
         data = _rest_data(model)
-        data.ctrl[model.actuator(f"act_{C.FLEXOR_TENDONS[f]}").id] = -20.0
+        data.ctrl[model.actuator(f"act_{constants.FLEXOR_TENDONS[f]}").id] = -20.0
         for _ in range(250):
             mujoco.mj_step(model, data)
-        flex = [j for j in C.JOINT_NAMES[f] if j.endswith(("_flex", "_pip", "_dip", "_ip"))]
+        flex = [j for j in constants.JOINT_NAMES[f] if j.endswith(("_flex", "_pip", "_dip", "_ip"))]
         flex = [j for j in flex if "cmc" not in j]
         for j in flex:
             assert data.joint(j).qpos[0] > np.radians(10.0), (f, j)
@@ -229,10 +229,10 @@ def test_smoke_random_tendon_controls(hand_params, scene):
         mujoco.mj_step(model, data)
     _assert_healthy(model, data)
     # joint limits are soft: allow a few degrees of overshoot at full tension
-    q = data.qpos[: C.NUM_JOINTS]
+    q = data.qpos[: constants.NUM_JOINTS]
     slack = np.radians(5.0)
-    assert np.all(q >= model.jnt_range[: C.NUM_JOINTS, 0] - slack)
-    assert np.all(q <= model.jnt_range[: C.NUM_JOINTS, 1] + slack)
+    assert np.all(q >= model.jnt_range[: constants.NUM_JOINTS, 0] - slack)
+    assert np.all(q <= model.jnt_range[: constants.NUM_JOINTS, 1] + slack)
 
 
 def test_build_hand_rejects_bad_input():

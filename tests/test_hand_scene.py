@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand import (
     FINGERS,
     TENDONS,
@@ -26,9 +26,9 @@ from grasp_env.hand import (
 
 def _object_contacts(model, data):
     """Finger (or 'palm') -> total normal force of its contacts with the object."""
-    og = model.geom(C.OBJECT_GEOM).id
-    finger_of_body = {model.body(b).id: f for f in FINGERS for b in C.BODY_NAMES[f]}
-    finger_of_body[model.body(C.PALM_BODY).id] = "palm"
+    og = model.geom(constants.OBJECT_GEOM).id
+    finger_of_body = {model.body(b).id: f for f in FINGERS for b in constants.BODY_NAMES[f]}
+    finger_of_body[model.body(constants.PALM_BODY).id] = "palm"
     out: dict[str, float] = {}
     f6 = np.zeros(6)
     for i in range(data.ncon):
@@ -74,13 +74,13 @@ def test_default_cylinder_is_held_against_gravity_after_release():
     data = mujoco.MjData(model)
     reset_scene(model, data)
     _close_flexors(model, data)
-    p0 = data.body(C.OBJECT_BODY).xpos.copy()
+    p0 = data.body(constants.OBJECT_BODY).xpos.copy()
     release_support(model, data)
     flexors = data.ctrl.copy()
     for _ in range(int(2.0 / model.opt.timestep)):
         data.ctrl[:] = flexors
         mujoco.mj_step(model, data)
-    drop = p0[2] - data.body(C.OBJECT_BODY).xpos[2]
+    drop = p0[2] - data.body(constants.OBJECT_BODY).xpos[2]
     assert drop < 0.005  # slips less than 5 mm in 2 s
     assert {"thumb"} <= set(_object_contacts(model, data))
 
@@ -90,11 +90,11 @@ def test_gravity_pulls_an_ungripped_object_out_of_the_hand():
     model = build_scene().compile()
     data = mujoco.MjData(model)
     reset_scene(model, data)
-    z0 = data.body(C.OBJECT_BODY).xpos[2]
+    z0 = data.body(constants.OBJECT_BODY).xpos[2]
     release_support(model, data)
     for _ in range(int(0.5 / model.opt.timestep)):
         mujoco.mj_step(model, data)
-    assert z0 - data.body(C.OBJECT_BODY).xpos[2] > 0.1
+    assert z0 - data.body(constants.OBJECT_BODY).xpos[2] > 0.1
 
 
 def test_reset_puts_object_at_grasp_site_on_support():
@@ -102,33 +102,34 @@ def test_reset_puts_object_at_grasp_site_on_support():
     data = mujoco.MjData(model)
     reset_scene(model, data)
     np.testing.assert_allclose(
-        data.body(C.OBJECT_BODY).xpos, data.site(C.GRASP_SITE).xpos, atol=1e-12
+        data.body(constants.OBJECT_BODY).xpos, data.site(constants.GRASP_SITE).xpos, atol=1e-12
     )
-    assert model.body(C.SUPPORT_BODY).mocapid[0] >= 0
+    assert model.body(constants.SUPPORT_BODY).mocapid[0] >= 0
     for _ in range(250):  # the support alone holds it still
         mujoco.mj_step(model, data)
     np.testing.assert_allclose(
-        data.body(C.OBJECT_BODY).xpos, data.site(C.GRASP_SITE).xpos, atol=2e-3
+        data.body(constants.OBJECT_BODY).xpos, data.site(constants.GRASP_SITE).xpos, atol=2e-3
     )
-    place_object(model, data, pos=data.site(C.GRASP_SITE).xpos + [0.0, 0.0, 0.01])
+    place_object(model, data, pos=data.site(constants.GRASP_SITE).xpos + [0.0, 0.0, 0.01])
     mujoco.mj_forward(model, data)
-    assert data.body(C.OBJECT_BODY).xpos[2] == pytest.approx(data.site(C.GRASP_SITE).xpos[2] + 0.01)
-    for name in C.CAMERAS:
+    site_z = data.site(constants.GRASP_SITE).xpos[2]
+    assert data.body(constants.OBJECT_BODY).xpos[2] == pytest.approx(site_z + 0.01)
+    for name in constants.CAMERAS:
         model.camera(name)
-    for name in C.LIGHTS:
+    for name in constants.LIGHTS:
         model.light(name)
-    model.geom(C.FLOOR_GEOM)
+    model.geom(constants.FLOOR_GEOM)
 
 
 def test_palm_normal_is_horizontal_and_object_upright():
     model = build_scene().compile()
     data = mujoco.MjData(model)
     reset_scene(model, data)
-    palm_rot = data.body(C.PALM_BODY).xmat.reshape(3, 3)
+    palm_rot = data.body(constants.PALM_BODY).xmat.reshape(3, 3)
     normal = palm_rot[:, 2]  # palm frame z = palmar
     assert abs(normal[2]) < 1e-12
     # the object's centre lies on the palmar side
-    rel = data.body(C.OBJECT_BODY).xpos - data.body(C.PALM_BODY).xpos
+    rel = data.body(constants.OBJECT_BODY).xpos - data.body(constants.PALM_BODY).xpos
     assert rel @ normal > 0.03
 
 
@@ -163,7 +164,7 @@ def test_set_cylinder_size_equals_a_fresh_compile(radius, height, mass):
     got, want = _numeric_model_arrays(model), _numeric_model_arrays(ref)
     assert set(got) == set(want)
     # the fields the collision pipeline and the dynamics read must all have moved
-    g, b = model.geom(C.OBJECT_GEOM).id, model.body(C.OBJECT_BODY).id
+    g, b = model.geom(constants.OBJECT_GEOM).id, model.body(constants.OBJECT_BODY).id
     assert before["geom_aabb"][g, 3] != model.geom_aabb[g, 3]
     assert before["geom_rbound"][g] != model.geom_rbound[g]
     assert before["bvh_aabb"][model.body_bvhadr[b], 3] != model.bvh_aabb[model.body_bvhadr[b], 3]
@@ -176,7 +177,7 @@ def test_set_cylinder_size_equals_a_fresh_compile(radius, height, mass):
             mismatched.append(f"{name}: max |diff| {np.max(np.abs(got_v - want_v)):.3g}")
     assert not mismatched, mismatched
     # the fields named in the contract, explicitly (a fresh compile is the reference)
-    sb = model.body(C.SUPPORT_BODY).id
+    sb = model.body(constants.SUPPORT_BODY).id
     for field, rows in (
         ("geom_size", g),
         ("geom_aabb", g),
@@ -186,7 +187,7 @@ def test_set_cylinder_size_equals_a_fresh_compile(radius, height, mass):
         ("body_mass", b),
         ("body_inertia", b),
         ("body_pos", [b, sb]),
-        ("site_pos", model.site(C.GRASP_SITE).id),
+        ("site_pos", model.site(constants.GRASP_SITE).id),
     ):
         np.testing.assert_allclose(
             getattr(model, field)[rows],
@@ -222,9 +223,9 @@ def _touch_tip_with_enlarged_cylinder(model, data, depth=0.001):
     """Put the object just distal of the most distal fingertip pad so that its surface
     (at the model's current size) penetrates the pad by ``depth``; return the pad geom id."""
     reset_scene(model, data)
-    pads = [model.geom(C.PAD_GEOMS[f]).id for f in FINGERS]
+    pads = [model.geom(constants.PAD_GEOMS[f]).id for f in FINGERS]
     pad = max(pads, key=lambda p: data.geom_xpos[p][0])  # world +x is distal
-    og = model.geom(C.OBJECT_GEOM).id
+    og = model.geom(constants.OBJECT_GEOM).id
     tip, distal, fromto = data.geom_xpos[pad].copy(), np.array([1.0, 0.0, 0.0]), np.zeros(6)
     place_object(model, data, pos=tip + 0.1 * distal)
     mujoco.mj_forward(model, data)
@@ -235,7 +236,7 @@ def _touch_tip_with_enlarged_cylinder(model, data, depth=0.001):
 
 
 def _pad_object_contacts(model, data, pad):
-    og = model.geom(C.OBJECT_GEOM).id
+    og = model.geom(constants.OBJECT_GEOM).id
     return [
         data.contact[i]
         for i in range(data.ncon)
@@ -248,7 +249,7 @@ def test_enlarged_cylinder_touching_a_fingertip_makes_a_contact():
     cylinder there is far from it), so stale bounding volumes would cull the pair."""
     model = build_scene(obj=CylinderSpec()).compile()
     stale = {f: getattr(model, f).copy() for f in ("geom_aabb", "geom_rbound", "bvh_aabb")}
-    old_radius = float(model.geom_size[model.geom(C.OBJECT_GEOM).id, 0])
+    old_radius = float(model.geom_size[model.geom(constants.OBJECT_GEOM).id, 0])
     set_cylinder_size(model, radius=0.045, height=0.16)
     data = mujoco.MjData(model)
     pad = _touch_tip_with_enlarged_cylinder(model, data)
@@ -263,7 +264,7 @@ def test_enlarged_cylinder_touching_a_fingertip_makes_a_contact():
     ds.qpos[:] = pose
     mujoco.mj_forward(small, ds)
     fromto = np.zeros(6)
-    gap = mujoco.mj_geomDistance(small, ds, pad, small.geom(C.OBJECT_GEOM).id, 1.0, fromto)
+    gap = mujoco.mj_geomDistance(small, ds, pad, small.geom(constants.OBJECT_GEOM).id, 1.0, fromto)
     assert gap > 0.5 * (0.045 - old_radius)
     assert not _pad_object_contacts(small, ds, pad)
 
@@ -300,9 +301,9 @@ def test_build_scene_rejects_unknown_object():
 def test_pyramid_mesh_is_a_square_pyramid():
     spec = PyramidSpec(base=0.05, height=0.07)
     model = build_scene(obj=spec).compile()
-    mid = model.mesh(C.OBJECT_MESH).id
+    mid = model.mesh(constants.OBJECT_MESH).id
     assert model.mesh_vertnum[mid] == 5
-    assert model.body_mass[model.body(C.OBJECT_BODY).id] == pytest.approx(spec.mass)
+    assert model.body_mass[model.body(constants.OBJECT_BODY).id] == pytest.approx(spec.mass)
 
 
 @pytest.mark.parametrize("which", ["hand", "scene"])
@@ -376,13 +377,15 @@ def test_hand_object_contacts_use_the_object_friction(mu):
     data = mujoco.MjData(model)
     reset_scene(model, data)
     _close_flexors(model, data, seconds=0.8)
-    og = model.geom(C.OBJECT_GEOM).id
+    og = model.geom(constants.OBJECT_GEOM).id
     hand_contacts = [
         data.contact[i]
         for i in range(data.ncon)
         if og in (data.contact[i].geom1, data.contact[i].geom2)
-        and model.geom(C.FLOOR_GEOM).id not in (data.contact[i].geom1, data.contact[i].geom2)
-        and model.geom(C.SUPPORT_GEOM).id not in (data.contact[i].geom1, data.contact[i].geom2)
+        and model.geom(constants.FLOOR_GEOM).id not in (data.contact[i].geom1,
+                                                        data.contact[i].geom2)
+        and model.geom(constants.SUPPORT_GEOM).id not in (data.contact[i].geom1,
+                                                          data.contact[i].geom2)
     ]
     assert hand_contacts
     for c in hand_contacts:
@@ -397,10 +400,10 @@ def test_touch_sensors_report_the_grasp():
     data = mujoco.MjData(model)
     reset_scene(model, data)
     mujoco.mj_forward(model, data)
-    assert all(data.sensor(s).data[0] == 0.0 for s in C.TOUCH_SENSORS.values())
+    assert all(data.sensor(s).data[0] == 0.0 for s in constants.TOUCH_SENSORS.values())
     _close_flexors(model, data)
     mujoco.mj_forward(model, data)
-    touch = {f: float(data.sensor(C.TOUCH_SENSORS[f]).data[0]) for f in FINGERS}
+    touch = {f: float(data.sensor(constants.TOUCH_SENSORS[f]).data[0]) for f in FINGERS}
     assert touch["thumb"] > 0.1
     assert sum(touch[f] > 0.1 for f in ("index", "middle", "ring")) >= 2
-    assert data.sensor(C.PALM_TOUCH_SENSOR).data[0] >= 0.0
+    assert data.sensor(constants.PALM_TOUCH_SENSOR).data[0] >= 0.0

@@ -15,7 +15,7 @@ import pytest
 
 import grasp_env  # noqa: F401
 from agents.scripted import MechanicsGripAgent
-from grasp_env.envs import features as F
+from grasp_env.envs import features
 from grasp_env.envs import grasp_mechanics as env_module
 from grasp_env.mechanics import Grasp, assess
 from grasp_env.mechanics.statics import TendonStatics
@@ -25,7 +25,7 @@ ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 
 def _contacts(env):
     v = env.unwrapped.agent_view
-    return F.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
+    return features.hand_object_contacts(v.model, v.data, v.object_geom_mask, v.ids.geom_finger)
 
 
 def _env_quality(env, statics):

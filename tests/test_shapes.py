@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand.params import HandParams
 from grasp_env.hand.scene import build_scene
 from grasp_env.shapes import SHAPES, Cylinder, Pyramid, SceneObject, refresh_body_bvh
@@ -18,7 +18,7 @@ def _contacts(m, qpos):
     d = mujoco.MjData(m)
     d.qpos[:] = qpos
     mujoco.mj_forward(m, d)
-    skip = {m.geom(C.SUPPORT_GEOM).id, m.geom(C.FLOOR_GEOM).id}
+    skip = {m.geom(constants.SUPPORT_GEOM).id, m.geom(constants.FLOOR_GEOM).id}
     return sorted((tuple(d.contact.geom[i]), round(float(d.contact.dist[i]), 6),
                    tuple(np.round(d.contact.pos[i], 6))) for i in range(d.ncon)
                   if not skip & set(d.contact.geom[i].tolist()))
@@ -27,7 +27,7 @@ def _contacts(m, qpos):
 def _compare(ref_shape, new: SceneObject):
     params = HandParams()
     m = build_scene(params, obj=SceneObject(ref_shape)).compile()
-    g, b = m.geom(C.OBJECT_GEOM).id, m.body(C.OBJECT_BODY).id
+    g, b = m.geom(constants.OBJECT_GEOM).id, m.body(constants.OBJECT_BODY).id
     ref_shape.bind(m, g).write(m, new.shape, new.mass)  # no mj_setConst: the writer alone
     fresh = build_scene(params, obj=new).compile()
     if np.allclose(fresh.geom_quat[g], [1, 0, 0, 0]):  # else MuJoCo permuted the mesh axes
@@ -42,7 +42,7 @@ def _compare(ref_shape, new: SceneObject):
     assert m.body_mass[b] == fresh.body_mass[b]
     # same collisions with the closed hand in many object poses
     rng = np.random.default_rng(0)
-    adr = int(m.jnt_qposadr[m.joint(C.OBJECT_JOINT).id])
+    adr = int(m.jnt_qposadr[m.joint(constants.OBJECT_JOINT).id])
     lo, hi = m.jnt_range[:19].T
     for _ in range(30):
         q = fresh.qpos0.copy()
@@ -67,7 +67,7 @@ def test_body_bvh_box_is_in_the_inertial_frame():
     """The compiler's body box is geom box - body_ipos: for a pyramid (com off the box
     centre) leaving ipos out puts the box h/4 too high, off the apex."""
     m = build_scene(obj=SceneObject(Pyramid(base=0.06, height=0.08, apex_up=False))).compile()
-    b, g = m.body(C.OBJECT_BODY).id, m.geom(C.OBJECT_GEOM).id
+    b, g = m.body(constants.OBJECT_BODY).id, m.geom(constants.OBJECT_GEOM).id
     compiled = m.bvh_aabb[m.body_bvhadr[b]].copy()
     assert m.body_ipos[b][2] == pytest.approx(0.02)  # h/4: the com is off the box centre
     without_ipos = np.r_[m.geom_pos[g] + m.geom_aabb[g, :3], m.geom_aabb[g, 3:]]
@@ -79,11 +79,11 @@ def test_body_bvh_box_is_in_the_inertial_frame():
 
 def test_writer_refuses_another_shape():
     m = build_scene(obj=SceneObject(Cylinder())).compile()
-    w = Cylinder().bind(m, m.geom(C.OBJECT_GEOM).id)
+    w = Cylinder().bind(m, m.geom(constants.OBJECT_GEOM).id)
     with pytest.raises(ValueError, match="Pyramid"):
         w.write(m, Pyramid(), 0.1)
     with pytest.raises(ValueError, match="not a mesh"):
-        Pyramid().bind(m, m.geom(C.OBJECT_GEOM).id)
+        Pyramid().bind(m, m.geom(constants.OBJECT_GEOM).id)
 
 
 @pytest.mark.parametrize(("make", "name"), [

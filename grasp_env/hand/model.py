@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand.joints import JOINTS
 from grasp_env.hand.kinematics import dh_table
 from grasp_env.hand.params import FINGERS, HandParams
@@ -79,7 +79,7 @@ def _mat2quat(r: np.ndarray) -> np.ndarray:
 
 def _segment_names(finger: str) -> list[str]:
     """Body name for each DH row that has a non-zero link length (in order)."""
-    return list(C.BODY_NAMES[finger])
+    return list(constants.BODY_NAMES[finger])
 
 
 def _add_defaults(spec: mujoco.MjSpec) -> tuple[mujoco.MjsDefault, mujoco.MjsDefault]:
@@ -189,14 +189,14 @@ def _add_finger(
             length = float(np.linalg.norm(end - start))
             body.add_geom(
                 collision,
-                name=C.PAD_GEOMS[finger],
+                name=constants.PAD_GEOMS[finger],
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 pos=[0.55 * length, 0.80 * r, 0.0],
                 size=[0.38 * length, 0.25 * r, 0.80 * r],
                 rgba=list(PAD_RGBA),
             )
             body.add_site(
-                name=C.TOUCH_SITES[finger],
+                name=constants.TOUCH_SITES[finger],
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 pos=[0.5 * length, 0.0, 0.0],
                 size=[0.5 * length + r, 1.3 * r, 1.3 * r],
@@ -204,17 +204,17 @@ def _add_finger(
                 group=4,
             )
             body.add_site(
-                name=C.FINGERTIP_SITES[finger],
+                name=constants.FINGERTIP_SITES[finger],
                 pos=end.tolist(),
                 size=[0.15 * r, 0.0, 0.0],
                 rgba=[0.1, 0.1, 0.9, 1.0],
                 group=4,
             )
             spec.add_sensor(
-                name=C.TOUCH_SENSORS[finger],
+                name=constants.TOUCH_SENSORS[finger],
                 type=mujoco.mjtSensor.mjSENS_TOUCH,
                 objtype=mujoco.mjtObj.mjOBJ_SITE,
-                objname=C.TOUCH_SITES[finger],
+                objname=constants.TOUCH_SITES[finger],
             )
 
 
@@ -226,24 +226,24 @@ def _add_palm(
     quat: Sequence[float],
 ) -> mujoco.MjsBody:
     hl, hb = params.hand_length, params.hand_breadth
-    palm = parent.add_body(name=C.PALM_BODY, pos=list(pos), quat=list(quat))
+    palm = parent.add_body(name=constants.PALM_BODY, pos=list(pos), quat=list(quat))
     x0, x1 = PALM_X_HL[0] * hl, PALM_X_HL[1] * hl
     y0, y1 = PALM_Y_HB[0] * hb, PALM_Y_HB[1] * hb
     h = PALM_HALF_THICK_HB * hb
     center = [0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0]
     half = [0.5 * (x1 - x0), 0.5 * (y1 - y0), h]
     palm.add_geom(
-        collision, name=C.PALM_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, pos=center, size=half
+        collision, name=constants.PALM_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, pos=center, size=half
     )
     palm.add_site(
-        name=C.PALM_TOUCH_SITE,
+        name=constants.PALM_TOUCH_SITE,
         type=mujoco.mjtGeom.mjGEOM_BOX,
         pos=center,
         size=[half[0] * 1.05, half[1] * 1.05, h * 1.5],
         rgba=[0.2, 0.8, 0.2, 0.0],
         group=4,
     )
-    palm.add_site(name=C.PALM_SITE, pos=[0.0, 0.0, 0.0], size=[0.004, 0, 0], group=4)
+    palm.add_site(name=constants.PALM_SITE, pos=[0.0, 0.0, 0.0], size=[0.004, 0, 0], group=4)
     return palm
 
 
@@ -286,10 +286,10 @@ def build_hand(
     collision, visual = _add_defaults(spec)
     palm = _add_palm(spec.worldbody, params, collision, pos, quat / np.linalg.norm(quat))
     spec.add_sensor(
-        name=C.PALM_TOUCH_SENSOR,
+        name=constants.PALM_TOUCH_SENSOR,
         type=mujoco.mjtSensor.mjSENS_TOUCH,
         objtype=mujoco.mjtObj.mjOBJ_SITE,
-        objname=C.PALM_TOUCH_SITE,
+        objname=constants.PALM_TOUCH_SITE,
     )
     stiffness = joint_stiffness(params)
     for finger in FINGERS:

@@ -24,7 +24,7 @@ import math
 import mujoco
 import numpy as np
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand.model import (
     ENV_CONAFFINITY,
     ENV_CONTYPE,
@@ -73,13 +73,13 @@ def _add_object(spec: mujoco.MjSpec, world: mujoco.MjsBody, obj: SceneObject,
                 centre: np.ndarray) -> None:
     """The free object body at ``centre`` (world) with its geom; the object's friction wins
     its contacts (priority 1), with the hand and, in the lift scene, the table."""
-    body = world.add_body(name=C.OBJECT_BODY, pos=centre.tolist())
-    body.add_freejoint(name=C.OBJECT_JOINT)
+    body = world.add_body(name=constants.OBJECT_BODY, pos=centre.tolist())
+    body.add_freejoint(name=constants.OBJECT_JOINT)
     obj.shape.add_geom(
         spec,
         body,
-        mesh_name=C.OBJECT_MESH,
-        name=C.OBJECT_GEOM,
+        mesh_name=constants.OBJECT_MESH,
+        name=constants.OBJECT_GEOM,
         mass=obj.mass,
         friction=[obj.mu, 0.005, 0.0001],
         priority=1,
@@ -118,7 +118,7 @@ def build_scene(
     mat = spec.add_material(name="grid", texrepeat=[8, 8], reflectance=0.1)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(
-        name=C.FLOOR_GEOM,
+        name=constants.FLOOR_GEOM,
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[1.0, 1.0, 0.05],
         material="grid",
@@ -129,7 +129,8 @@ def build_scene(
 
     # Grasp-region centre (world-fixed)
     world.add_site(
-        name=C.GRASP_SITE, pos=centre.tolist(), size=[0.003, 0, 0], group=4, rgba=[1, 1, 0, 1]
+        name=constants.GRASP_SITE, pos=centre.tolist(), size=[0.003, 0, 0], group=4,
+        rgba=[1, 1, 0, 1]
     )
 
     # Object
@@ -137,9 +138,10 @@ def build_scene(
 
     # Support: mocap column whose top face is the object's bottom at reset.
     top = centre[2] - 0.5 * obj.shape.height
-    support = world.add_body(name=C.SUPPORT_BODY, mocap=True, pos=[centre[0], centre[1], 0.5 * top])
+    support = world.add_body(name=constants.SUPPORT_BODY, mocap=True,
+                             pos=[centre[0], centre[1], 0.5 * top])
     support.add_geom(
-        name=C.SUPPORT_GEOM,
+        name=constants.SUPPORT_GEOM,
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[SUPPORT_HALF_XY, SUPPORT_HALF_XY, 0.5 * top],
         density=0.0,  # mocap: its mass plays no role, keep it independent of the size
@@ -190,7 +192,7 @@ def reset_scene(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 def object_qpos_slice(model: mujoco.MjModel) -> slice:
     """qpos slice (7: pos, quat) of the object's free joint."""
-    adr = int(model.jnt_qposadr[model.joint(C.OBJECT_JOINT).id])
+    adr = int(model.jnt_qposadr[model.joint(constants.OBJECT_JOINT).id])
     return slice(adr, adr + 7)
 
 
@@ -202,7 +204,7 @@ def place_object(
 ) -> None:
     """Put the object at ``pos``/``quat`` (world; default: the grasp site, upright), at rest."""
     if pos is None:
-        site = model.site(C.GRASP_SITE).id
+        site = model.site(constants.GRASP_SITE).id
         pos = model.site_pos[site]
     quat = np.array([1.0, 0.0, 0.0, 0.0]) if quat is None else np.asarray(quat, dtype=float)
     pos = np.asarray(pos, dtype=float)
@@ -211,18 +213,18 @@ def place_object(
     if quat.shape != (4,) or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) == 0.0:
         raise ValueError(f"quat must be 4 finite numbers, not all zero, got {quat}")
     data.qpos[object_qpos_slice(model)] = np.concatenate([pos, quat / np.linalg.norm(quat)])
-    dadr = int(model.jnt_dofadr[model.joint(C.OBJECT_JOINT).id])
+    dadr = int(model.jnt_dofadr[model.joint(constants.OBJECT_JOINT).id])
     data.qvel[dadr : dadr + 6] = 0.0
 
 
 def support_mocap_id(model: mujoco.MjModel) -> int:
     """Index into ``data.mocap_pos`` of the support."""
-    return int(model.body(C.SUPPORT_BODY).mocapid[0])
+    return int(model.body(constants.SUPPORT_BODY).mocapid[0])
 
 
 def restore_support(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     """Put the support back at its compiled (reset) position."""
-    data.mocap_pos[support_mocap_id(model)] = model.body_pos[model.body(C.SUPPORT_BODY).id]
+    data.mocap_pos[support_mocap_id(model)] = model.body_pos[model.body(constants.SUPPORT_BODY).id]
 
 
 def release_support(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -249,8 +251,8 @@ def set_cylinder_size(
     ``stat.meaninertia`` (its tolerance scale) and ``stat.meanmass``. Not updated:
     ``stat.extent``/``center``/``meansize`` (default viewer scale only). Reset data afterwards.
     """
-    g = model.geom(C.OBJECT_GEOM).id
-    b = model.body(C.OBJECT_BODY).id
+    g = model.geom(constants.OBJECT_GEOM).id
+    b = model.body(constants.OBJECT_BODY).id
     old_radius = float(model.geom_size[g, 0])
     obj = SceneObject(Cylinder(radius=radius, height=height),
                       mass=float(model.body_mass[b]) if mass is None else mass)
@@ -261,9 +263,9 @@ def set_cylinder_size(
 
     # grasp centre: keep the clearance to the palm (move along the palm normal)
     rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, model.body_quat[model.body(C.PALM_BODY).id])
+    mujoco.mju_quat2Mat(rot, model.body_quat[model.body(constants.PALM_BODY).id])
     normal = rot.reshape(3, 3)[:, 2]
-    site = model.site(C.GRASP_SITE).id
+    site = model.site(constants.GRASP_SITE).id
     shift = (radius - old_radius) * normal
     centre = model.site_pos[site] + shift
     model.site_pos[site] = centre
@@ -273,11 +275,11 @@ def set_cylinder_size(
     key = model.key(REST_KEY).id
     model.key_qpos[key, qs] = [*centre, 1.0, 0.0, 0.0, 0.0]
     model.qpos_spring[qs] = model.qpos0[qs]
-    for name in C.CAMERAS:  # world-fixed, aimed at the grasp centre: translate with it
+    for name in constants.CAMERAS:  # world-fixed, aimed at the grasp centre: translate with it
         model.cam_pos[model.camera(name).id] += shift
 
     # support column: top face at the object's bottom
-    sb, sg = model.body(C.SUPPORT_BODY).id, model.geom(C.SUPPORT_GEOM).id
+    sb, sg = model.body(constants.SUPPORT_BODY).id, model.geom(constants.SUPPORT_GEOM).id
     top = centre[2] - h
     half = np.array([SUPPORT_HALF_XY, SUPPORT_HALF_XY, 0.5 * top])
     model.geom_size[sg] = half
@@ -365,7 +367,7 @@ def build_table_scene(
     world = spec.worldbody
     mat = spec.add_material(name="table", reflectance=0.05, rgba=[0.55, 0.42, 0.30, 1.0])
     world.add_geom(
-        name=C.TABLE_GEOM,
+        name=constants.TABLE_GEOM,
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[TABLE_HALF_SIDE, TABLE_HALF_SIDE, 0.05],
         material=mat.name,

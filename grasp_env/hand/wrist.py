@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.hand.model import LIMIT_SOLIMP, LIMIT_SOLREF
 
 __all__ = ["HINGE_GAINS", "HINGE_TORQUE", "MAX_ANGULAR_SPEED", "MAX_LINEAR_SPEED",
@@ -86,9 +86,9 @@ def add_wrist(spec: mujoco.MjSpec, limits: WristLimits | None = None) -> mujoco.
     Call before anything else adds joints, so the wrist dofs come first. Returns ``spec``.
     """
     limits = WristLimits() if limits is None else limits
-    palm = spec.body(C.PALM_BODY)
+    palm = spec.body(constants.PALM_BODY)
     if palm is None:
-        raise ValueError(f"the spec has no body {C.PALM_BODY!r} (build it with build_hand)")
+        raise ValueError(f"the spec has no body {constants.PALM_BODY!r} (build it with build_hand)")
     if len(palm.joints) != 0:
         raise ValueError("the palm already has joints: add_wrist was applied twice")
     rot = np.zeros(9)
