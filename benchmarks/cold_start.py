@@ -5,7 +5,7 @@ it, so nothing here reads or writes the user's cache; times are wall-clock from 
 (interpreter start to exit), medians over the repeats. Rows:
 
 * ``warm-up (make setup), empty cache``: ``python -m grasp_env.warmup`` - the set-up cost;
-* ``episode, warm cache``: after that warm-up, per env id - the issue's 5 s target;
+* ``episode, warm cache``: after that warm-up, per env id - the 5 s target;
 * ``episode, read-only package, warm cache``: the same from a ``chmod``-read-only copy of
   the package (an installed wheel; running as root, the copy is not enforced read-only);
 * ``episode, empty cache``: a first episode with no warm-up;

@@ -1,12 +1,12 @@
-"""Does an off-centre centre of mass make the grip's *pattern* depend on the object? (issue 10)
+"""Does an off-centre centre of mass make the grip's *pattern* depend on the object?
 
-A fixed grip force covers a fixed-ratio window of objects (docs/environments.md, "Candidate
-v1 rules"), so the v1 tasks need a demand whose *direction* changes per episode: an off-centre
-com (a partly filled bottle) needs a counter-torque whose axis follows the offset. This probe
-moves the object's com ``--offset`` m from its axis along one body-frame direction and, per
-direction, searches the best per-tendon constant (``trivial_policies.search_per_tendon``) and
-scores it on held-out seeds in *every* direction. If each direction's best holds its own
-direction well but not the others, the demand is directional and a fixed grip cannot meet it.
+A fixed grip force covers a fixed-ratio window of objects (docs/hold_v1_rules.md), so the v1
+tasks need a demand whose *direction* changes per episode: an off-centre com (a partly filled
+bottle) needs a counter-torque whose axis follows the offset. This probe moves the object's com
+``--offset`` m from its axis along one body-frame direction and, per direction, searches the
+best per-tendon constant (``trivial_policies.search_per_tendon``) and scores it on held-out
+seeds in *every* direction. If each direction's best holds its own direction well but not the
+others, the demand is directional and a fixed grip cannot meet it.
 
     python -m benchmarks.com_offset_probe --offset 0.012 --episodes 20
 

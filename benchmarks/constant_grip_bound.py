@@ -1,22 +1,22 @@
 """How many objects can one fixed grip force hold under a crush limit proportional to G_min?
 
-A design tool for issue 10's rules, no simulation: objects are drawn as the env draws them
-(material uniform from ``--materials``, mu uniform in the material's range, mass uniform - or
-log-uniform with ``--log-mass`` - in ``--mass``), each with its analytic minimum grip
-``G_min = m g / mu`` (``envs.fragility.minimum_grip``, cylinder wall) and crush limit
-``crush_scale x CRUSH_MULTIPLES[material] x G_min`` (``envs.fragility.crush_limit``). A fixed
-grip force G holds an object when ``need x G_min <= G <= limit``, ``need`` the least multiple
-of G_min that survives the task's pulses (measured: a constant command holds cylinders down
-to ~1.7 G_min under two pulses of <= 1 weight). The script prints, per setting, the largest
-share of objects any single G holds - an upper bound for a constant command's success when
-crushing and slipping are its only failures (tilt, pulses and geometry only lower it).
+A design tool for the candidate v1 hold rules, no simulation: objects are drawn as the env draws
+them (material uniform from ``--materials``, mu uniform in the material's range, mass uniform -
+or log-uniform with ``--log-mass`` - in ``--mass``), each with its analytic minimum grip ``G_min
+= m g / mu`` (``envs.fragility.minimum_grip``, cylinder wall) and crush limit ``crush_scale x
+CRUSH_MULTIPLES[material] x G_min`` (``envs.fragility.crush_limit``). A fixed grip force G holds
+an object when ``need x G_min <= G <= limit``, ``need`` the least multiple of G_min that
+survives the task's pulses (measured: a constant command holds cylinders down to ~1.7 G_min
+under two pulses of <= 1 weight). The script prints, per setting, the largest share of objects
+any single G holds - an upper bound for a constant command's success when crushing and slipping
+are its only failures (tilt, pulses and geometry only lower it).
 
     python -m benchmarks.constant_grip_bound
     python -m benchmarks.constant_grip_bound --mass 0.02 0.6 --log-mass --crush-scale 0.5
 
 Because the window ``[need, multiple] x G_min`` has a fixed ratio, the share is about
 ``log(multiple / need) / log(spread of G_min)``: getting a fixed grip under 20 % needs a
-G_min spread of (multiple / need)^5 (docs/environments.md, "Candidate v1 rules").
+G_min spread of (multiple / need)^5 (docs/hold_v1_rules.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The lift tasks' reference agents against the trivial ones (issue 11's bar).
+"""The lift tasks' reference agents against the trivial ones (the lift tasks' acceptance bar).
 
 For LiftCylinder-v0 and LiftPyramid-v0, over held-out seeds (``--seed-base`` + i, disjoint
 from the seeds the scripted agent was developed on, 1000-1039), the success rate with a 95 %

@@ -4,8 +4,8 @@ Why: a compiled twin of an env's numpy arithmetic can only replace it in a v0 id
 tested equal to the last bit (the golden replays). numpy hands ``R @ x`` and ``x @ R`` to
 BLAS, whose kernels (summation order, FMA) depend on the build and the CPU; this prints, for
 ``--trials`` random draws, the share where each differs from ``sum_k R[i, k] x[k]`` /
-``sum_k x[k] R[k, j]`` evaluated left to right in a numba loop (docs/environments.md,
-"Where this leaves issue 9")::
+``sum_k x[k] R[k, j]`` evaluated left to right in a numba loop (docs/performance.md, "env.step
+over physics")::
 
     .venv/bin/python -m benchmarks.matvec_bits --trials 200000
 """

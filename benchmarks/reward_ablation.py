@@ -1,4 +1,4 @@
-"""Does the analytic reward help? PPO reward ablations with several seeds (issue 12).
+"""Does the analytic reward help? PPO reward ablations with several seeds.
 
 Every arm trains the same PPO configuration (``agents/hyperparams/ppo.yml`` for the env id) to
 the same step budget; only the reward weights differ (env kwargs ``<term>_weight``):
@@ -92,7 +92,7 @@ def _arms() -> dict[str, dict[str, float]]:
     # the redesign candidate, chosen from the first 17 GraspPyramid-v0 runs before it ran:
     # each of closure / force_closure / equilibrium slowed learning there, effort helped
     arms["hold_effort"] = {t: 0.0 for t in REWARD_TERMS if t not in (*HOLD_TERMS, "effort")}
-    # the second, chosen from the metric study (session 7) after the 24 v0 runs above
+    # the second, chosen from the metric study (docs/metric_validity.md) after the 24 v0 runs above
     arms["hold_margin"] = {**arms["hold_only"], "margin": MARGIN_ARM_WEIGHT}
     arms["margin_for_closure"] = {"closure": 0.0, "margin": MARGIN_ARM_WEIGHT}
     return arms

@@ -1,4 +1,4 @@
-"""Do trivial policies hold the objects under the candidate v1 rules? (issue 10's table)
+"""Do trivial policies hold the objects under the candidate v1 rules? (docs/hold_v1_rules.md)
 
 For each env with ``grasp_env.envs.config.V1_CANDIDATE_KWARGS`` (not registered yet: the v0
 classes with the candidate kwargs), over held-out seeds, the success rate (Wilson 95 %
@@ -21,7 +21,7 @@ interval) and crush / drop rates of:
     python -m benchmarks.trivial_policies --env pyramid --apex-up \\
         --kwargs '{"materials": ["rubber"]}' --episodes 30     # the whole table, other rules
 
-Targets (issue 10): every trivial policy <= 20 %, scripted >= 85 %.
+Targets of the v1 rules: every trivial policy <= 20 %, scripted >= 85 %.
 """
 
 from __future__ import annotations
