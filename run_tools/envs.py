@@ -50,8 +50,16 @@ def ensure_env_registered(env_id: str, arg: str = "--env") -> str:
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> gym.Env:
-    """``gym.make`` with the registration check and constructor errors tied to the env id."""
+    """``gym.make`` with the registration check and constructor errors tied to the env id.
+
+    A ``render_mode`` that is not a string is refused here: gymnasium's own ``make`` fails on
+    one with an AttributeError from inside itself (``'int' object has no attribute
+    'endswith'``, gymnasium 1.4)."""
     ensure_env_registered(env_id)
+    render_mode = (env_kwargs or {}).get("render_mode")
+    if render_mode is not None and not isinstance(render_mode, str):
+        raise UsageError(f"--env-kwargs render_mode={render_mode!r}: a render mode is a name "
+                         "such as rgb_array or human")
     try:
         return gym.make(env_id, **(env_kwargs or {}))
     except (TypeError, ValueError) as exc:

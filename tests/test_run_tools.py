@@ -465,3 +465,12 @@ def test_statistics_pickled_under_the_old_package_name_still_load():
     assert b"cli_toolbox.normalization" in raw
     stats = load_vecnormalize(path / "best_vecnormalize.pkl")
     assert isinstance(stats.obs_rms, FrozenRunningMeanStd)
+
+
+def test_a_render_mode_that_is_not_a_name_is_a_usage_error():
+    """gymnasium's make would fail inside itself with an AttributeError."""
+    from run_tools.envs import make_env
+
+    with pytest.raises(errors.UsageError, match="render_mode=0: a render mode is a name"):
+        make_env("Pendulum-v1", {"render_mode": 0})
+    make_env("Pendulum-v1", {"render_mode": None}).close()
