@@ -118,11 +118,17 @@ def test_hypercube_and_cross_polytope_closed_forms():
     assert epsilon_fast(cube + 3.0) == (0.0, True)
 
 
+def _closure_grasp(rng: np.random.Generator, k: int) -> np.ndarray:
+    """Wrenches of the first random k-contact, 8-edge grasp that qhull finds force closure."""
+    w = grasp_samplers.random_grasp(rng, k, 8)
+    while grasp_samplers.qhull_epsilon(w) == 0.0:
+        w = grasp_samplers.random_grasp(rng, k, 8)
+    return w
+
+
 def test_interior_and_duplicate_points_do_not_change_epsilon():
     rng = np.random.default_rng(3)
-    w = grasp_samplers.random_grasp(rng, 5, 8)
-    while grasp_samplers.qhull_epsilon(w) == 0.0:
-        w = grasp_samplers.random_grasp(rng, 5, 8)
+    w = _closure_grasp(rng, 5)
     eps, _ = _check_against_qhull(w)
     extra = np.vstack([w, w[:10], 0.01 * w[10:20], np.zeros((3, 6))])
     eps2, ok = epsilon_fast(extra)
@@ -162,9 +168,7 @@ def test_tiny_inputs():
 
 def test_scale_invariance():
     rng = np.random.default_rng(11)
-    w = grasp_samplers.random_grasp(rng, 6, 8)
-    while grasp_samplers.qhull_epsilon(w) == 0.0:
-        w = grasp_samplers.random_grasp(rng, 6, 8)
+    w = _closure_grasp(rng, 6)
     eps, _ = epsilon_fast(w)
     for s in (1e-3, 1e3):
         e2, ok = epsilon_fast(s * w)
@@ -223,9 +227,7 @@ def test_workspace_grows_for_large_inputs():
 
 def test_stats_bracket_the_answer():
     rng = np.random.default_rng(8)
-    w = grasp_samplers.random_grasp(rng, 8, 8)
-    while grasp_samplers.qhull_epsilon(w) == 0.0:
-        w = grasp_samplers.random_grasp(rng, 8, 8)
+    w = _closure_grasp(rng, 8)
     st = epsilon_fast_stats(w)
     assert st.lower <= st.epsilon <= st.upper
     assert st.upper - st.lower <= 1e-13 * np.linalg.norm(w, axis=1).max()
