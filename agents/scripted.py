@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.policies import register_agent
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.envs import features
 from grasp_env.envs.engine import TaskEnv
 from grasp_env.envs.grasp import GraspEnv
@@ -124,9 +124,9 @@ class MechanicsGripAgent:
         #: per-tendon factor on the closing and statics tensions (all 1 without an upright
         #: bound, so v0's actions are unchanged bit for bit).
         self.tendon_scale = np.array([UPRIGHT_TENDON_SCALE.get(n, 1.0) if upright else 1.0
-                                      for n in C.ALL_TENDONS])
+                                      for n in constants.ALL_TENDONS])
         self.closing = np.zeros(len(ids.actuators))
-        for i, name in enumerate(C.ALL_TENDONS):
+        for i, name in enumerate(constants.ALL_TENDONS):
             frac = closing_scale * CLOSING.get(name, 0.0) + cocontraction
             self.closing[i] = min(frac, 1.0) * t_max[i] * self.tendon_scale[i]
         self.safety = float(safety)
