@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from grasp_env.mechanics.backend import check_backend
+from grasp_env.mechanics.backend import check_backend, compiled_twin
 from grasp_env.mechanics.checks import as_point, as_vectors
 from grasp_env.mechanics.grasp import Grasp
 
@@ -100,17 +100,11 @@ def applied_margins(grasp: Grasp, forces: object, load: object,
         f, w = forces, load
         if (type(f) is np.ndarray and f.dtype == np.float64 and f.shape == (grasp.count, 3)
                 and type(w) is np.ndarray and w.dtype == np.float64 and w.shape == (6,)):
-            twin = _compiled()
-            status, load_m, spare = twin.applied_margins(
-                grasp.normals, grasp.mu, np.ascontiguousarray(f), np.ascontiguousarray(w[:3]))
-            if status == twin.OK:
-                return load_m, spare
+            twin = compiled_twin("applied")
+            if twin is not None:
+                status, load_m, spare = twin.applied_margins(
+                    grasp.normals, grasp.mu, np.ascontiguousarray(f), np.ascontiguousarray(w[:3]))
+                if status == twin.OK:
+                    return load_m, spare
     # the reference: also what raises the documented errors the kernel only flags
     return load_margin(grasp, forces, load), friction_margin(grasp, forces)
-
-
-def _compiled():
-    """``applied_compiled`` (imported on first use: it imports numba)."""
-    from grasp_env.mechanics import applied_compiled
-
-    return applied_compiled

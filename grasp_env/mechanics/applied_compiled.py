@@ -4,7 +4,7 @@ Why: the env grades the applied forces on every step; the numpy reference costs 
 array overhead for ~10 contacts, the loop below ~1 us. Same formulas, term for term, but the
 sums run in loop order rather than numpy's pairwise order, so the two agree to ~1e-15
 relative, not bitwise (``tests/test_mechanics_applied.py`` holds them to 1e-12). Imported
-lazily by ``applied`` (it imports numba).
+lazily by ``applied`` through ``backend.compiled_twin("applied")`` (it imports numba).
 """
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ import importlib
 from types import ModuleType
 
 BACKENDS = ("compiled", "reference")
-COMPILED_TWINS = ("assess", "contacts", "grasp", "grip", "statics")
+COMPILED_TWINS = ("applied", "assess", "contacts", "grasp", "grip", "statics")
 """Reference modules whose compiled twin ``<name>_compiled`` :func:`compiled_twin` loads."""
 _TWINS: dict[str, ModuleType | None] = {}  # filled on first use (importing one imports numba)
 
