@@ -120,7 +120,7 @@ def test_assess_contacts_falls_back_to_assess(held, monkeypatch):
                       bodies=np.zeros(0, np.int64))
     _assert_same(got, want, "no contacts")
     assert got.tensions.shape == (statics.tendon_ids.size,)
-    monkeypatch.setattr(closure, "_hull_kernel", None)  # qhull route on both sides
+    monkeypatch.setattr(closure, "hull_kernel", None)  # qhull route on both sides
     got, want = _both(held)
     _assert_same(got, want, "qhull")
 
