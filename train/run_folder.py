@@ -14,6 +14,7 @@ import re
 import shlex
 import shutil
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from run_tools.run_lock import LOCK_FILE, ensure_unlocked
 MUJOCO_LOG = Path("logs") / "mujoco_warnings.log"
 CONFIG_FILE = "config.yaml"
 COMMAND_FILE = "command.txt"
+STATE_FILE = "state.json"
 
 
 def check_run_flags(env: str | None, resume: object, run_dir: object,
@@ -109,7 +111,7 @@ def read_resume_state(run_dir: Path) -> dict[str, Any]:
     """The resumed run's state.json, which must name a checkpoint."""
     state = read_state(run_dir)
     if state is None or not state.get("checkpoint"):
-        raise CheckpointError(f"--resume: {run_dir / 'state.json'} names no checkpoint yet "
+        raise CheckpointError(f"--resume: {run_dir / STATE_FILE} names no checkpoint yet "
                               "(the run stopped before its first checkpoint; remove the "
                               "folder to start it again)")
     return state
@@ -158,3 +160,23 @@ def remove_new_run(run_dir: Path, created: bool) -> None:
     for path in run_dir.iterdir():
         if path.name != LOCK_FILE:
             shutil.rmtree(path) if path.is_dir() else path.unlink()
+
+
+class SessionState:
+    """``state.json`` during one training session: the run's timesteps, this session's end
+    timesteps and wall-clock and the run's total wall-clock, written atomically (a reader
+    sees the old file or the new one). Written last by every save, so it always names
+    complete checkpoint files."""
+
+    def __init__(self, run_dir: Path, state: dict[str, Any]) -> None:
+        self.run_dir, self.state = Path(run_dir), state
+        self.started = time.monotonic()
+        self.wall_clock_before = float(state.get("wall_clock_s", 0.0))
+
+    def write(self, steps: int) -> None:
+        elapsed = time.monotonic() - self.started
+        self.state["num_timesteps"] = int(steps)
+        self.state["sessions"][-1].update(wall_clock_s=round(elapsed, 3),
+                                          end_timesteps=int(steps))
+        self.state["wall_clock_s"] = round(self.wall_clock_before + elapsed, 3)
+        atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))

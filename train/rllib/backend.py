@@ -15,6 +15,7 @@ where the quantity is the same)::
     checkpoints/policy_<N>_steps.pt   exported policy of that checkpoint
     logs/session_<k>/    progress.csv, TensorBoard events
     logs/mujoco_warnings.log   MuJoCo's warnings of every process on this node (if any)
+    .lock                pid and host of the training writing the folder (one at a time)
 
 Ctrl-C / SIGTERM finish the training iteration under way, save a checkpoint, shut Ray down
 and exit with 130 / 143.

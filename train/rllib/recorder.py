@@ -8,17 +8,14 @@ half a checkpoint.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
-import time
 from pathlib import Path
 from typing import Any
 
-from run_tools.atomic import atomic_write_text
+from train.run_folder import SessionState
 
 BACKEND = "rllib"
-STATE_FILE = "state.json"
 FINAL_POLICY = "final_policy.pt"
 
 
@@ -30,16 +27,10 @@ class RllibRunRecorder:
                  env_id: str) -> None:
         self.run_dir, self.state = run_dir, state
         self.activation, self.env_id = activation, env_id
-        self._t0 = time.monotonic()
-        self._wall_before = float(state.get("wall_clock_s", 0.0))
+        self.session_state = SessionState(run_dir, state)
 
     def write_state(self, steps: int) -> None:
-        elapsed = time.monotonic() - self._t0
-        self.state["num_timesteps"] = int(steps)
-        self.state["sessions"][-1].update(wall_clock_s=round(elapsed, 3),
-                                          end_timesteps=int(steps))
-        self.state["wall_clock_s"] = round(self._wall_before + elapsed, 3)
-        atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))
+        self.session_state.write(steps)
 
     def _export(self, algo: Any, path: Path, steps: int, checkpoint: str | None) -> Path:
         from train.rllib.export import export_policy

@@ -13,6 +13,7 @@ Run folder layout::
     logs/session_<k>/    progress.csv, TensorBoard events, evaluations.npz
     logs/mujoco_warnings.log   MuJoCo's warnings of every process (if any)
     monitor/             per-worker Monitor CSVs (episode return/length/time)
+    .lock                pid and host of the training writing the folder (one at a time)
 
 Ctrl-C / SIGTERM save a checkpoint of the moment and exit with 130 / 143 (see
 docs/training.md). Model files are SB3 zips holding pickles: load only files you trust.
@@ -322,11 +323,11 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
         BCRegularizer,
         FreezeActorCallback,
         InfoMetricsCallback,
-        RunRecorder,
         SaveBestCallback,
         SeededEvalCallback,
         StopOnInterrupt,
     )
+    from train.sb3.recorder import RunRecorder
 
     venv.seed(train_env_seed(cfg.seed, session))
     formats = ["csv", "tensorboard"] + (["stdout"] if cfg.verbose else [])

@@ -1,8 +1,7 @@
-"""SB3 callbacks of ``python -m train``: atomic checkpoints, info logging, seeded validation."""
+"""SB3 callbacks of ``python -m train``: checkpoints, info logging, seeded validation."""
 
 from __future__ import annotations
 
-import time
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -10,76 +9,9 @@ from typing import Any
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
 from run_tools.info_scalars import info_scalars
 from train.policy_parts import actor_parameters, mean_action
-
-STATE_FILE = "state.json"
-
-
-class RunRecorder:
-    """Owns the run folder's model files and ``state.json`` (the resume bookkeeping).
-
-    Every save writes model and VecNormalize files atomically and updates ``state.json`` last,
-    so ``state.json`` always names a complete (model, statistics) pair, even after a kill.
-    """
-
-    def __init__(self, run_dir: Path, state: dict[str, Any]) -> None:
-        import json
-
-        self._json = json
-        self.run_dir = Path(run_dir)
-        self.state = state
-        self._t0 = time.monotonic()
-        self._wall_before = float(state.get("wall_clock_s", 0.0))
-
-    def write_state(self, model: Any) -> None:
-        elapsed = time.monotonic() - self._t0
-        self.state["num_timesteps"] = int(model.num_timesteps)
-        self.state["sessions"][-1]["wall_clock_s"] = round(elapsed, 3)
-        self.state["sessions"][-1]["end_timesteps"] = int(model.num_timesteps)
-        self.state["wall_clock_s"] = round(self._wall_before + elapsed, 3)
-        atomic_write_text(self.run_dir / STATE_FILE, self._json.dumps(self.state, indent=2))
-
-    def _save_pair(self, model: Any, model_path: Path, vecnorm_path: Path) -> Path | None:
-        save_model_atomic(model, model_path)
-        vecnorm = model.get_vec_normalize_env()
-        if vecnorm is None:
-            return None
-        save_vecnormalize_atomic(vecnorm, vecnorm_path)
-        return vecnorm_path
-
-    def save_checkpoint(self, model: Any) -> Path:
-        n = int(model.num_timesteps)
-        ckpt_dir = self.run_dir / "checkpoints"
-        model_path = ckpt_dir / f"model_{n}_steps.zip"
-        vecnorm = self._save_pair(model, model_path, ckpt_dir / f"vecnormalize_{n}_steps.pkl")
-        self.state["checkpoint"] = str(model_path.relative_to(self.run_dir))
-        self.state["vecnormalize"] = (
-            None if vecnorm is None else str(vecnorm.relative_to(self.run_dir))
-        )
-        self.write_state(model)
-        return model_path
-
-    def save_best(self, model: Any, mean_reward: float) -> None:
-        self._save_pair(model, self.run_dir / "best_model.zip",
-                        self.run_dir / "best_vecnormalize.pkl")
-        self.state["best_mean_reward"] = float(mean_reward)
-        self.state["best_timesteps"] = int(model.num_timesteps)
-        self.write_state(model)
-
-    def save_interrupted(self, model: Any, signal_name: str) -> Path:
-        """Checkpoint after SIGINT/SIGTERM, recording the signal in the training session's entry."""
-        self.state["sessions"][-1]["interrupted"] = {"signal": signal_name,
-                                                     "timesteps": int(model.num_timesteps)}
-        return self.save_checkpoint(model)
-
-    def save_final(self, model: Any, target_timesteps: int) -> None:
-        self._save_pair(model, self.run_dir / "final_model.zip", self.run_dir / "vecnormalize.pkl")
-        self.save_checkpoint(model)  # so a later --resume with more timesteps starts here
-        self.state["target_timesteps"] = int(target_timesteps)
-        self.state["finished"] = bool(model.num_timesteps >= target_timesteps)
-        self.write_state(model)
+from train.sb3.recorder import RunRecorder
 
 
 class AtomicCheckpointCallback(BaseCallback):
