@@ -1,7 +1,8 @@
 """Physics features of a hand-object scene: pure functions of a MuJoCo (model, data).
 
-This module is the only place where the environments read MuJoCo state (writes - placing,
-releasing, actuating - are ``envs.scene``). It knows nothing about rewards or episodes:
+This module is where the environments read MuJoCo state (the per-step compiled passes over
+it are ``envs.contact_summary`` and ``envs.observation``; writes - placing, releasing,
+actuating - are ``envs.scene`` and the tasks). It knows nothing about rewards or episodes:
 every function takes ids resolved once at init (see :class:`SceneIds`) and returns numpy
 arrays in SI units, so the task logic can be tested against hand-built scenes and the
 conventions live in one place.
