@@ -31,9 +31,10 @@ DIRECTIONS = {"x+": (1.0, 0.0), "x-": (-1.0, 0.0), "y+": (0.0, 1.0), "y-": (0.0,
 
 
 def offset_com(env, offset: np.ndarray) -> None:
-    """Make every later reset load its object with the com moved by ``offset`` (body frame)."""
-    scene = env.scene
-    original = scene.load_object
+    """Make every later reset load its object with the com moved by ``offset`` (body frame):
+    the task's ``load_object`` (which writes the episode's object into the model) is wrapped."""
+    task = env.task
+    original = task.load_object
 
     def load(obj):
         original(obj)
@@ -45,7 +46,7 @@ def offset_com(env, offset: np.ndarray) -> None:
         m.body_simple[body] = 0
         refresh_body_bvh(m, body)
 
-    scene.load_object = load
+    task.load_object = load
 
 
 def main(argv: list[str] | None = None) -> None:
