@@ -159,3 +159,21 @@ def test_check_env_headless_names_the_one_flag(monkeypatch):
         warnings.simplefilter("ignore")
         with pytest.raises(RuntimeError, match="skip_render_check=True"):
             check_env(env)
+
+
+# 8. physics variants are arguments of every task -------------------------------------------
+@pytest.mark.parametrize("env_id", [CYL, "grasp_env/LiftCylinder-v0"])
+def test_physics_variants_are_keyword_arguments(env_id):
+    """Timestep, frame skip and friction cone reach the model on the hold and lift tasks
+    alike, so a variant id (other physics) is registration data, not a new class."""
+    import mujoco
+
+    default = gym.make(env_id).unwrapped
+    assert default.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    env = gym.make(env_id, timestep=0.005, frame_skip=8, cone="pyramidal").unwrapped
+    assert env.model.opt.timestep == 0.005 and env.dt == pytest.approx(0.04)
+    assert env.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    env.reset(seed=0)
+    assert np.isfinite(env.step(env.action_space.sample())[1])
+    with pytest.raises(ValueError, match="cone"):
+        gym.make(env_id, cone="exact")

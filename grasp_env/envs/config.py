@@ -98,6 +98,8 @@ MAX_FRAME_SKIP = 500
 #: Longest physics step, s: beyond it the finger joints' limit and contact time constants
 #: (4 ms, raised by MuJoCo to 2 timesteps) stop resolving a closing finger.
 MAX_TIMESTEP = 0.01
+#: MuJoCo friction cones by argument value (the hand model's default: elliptic).
+CONES: tuple[str, ...] = ("elliptic", "pyramidal")
 #: Longest env step (timestep x frame_skip), s.
 MAX_ENV_STEP = 1.0
 #: Largest phase length (settle_time, hold_delay), s.
@@ -144,6 +146,7 @@ OBJECT_AND_HAND_ARGUMENTS: tuple[Argument, ...] = (
     Argument("frame_skip", 20, f"physics steps per env step, 1-{MAX_FRAME_SKIP}"),
     Argument("timestep", TIMESTEP, f"physics step, s, in (0, {MAX_TIMESTEP:g}]; the env step "
              "is timestep x frame_skip"),
+    Argument("cone", "elliptic", f"MuJoCo's friction cone, one of {CONES}"),
 )
 
 #: The crush limit (every task, after the task's own arguments).
@@ -219,6 +222,7 @@ class EngineConfig:
     torsion: float
     frame_skip: int
     timestep: float
+    cone: str
     max_episode_steps_hint: int
     render_mode: str | None
     camera: str
@@ -256,6 +260,7 @@ def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
                                why=" m for this hand"),
         frame_skip=arguments.integer(args["frame_skip"], "frame_skip", 1, MAX_FRAME_SKIP),
         timestep=_timestep(args),
+        cone=arguments.choice(args["cone"], "cone", CONES),
         max_episode_steps_hint=arguments.integer(args["max_episode_steps_hint"],
                                                  "max_episode_steps_hint", 1, 10**9),
         render_mode=render_mode,

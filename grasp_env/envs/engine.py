@@ -38,6 +38,8 @@ from grasp_env.tasks.rewards import scale_terms
 
 __all__ = ["TaskEnv"]
 
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
 
 class TaskEnv(RendersScene, gym.Env):
     """A task (:attr:`task_type`) on any :class:`~grasp_env.shapes.ObjectShape`, built from
@@ -62,6 +64,7 @@ class TaskEnv(RendersScene, gym.Env):
         self._t_max = self.scene.t_max
         self._t_max_sum = float(self._t_max.sum())
         m.opt.timestep = cfg.timestep
+        m.opt.cone = _CONES[cfg.cone]
         self._gravity = m.opt.gravity.copy()
         self._mechanics = GraspMechanics(m, ids.tendons, ids.hand_dof, ids.hand_qpos)
         self.dt = float(m.opt.timestep) * self.frame_skip
