@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from gymnasium import spaces
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.envs.features import SceneIds
 
 __all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "clipped_float32",
@@ -30,8 +30,9 @@ __all__ = ["OBSERVATION_DOC", "OBS_CLIP", "ObservationBuilder", "clipped_float32
 OBS_CLIP = 1e6
 
 
-def observation_layout(n_joints: int = C.NUM_JOINTS, n_tendons: int = len(C.ALL_TENDONS),
-                       n_fingers: int = len(C.FINGERS),
+def observation_layout(n_joints: int = constants.NUM_JOINTS,
+                       n_tendons: int = len(constants.ALL_TENDONS),
+                       n_fingers: int = len(constants.FINGERS),
                        extras: Mapping[str, int] | None = None) -> OrderedDict[str, int]:
     """Ordered ``name -> size`` of the observation vector (the documented layout): the
     engine's blocks, then a task's ``extras`` (name -> size)."""

@@ -16,7 +16,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from grasp_env import constants as C
+from grasp_env import constants
 from grasp_env.envs.features import SceneIds
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape, SceneObject, ShapeWriter
@@ -37,37 +37,39 @@ def compile_scene(build: Callable[[], mujoco.MjSpec], params: HandParams) -> muj
 
 def resolve_ids(model: mujoco.MjModel) -> SceneIds:
     """All ids the env needs, from ``grasp_env.constants`` (raises KeyError on a missing name)."""
-    n_f = len(C.FINGERS)
+    n_f = len(constants.FINGERS)
     geom_finger = -np.ones(model.ngeom, dtype=np.int64)
-    for i, f in enumerate(C.FINGERS):
-        for g in (*C.LINK_GEOMS[f], C.PAD_GEOMS[f]):
+    for i, f in enumerate(constants.FINGERS):
+        for g in (*constants.LINK_GEOMS[f], constants.PAD_GEOMS[f]):
             geom_finger[model.geom(g).id] = i
-    geom_finger[model.geom(C.PALM_GEOM).id] = n_f
-    obj_body = model.body(C.OBJECT_BODY).id
+    geom_finger[model.geom(constants.PALM_GEOM).id] = n_f
+    obj_body = model.body(constants.OBJECT_BODY).id
     obj_geoms = np.flatnonzero(model.geom_bodyid == obj_body)
     mask = np.zeros(model.ngeom, dtype=bool)
     mask[obj_geoms] = True
     mask.flags.writeable = False
     geom_finger.flags.writeable = False
-    joints = [model.joint(j).id for j in C.ALL_JOINTS]
-    obj_joint = model.joint(C.OBJECT_JOINT).id
-    touch = np.array([model.sensor_adr[model.sensor(C.TOUCH_SENSORS[f]).id] for f in C.FINGERS])
+    joints = [model.joint(j).id for j in constants.ALL_JOINTS]
+    obj_joint = model.joint(constants.OBJECT_JOINT).id
+    fingers = constants.FINGERS
+    touch = np.array([model.sensor_adr[model.sensor(constants.TOUCH_SENSORS[f]).id]
+                      for f in fingers])
     return SceneIds(
         object_body=obj_body,
         object_geoms=obj_geoms,
-        palm_body=model.body(C.PALM_BODY).id,
+        palm_body=model.body(constants.PALM_BODY).id,
         geom_finger=geom_finger,
         n_fingers=n_f,
-        tip_sites=np.array([model.site(C.FINGERTIP_SITES[f]).id for f in C.FINGERS]),
-        tendons=np.array([model.tendon(t).id for t in C.ALL_TENDONS]),
-        actuators=np.array([model.actuator(a).id for a in C.ALL_ACTUATORS]),
+        tip_sites=np.array([model.site(constants.FINGERTIP_SITES[f]).id for f in fingers]),
+        tendons=np.array([model.tendon(t).id for t in constants.ALL_TENDONS]),
+        actuators=np.array([model.actuator(a).id for a in constants.ALL_ACTUATORS]),
         hand_qpos=np.array([model.jnt_qposadr[j] for j in joints]),
         hand_dof=np.array([model.jnt_dofadr[j] for j in joints]),
         object_qpos=int(model.jnt_qposadr[obj_joint]),
         object_dof=int(model.jnt_dofadr[obj_joint]),
         touch_adr=touch,
         object_geom_mask=mask,
-        touch_all=np.r_[touch, model.sensor_adr[model.sensor(C.PALM_TOUCH_SENSOR).id]]
+        touch_all=np.r_[touch, model.sensor_adr[model.sensor(constants.PALM_TOUCH_SENSOR).id]]
         .astype(int),
     )
 
@@ -88,7 +90,7 @@ class HandScene:
         self.model = m = model
         self.data = mujoco.MjData(m)
         self.ids: SceneIds = resolve_ids(m)
-        self.object_geom = m.geom(C.OBJECT_GEOM).id
+        self.object_geom = m.geom(constants.OBJECT_GEOM).id
         m.geom_condim[self.object_geom] = object_condim
         m.geom_friction[self.object_geom, 1] = torsion
         self.writer: ShapeWriter = shape.bind(m, self.object_geom)
