@@ -281,3 +281,33 @@ def test_human_render_without_a_display_says_so(monkeypatch):
     env = gym.make(IDS[0], render_mode="human")
     with pytest.raises(RuntimeError, match="display"):
         env.reset(seed=0)
+
+
+def test_public_views_and_probe_hooks():
+    """The engine's views (step count, tensions, outcome, mechanics) and the hold task's
+    probe hooks (a probe's own disturbance and crush limit) act on the episode."""
+    env = gym.make("grasp_env/GraspCylinder-v0")
+    u = env.unwrapped
+    env.reset(seed=1)
+    assert u.step_count == 0 and u.outcome is None and not u.tensions.any()
+    assert u.hold_step == round((0.2 + 0.32) / u.dt) and not u.released
+
+    class Push:
+        def at(self, step: int) -> np.ndarray:
+            return np.array([0.0, 0.0, 0.01 * step, 0.0, 0.0, 0.0])
+
+    u.set_disturbance(Push())
+    action = np.full(16, 0.3, np.float32)
+    _, _, _, _, info = env.step(action)
+    assert u.step_count == 1 and u.outcome is not None and u.mechanics.metrics is not None
+    np.testing.assert_allclose(u.tensions, 0.65 * u.agent_view.t_max)
+    assert info["disturbance_force"].tolist() == [0.0, 0.0, 0.01]
+    assert u.data.xfrc_applied[u.ids.object_body, 2] == 0.01
+    u.set_crush_limit(0.0)  # any grip crushes from now on
+    crushed = False
+    for _ in range(10):
+        _, _, term, _, info = env.step(action)
+        if info["crushed"]:
+            crushed = term and not info["is_success"]
+            break
+    assert crushed and u.crush_limit == 0.0
