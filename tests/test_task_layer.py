@@ -102,3 +102,16 @@ def test_the_toy_task_checks_its_arguments():
         gym.make(ENV_ID, touch_weight="1")
     with pytest.raises(ValueError, match="settle_time"):
         gym.make(ENV_ID, settle_time=0.1)  # a hold-task argument: not this task's
+
+
+@pytest.mark.parametrize("env_id", [*(i for i in gym.registry if i.startswith("grasp_env/")),
+                                    ENV_ID])
+def test_every_task_reports_the_info_keys_it_declares(env_id):
+    """A task's declared info contract (``step_info_doc``, ``reset_info_doc``) is what its
+    env reports, on every task, the toy included."""
+    env = gym.make(env_id)
+    task = env.unwrapped.task
+    _, info = env.reset(seed=0)
+    assert set(info) == {"object", "is_success", "sim_unstable", *task.reset_info_doc}
+    info = env.step(env.action_space.sample())[4]
+    assert set(info) == {*task.step_info_doc, *("reward_" + t for t in task.terms)}

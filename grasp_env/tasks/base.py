@@ -91,11 +91,6 @@ class Task:
 
     # ------------------------------------------------------------------ definitions
     @classmethod
-    def reward_table(cls) -> tuple[tuple[str, ...], dict[str, float], dict[str, str]]:
-        """(term names, default weights, definitions) of :attr:`terms`."""
-        return term_table(cls.terms)
-
-    @classmethod
     def argument_names(cls, shape: ObjectShape) -> tuple[str, ...]:
         """Every keyword the task on ``shape`` accepts."""
         return config.argument_names(shape, cls.arguments, tuple(cls.terms))
