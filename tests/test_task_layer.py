@@ -8,7 +8,7 @@ gives it the step loop, the observation, the mechanics info and the checks of it
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -67,9 +67,7 @@ class TouchTask(Task):
 
 class TouchEnv(TaskEnv):
     task_type = TouchTask
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(Cylinder(radius=0.03, height=0.10), **kwargs)
+    default_shape = Cylinder(radius=0.03, height=0.10)
 
 
 ENV_ID = "grasp_env_test/Touch-v0"

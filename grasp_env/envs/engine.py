@@ -48,8 +48,14 @@ class TaskEnv(RendersScene, gym.Env):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 25}
     #: the task this env runs (subclasses set it)
     task_type: ClassVar[type[Task]]
+    #: the shape when none is given (the registered envs set it; its size is the reference
+    #: every reset rescales)
+    default_shape: ClassVar[ObjectShape | None] = None
 
-    def __init__(self, shape: ObjectShape, **kwargs: Any) -> None:
+    def __init__(self, shape: ObjectShape | None = None, **kwargs: Any) -> None:
+        shape = self.default_shape if shape is None else shape
+        if shape is None:
+            raise TypeError(f"{type(self).__name__} needs a shape (an ObjectShape)")
         self.task = task = self.task_type(shape, kwargs)
         self.config = cfg = task.config
         self.weights = dict(cfg.weights)

@@ -50,13 +50,9 @@ class GraspEnv(TaskEnv):
 
 class GraspCylinderEnv(GraspEnv):
     __doc__ = render_doc(Cylinder(), "GraspCylinder-v0")
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(Cylinder(radius=0.03, height=0.10), **kwargs)
+    default_shape = Cylinder(radius=0.03, height=0.10)
 
 
 class GraspPyramidEnv(GraspEnv):
     __doc__ = render_doc(Pyramid(apex_up=False), "GraspPyramid-v0")
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(Pyramid(base=0.06, height=0.08, apex_up=False), **kwargs)
+    default_shape = Pyramid(base=0.06, height=0.08, apex_up=False)

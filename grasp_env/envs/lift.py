@@ -8,8 +8,6 @@ against the spaces.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from grasp_env.envs.engine import TaskEnv
@@ -45,13 +43,9 @@ class LiftEnv(TaskEnv):
 
 class LiftCylinderEnv(LiftEnv):
     __doc__ = render_lift_doc(Cylinder(), "LiftCylinder-v0")
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(Cylinder(radius=0.03, height=0.10), **kwargs)
+    default_shape = Cylinder(radius=0.03, height=0.10)
 
 
 class LiftPyramidEnv(LiftEnv):
     __doc__ = render_lift_doc(Pyramid(apex_up=True), "LiftPyramid-v0")
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(Pyramid(base=0.06, height=0.08, apex_up=True), **kwargs)
+    default_shape = Pyramid(base=0.06, height=0.08, apex_up=True)

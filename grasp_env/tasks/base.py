@@ -71,6 +71,9 @@ class Task:
     observation.
     """
 
+    #: the validated arguments' type: ``from_kwargs(shape, kwargs)`` (None: the engine's
+    #: fields only, :meth:`make_config`)
+    config_type: ClassVar[Any] = None
     #: every keyword argument but the size range and the reward weights
     arguments: ClassVar[tuple[config.Argument, ...]] = config.engine_arguments(
         (), MAX_EPISODE_STEPS)
@@ -96,7 +99,9 @@ class Task:
         return config.argument_names(shape, cls.arguments, tuple(cls.terms))
 
     def make_config(self, shape: ObjectShape, kwargs: Mapping[str, Any]) -> Any:
-        """The validated arguments (the engine's fields only; tasks with their own extend)."""
+        """The validated arguments: :attr:`config_type`'s, or the engine's fields only."""
+        if self.config_type is not None:
+            return self.config_type.from_kwargs(shape, kwargs)
         args = config.parse_kwargs(shape, kwargs, self.arguments, tuple(self.terms))
         _, weights, _ = term_table(self.terms)
         return config.EngineConfig(**config.engine_fields(shape, args, weights,

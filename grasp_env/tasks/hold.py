@@ -184,11 +184,10 @@ def _disturbance(args: Mapping[str, Any]) -> DisturbanceSpec:
 class HoldTask(Task):
     """Hold the object after the support is released (see the module docstring)."""
 
-    arguments = ARGUMENTS
-    terms = TERMS
-    step_info_doc = STEP_INFO
-    reset_info_doc = RESET_INFO
+    config_type = HoldConfig
     config: HoldConfig
+    arguments, terms = ARGUMENTS, TERMS
+    step_info_doc, reset_info_doc = STEP_INFO, RESET_INFO
 
     def __init__(self, shape: ObjectShape, kwargs: Mapping[str, Any]) -> None:
         super().__init__(shape, kwargs)
@@ -198,9 +197,6 @@ class HoldTask(Task):
         self.pulses = NO_PULSES
         self._push = _NO_PUSH
         self._props = np.zeros(3)
-
-    def make_config(self, shape: ObjectShape, kwargs: Mapping[str, Any]) -> HoldConfig:
-        return HoldConfig.from_kwargs(shape, kwargs)
 
     def bind(self, scene: HandScene, dt: float) -> None:
         super().bind(scene, dt)

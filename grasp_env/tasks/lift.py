@@ -274,16 +274,11 @@ class WristIds:
 class LiftTask(Task):
     """Lift the object off the table and hold it there (see the module docstring)."""
 
-    arguments = ARGUMENTS
-    terms = TERMS
-    default_ranges = LIFT_DEFAULT_RANGES
-    observation_extras = OBSERVATION_EXTRAS
-    step_info_doc = STEP_INFO
-    reset_info_doc = RESET_INFO
+    config_type = LiftConfig
     config: LiftConfig
-
-    def make_config(self, shape: ObjectShape, kwargs: Mapping[str, Any]) -> LiftConfig:
-        return LiftConfig.from_kwargs(shape, kwargs)
+    arguments, terms, default_ranges = ARGUMENTS, TERMS, LIFT_DEFAULT_RANGES
+    observation_extras = OBSERVATION_EXTRAS
+    step_info_doc, reset_info_doc = STEP_INFO, RESET_INFO
 
     def build_scene(self) -> HandScene:
         """The hand on its wrist above the table; the object on the table."""
