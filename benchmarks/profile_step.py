@@ -6,8 +6,9 @@ lift ids - and max squeeze = every tendon at T_max, the wrist still) this runs s
 through the env's own ``env.step``. While a step runs, the functions it calls are wrapped by
 timers (:data:`PARTS`: module functions of ``envs.features`` and the reward modules, and the
 methods of the env's scene, mechanics, trackers and observation builder), so the profile
-describes exactly the step users run, with no copy of it to drift; a part's time includes
-whatever it calls (nested wrapped calls count once, in the outermost part), and ``glue`` is
+describes exactly the step users run, with no copy of it to drift; a part's time excludes
+the wrapped parts it calls (each wrapped call is billed to its own part: the lift task's
+table count, called from its info hook, reads as ``table``, not ``info``), and ``glue`` is
 the step's time outside every part (the step's own lines, dict and dataclass building).
 
 Columns, per env step (frame_skip MuJoCo steps), means over all steps:
@@ -111,7 +112,7 @@ class StepProfile:
         self.hand: list[int] = []
         self.recomp: list[float] = []
         self._now: dict[str, float] = {}
-        self._depth = 0
+        self._stack: list[str] = []
 
     def begin(self) -> None:
         self._now = dict.fromkeys(PARTS, 0.0)
@@ -125,15 +126,16 @@ class StepProfile:
 
     def wrap(self, part: str, fn):
         def timed(*args, **kwargs):
-            if self._depth:  # nested in another part: billed to the outer one
-                return fn(*args, **kwargs)
-            self._depth += 1
+            self._stack.append(part)
             t0 = time.perf_counter_ns()
             try:
                 return fn(*args, **kwargs)
             finally:
-                self._now[part] += (time.perf_counter_ns() - t0) * 1e-3
-                self._depth -= 1
+                us = (time.perf_counter_ns() - t0) * 1e-3
+                self._stack.pop()
+                self._now[part] += us
+                if self._stack:  # nested in another part: billed here, not to the outer one
+                    self._now[self._stack[-1]] -= us
         return timed
 
 
