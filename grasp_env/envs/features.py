@@ -183,62 +183,19 @@ def hand_object_contacts(
     Only contacts that produced constraint rows (``efc_address >= 0``, not excluded) are
     returned, so a near-miss inside the contact margin does not count.
     """
-    ncon = data.ncon
-    if ncon == 0:
+    if data.ncon == 0:
         return _empty_contacts()
     con = data.contact
-    if int(model.opt.cone) == _ELLIPTIC:
-        # elliptic cones: the constraint force rows ARE the contact-frame force (what
-        # mj_contactForce copies), so the whole extraction compiles
-        geom, efc_address = con.geom, con.efc_address
-        rows = _hand_contact_rows(geom, con.exclude, efc_address, object_geom_mask, geom_finger)
-        if rows.shape[0] == 0:  # the common case before a grasp: skip the other fields
-            return _empty_contacts()
-        return ContactSet(*_elliptic_contacts(rows, geom, efc_address, con.dim, con.frame,
-                                              con.friction, con.pos, data.efc_force,
-                                              object_geom_mask, geom_finger))
-    geom = con.geom
-    g1, g2 = geom[:, 0], geom[:, 1]
-    obj1 = object_geom_mask[g1]
-    obj2 = object_geom_mask[g2]
-    hand1 = geom_finger[g1] >= 0
-    hand2 = geom_finger[g2] >= 0
-    sel = ((obj1 & hand2) | (obj2 & hand1)) & (con.exclude == 0) & (con.efc_address >= 0)
-    idx = np.flatnonzero(sel)
-    k = idx.size
-    if k == 0:
+    geom, efc_address = con.geom, con.efc_address
+    rows = _hand_contact_rows(geom, con.exclude, efc_address, object_geom_mask, geom_finger)
+    if rows.shape[0] == 0:  # the common case before a grasp: skip the other fields
         return _empty_contacts()
-    frame = con.frame[idx]
-    normals = frame[:, 0:3].copy()
-    obj_is_first = obj1[idx]
-    # Normal of the frame points geom1 -> geom2, into geom2. Flip where the object is geom1.
-    sign = np.where(obj_is_first, -1.0, 1.0)
-    normals *= sign[:, None]
-    condim = con.dim[idx].astype(np.int64)
-    local = np.zeros((k, 3))
-    f6 = np.zeros(6)
-    for j, i in enumerate(idx):  # pyramidal cones: the edge forces must be combined
-        mujoco.mj_contactForce(model, data, int(i), f6)
-        local[j] = f6[:3]
-    # World force on geom2 = frame^T @ f_local; force on the object flips with the same sign.
-    local_s = local * sign[:, None]
-    forces = (frame[:, 0:3] * local_s[:, 0:1] + frame[:, 3:6] * local_s[:, 1:2]
-              + frame[:, 6:9] * local_s[:, 2:3])
-    friction = con.friction[idx]
-    mu = np.where(condim >= 3, friction[:, 0], 0.0)
-    torsion = np.where(condim >= 4, friction[:, 2], 0.0)
-    hand_geoms = np.where(obj_is_first, g2[idx], g1[idx]).astype(np.int64)
-    return ContactSet(
-        positions=con.pos[idx].copy(),
-        normals=normals,
-        mu=mu,
-        torsion=torsion,
-        condim=condim,
-        forces=forces,
-        normal_forces=local[:, 0].copy(),
-        fingers=geom_finger[hand_geoms].astype(np.int64),
-        hand_geoms=hand_geoms,
-    )
+    # elliptic cones: the constraint force rows ARE the contact-frame force (what
+    # mj_contactForce copies); pyramidal: the edge forces are combined as mj_contactForce does
+    pyramidal = int(model.opt.cone) != _ELLIPTIC
+    return ContactSet(*_compiled_contacts(rows, geom, efc_address, con.dim, con.frame,
+                                          con.friction, con.pos, data.efc_force,
+                                          object_geom_mask, geom_finger, pyramidal))
 
 
 def contact_array(dtype: numba.types.Type, ndim: int) -> numba.types.Array:
@@ -275,11 +232,14 @@ def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
 
 
 @numba.njit((_IDS, _CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _CONTACT_F2, _CONTACT_F2, _CONTACT_F2,
-             _CONTACT_F1, _MASK, _IDS), cache=True)
-def _elliptic_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
-                       geom_finger):
-    """Compiled hand_object_contacts for elliptic cones, over the contacts ``sel`` of
-    :func:`_hand_contact_rows` (same conventions, see above)."""
+             _CONTACT_F1, _MASK, _IDS, numba.types.boolean), cache=True)
+def _compiled_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
+                       geom_finger, pyramidal):
+    """Compiled hand_object_contacts over the contacts ``sel`` of :func:`_hand_contact_rows`
+    (same conventions, see above). The contact-frame force is MuJoCo's ``mj_contactForce``:
+    the first rows of ``efc_force`` for elliptic cones; for ``pyramidal`` ones its
+    ``mju_decodePyramid`` (normal = the sum of the 2 (dim - 1) edge forces, in their order;
+    tangent i = (edge 2i - edge 2i+1) x friction[i])."""
     k = sel.shape[0]
     positions = np.empty((k, 3))
     normals = np.empty((k, 3))
@@ -297,9 +257,16 @@ def _elliptic_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_fo
         hg = geom[i, 1] if first else geom[i, 0]
         c = dim[i]
         adr = efc_address[i]
-        fl0 = efc_force[adr]
-        fl1 = efc_force[adr + 1] if c >= 3 else 0.0
-        fl2 = efc_force[adr + 2] if c >= 3 else 0.0
+        if pyramidal and c > 1:
+            fl0 = 0.0
+            for e in range(2 * (c - 1)):
+                fl0 += efc_force[adr + e]
+            fl1 = (efc_force[adr] - efc_force[adr + 1]) * friction[i, 0]
+            fl2 = (efc_force[adr + 2] - efc_force[adr + 3]) * friction[i, 1]
+        else:
+            fl0 = efc_force[adr]
+            fl1 = efc_force[adr + 1] if c >= 3 else 0.0
+            fl2 = efc_force[adr + 2] if c >= 3 else 0.0
         for q in range(3):
             positions[j, q] = pos[i, q]
             normals[j, q] = sign * frame[i, q]

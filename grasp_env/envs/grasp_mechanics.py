@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numba
@@ -72,13 +73,13 @@ NO_CONTACT_FORCES = AppliedMetrics(load_margin=-1.0, friction_margin=0.0)
 
 
 def assess_hand_contacts(contacts: ContactSet, com: np.ndarray, load_force: np.ndarray,
-                         statics: TendonStatics, data: mujoco.MjData, geom_body: np.ndarray, *,
+                         statics: TendonStatics | None, data: mujoco.MjData, geom_body: np.ndarray, *,
                          backend: str = "compiled", quality: bool = True,
                          torque_scale: float | None = None, num_edges: int = CONE_EDGES,
                          max_tension: np.ndarray | None = None) -> GraspQuality:
     """``mechanics.assess`` of the hand's ``contacts`` (world frame) carrying ``load_force``
     (3,) at ``com``, the tendon statics at ``data`` included (``geom_body``: the model's
-    ``geom_bodyid``).
+    ``geom_bodyid``; without ``statics``, no tensions).
 
     The compiled backend with ``quality`` and no ``max_tension`` (the env's per-step call)
     runs ``mechanics.assess_contacts`` on the raw contact arrays, the same figures bit for
@@ -102,17 +103,29 @@ class GraspMechanics:
 
     def __init__(self, model: mujoco.MjModel, tendons: np.ndarray, hand_dof: np.ndarray,
                  hand_qpos: np.ndarray) -> None:
-        self._statics = TendonStatics(model, tendons, hand_dof)
-        if not np.array_equal(self._statics.qpos_ids, hand_qpos):
+        statics = TendonStatics(model, tendons, hand_dof)
+        if not np.array_equal(statics.qpos_ids, hand_qpos):
             raise ValueError(f"hand_qpos {hand_qpos} are not the qpos of hand_dof {hand_dof}")
-        if self._statics.compiled_unsupported is not None:  # the env needs the fast route
-            raise ValueError(self._statics.compiled_unsupported)
+        if statics.compiled_unsupported is not None:  # the env needs the fast route
+            raise ValueError(statics.compiled_unsupported)
+        self._start(model, statics)
+
+    @classmethod
+    def contacts_only(cls, model: mujoco.MjModel) -> GraspMechanics:
+        """The mechanics of any MuJoCo hand, whose tendons (if any) are not modelled: the same
+        epsilon, force closure and minimum grip, with ``tension_needed`` 0 (no statics)."""
+        mechanics = cls.__new__(cls)
+        mechanics._start(model, None)
+        return mechanics
+
+    def _start(self, model: mujoco.MjModel, statics: TendonStatics | None) -> None:
+        self._statics = statics
         self._geom_body = model.geom_bodyid.astype(np.int64)  # the kernels' index type
         self.reset()
 
     @property
-    def statics(self) -> TendonStatics:
-        """The hand's tendon statics, prepared once from the model."""
+    def statics(self) -> TendonStatics | None:
+        """The hand's tendon statics, prepared once from the model (None: contacts only)."""
         return self._statics
 
     def reset(self) -> GraspMetrics:
@@ -121,6 +134,19 @@ class GraspMechanics:
         self._local: tuple[np.ndarray, np.ndarray] | None = None
         self.metrics = GraspMetrics()
         return self.metrics
+
+    def cache_state(self) -> tuple[Any, ...]:
+        """The cache (key, object-frame contacts, metrics) as a value, for env snapshots
+        (``envs.state``): its reuse decides the next steps' figures."""
+        local = None if self._local is None else tuple(a.copy() for a in self._local)
+        return self._key, local, self.metrics
+
+    def restore_cache(self, cache: tuple[Any, ...]) -> None:
+        """Put back a :meth:`cache_state` value."""
+        key, local, metrics = cache
+        self._key = key
+        self._local = None if local is None else tuple(a.copy() for a in local)
+        self.metrics = metrics
 
     def evaluate(self, data: mujoco.MjData, contacts: ContactSet,
                  com: np.ndarray, p_local: np.ndarray, n_local: np.ndarray,
@@ -143,7 +169,7 @@ class GraspMechanics:
         self.metrics = GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
-            tension_needed=float(quality.tensions.sum()))
+            tension_needed=0.0 if quality.tensions is None else float(quality.tensions.sum()))
         return self.metrics
 
     def applied(self, contacts: ContactSet, com: np.ndarray,

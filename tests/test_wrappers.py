@@ -1,0 +1,401 @@
+"""``grasp_env.wrappers``: our grasp metrics on our own envs (equal to their ``info``) and on
+two hands nobody here built (Gymnasium-Robotics' Shadow hand and Adroit).
+
+On our envs the wrapper replays recorded episodes (``tests/golden``: hold and lift, random and
+scripted actions) and must report exactly the env's own ``epsilon``, ``force_closure``,
+``min_grip_force``, ``wrench_residual``, ``load_margin`` and ``contact_count`` on every step:
+bitwise (none of these keys is host-dependent, see ``tests/golden/record.py``), and the
+recorded values where the recording has the key.
+
+The foreign hands need the ``foreign`` extra (gymnasium-robotics 1.4.2, which ``make test``
+installs); those tests skip, saying so, only where it cannot be imported.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import grasp_env  # noqa: F401  (registers the envs)
+from grasp_env.envs.info import REWARD_PREFIX
+from grasp_env.tasks.rewards import EPSILON_SCALE
+from grasp_env.wrappers import DEFAULT_PREFIX, QUALITY_TERMS, GraspQuality, GraspQualityReward
+
+#: The keys the wrapper adds (unprefixed), all of them also keys of our envs' step info.
+KEYS = ("epsilon", "force_closure", "min_grip_force", "wrench_residual", "load_margin",
+        "contact_count")
+GOLDEN = Path(__file__).with_name("golden")
+
+
+def _load_recorder(name: str):
+    spec = importlib.util.spec_from_file_location(f"golden_{name}", GOLDEN / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+HOLD = _load_recorder("record")
+LIFT = _load_recorder("record_lift")
+#: Recorded episodes replayed per (env id, policy): enough to cover contact changes, release,
+#: lift-off and drops while keeping the test to seconds.
+EPISODES_PER_CASE = {"hold": 2, "lift": 1}
+
+
+def _half_extent(env) -> float:
+    """Our envs' torque scale (the episode's object, resized every reset)."""
+    return env.obj.shape.half_extent
+
+
+def _wrap_ours(env_id: str) -> GraspQuality:
+    """Our env wrapped with default hand bodies; the pyramid is a mesh, so its torque scale is
+    given (read at every reset), the cylinder's comes from its geom."""
+    scale = _half_extent if "Pyramid" in env_id else None
+    return GraspQuality(gym.make(env_id), object_body="object", torque_scale=scale,
+                        prefix="wrapped/")
+
+
+def _cases() -> list[tuple[object, str, str, list[int]]]:
+    cases = []
+    for kind, recorder in (("hold", HOLD), ("lift", LIFT)):
+        picked: dict[tuple[str, str], list[int]] = {}
+        for n, (env_id, policy, _seed) in enumerate(recorder.episode_plan()):
+            chosen = picked.setdefault((env_id, policy), [])
+            if len(chosen) < EPISODES_PER_CASE[kind]:
+                chosen.append(n)
+        cases += [(kind, env_id, policy, idx) for (env_id, policy), idx in picked.items()]
+    return cases
+
+
+@pytest.fixture(scope="module")
+def recordings() -> dict[str, list[dict[str, object]]]:
+    out = {}
+    for kind, recorder in (("hold", HOLD), ("lift", LIFT)):
+        with np.load(recorder.PATH) as z:
+            out[kind] = recorder.unpack({k: z[k] for k in z.files})
+    return out
+
+
+@pytest.mark.parametrize(("kind", "env_id", "policy", "episodes"), _cases(),
+                         ids=lambda v: v if isinstance(v, str) else None)
+def test_wrapper_equals_our_env_info_on_recorded_episodes(recordings, kind, env_id, policy,
+                                                          episodes):
+    recorder = HOLD if kind == "hold" else LIFT
+    env = _wrap_ours(env_id)
+    contact_steps = 0
+    try:
+        for n in episodes:
+            _, _, seed = recorder.episode_plan()[n]
+            want = recordings[kind][n]
+            env.reset(seed=seed)
+            got = {k: [] for k in KEYS}
+            for t, action in enumerate(want["action"]):
+                _, _, terminated, truncated, info = env.step(action)
+                for k in KEYS:
+                    assert info["wrapped/" + k] == info[k], f"{n}/{t}/{k}"
+                    assert type(info["wrapped/" + k]) is type(info[k]), f"{n}/{t}/{k}"
+                    got[k].append(float(info[k]))
+                contact_steps += info["contact_count"] > 0
+                assert (terminated or truncated) == (t == len(want["action"]) - 1)
+            for k in KEYS:  # the replay itself is the recorded episode
+                if k in recorder.INFO_KEYS:
+                    recorder.same(f"{n}/{k}", np.asarray(got[k]), want[k])
+    finally:
+        env.close()
+    if kind == "hold" or policy == "scripted":  # random lift actions rarely reach the object
+        assert contact_steps > 0  # the comparison covered grasps, not only empty hands
+
+
+def test_default_hand_bodies_of_our_scenes():
+    """The default hand is exactly the bodies of our scenes' hand geoms: the hold scene's
+    palm is welded to the world but carries the fingers (hand), its support is a mocap body
+    (scenery); the lift scene's table is the world's geom."""
+    hold = GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="object")
+    lift = GraspQuality(gym.make("grasp_env/LiftPyramid-v0"), object_body="object",
+                        torque_scale=0.05)
+    assert "palm" in hold.hand_bodies and "palm" in lift.hand_bodies
+    assert "support" not in hold.hand_bodies
+    for env in (hold, lift):
+        assert "object" not in env.hand_bodies and "world" not in env.hand_bodies
+        model, ids = env.unwrapped.model, env.unwrapped.ids
+        ours = {model.body(int(b)).name for b in model.geom_bodyid[ids.geom_finger >= 0]}
+        assert set(env.hand_bodies) == ours
+        env.close()
+
+
+def test_bad_names_and_missing_torque_scale_are_errors_that_list_the_choices():
+    with pytest.raises(ValueError, match=r"'nope' is not a body.*'palm'.*'object'"):
+        GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="nope")
+    with pytest.raises(ValueError, match=r"hand body 'thumb' is not a body.*'palm'"):
+        GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="object",
+                     hand_bodies=["palm", "thumb"])
+    with pytest.raises(ValueError, match="include the object"):
+        GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="object",
+                     hand_bodies=["palm", "object"])
+    with pytest.raises(ValueError, match="pass torque_scale"):  # the pyramid is a mesh
+        GraspQuality(gym.make("grasp_env/GraspPyramid-v0"), object_body="object")
+    with pytest.raises(ValueError, match="positive finite"):
+        GraspQuality(gym.make("grasp_env/GraspPyramid-v0"), object_body="object",
+                     torque_scale=-1.0)
+    with pytest.raises(TypeError, match="no MuJoCo model"):
+        GraspQuality(gym.make("CartPole-v1"), object_body="object")
+
+
+def test_the_reward_wrapper_adds_its_weighted_terms():
+    """Same seed and actions with and without the terms: the reward differs by exactly the
+    weighted terms, each reported as ``reward_<term>``."""
+    terms = {"closure": 2.0, "force_closure": 0.5, "equilibrium": 0.25, "margin": 1.0}
+    plain = GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="object")
+    shaped = GraspQualityReward(gym.make("grasp_env/GraspCylinder-v0"), object_body="object",
+                                terms=terms, prefix="q/")
+    plain.reset(seed=3)
+    shaped.reset(seed=3)
+    rng = np.random.default_rng(3)
+    saw_closure = False
+    for _ in range(12):
+        action = rng.uniform(0.2, 1.0, plain.action_space.shape).astype(np.float32)
+        _, r0, *_, info0 = plain.step(action)
+        _, r1, *_, info1 = shaped.step(action)
+        added = [info1[REWARD_PREFIX + name] for name in terms]
+        assert r1 == r0 + sum(added)
+        assert info1[REWARD_PREFIX + "closure"] == 2.0 * min(info1["q/epsilon"] / EPSILON_SCALE,
+                                                             1.0)
+        assert info1[REWARD_PREFIX + "force_closure"] == (0.5 if info1["q/force_closure"]
+                                                          else 0.0)
+        saw_closure |= info1["q/force_closure"]
+    assert saw_closure
+    assert set(QUALITY_TERMS) == set(terms)
+    with pytest.raises(ValueError, match="terms must name some of closure"):
+        GraspQualityReward(plain.env, object_body="object", terms={"hold": 1.0})
+    plain.close()
+    shaped.close()
+
+
+def mj_contact_force_reference(model, data, object_mask, hand_geom) -> dict[str, np.ndarray]:
+    """The hand-object contacts through ``mujoco.mj_contactForce``, one contact at a time:
+    the oracle of ``features.hand_object_contacts`` on pyramidal cones (its compiled kernel
+    decodes the edge forces itself)."""
+    con = data.contact
+    rows = [i for i in range(data.ncon)
+            if con.exclude[i] == 0 and con.efc_address[i] >= 0
+            and ((object_mask[con.geom[i, 0]] and hand_geom[con.geom[i, 1]] >= 0)
+                 or (object_mask[con.geom[i, 1]] and hand_geom[con.geom[i, 0]] >= 0))]
+    f6 = np.zeros(6)
+    out = {"normals": [], "forces": [], "normal_forces": [], "mu": [], "torsion": []}
+    for i in rows:
+        sign = -1.0 if object_mask[con.geom[i, 0]] else 1.0
+        frame = con.frame[i]
+        mujoco.mj_contactForce(model, data, i, f6)
+        local = f6[:3] * sign
+        out["normals"].append(frame[0:3] * sign)
+        out["forces"].append(frame[0:3] * local[0] + frame[3:6] * local[1]
+                             + frame[6:9] * local[2])
+        out["normal_forces"].append(f6[0])
+        out["mu"].append(con.friction[i, 0] if con.dim[i] >= 3 else 0.0)
+        out["torsion"].append(con.friction[i, 2] if con.dim[i] >= 4 else 0.0)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def assert_contacts_match_mj_contact_force(env: GraspQuality) -> int:
+    """``hand_object_contacts`` of the wrapped env's state equals the reference bitwise;
+    returns the contact count."""
+    from grasp_env.envs.features import hand_object_contacts
+
+    model, data = env.unwrapped.model, env.unwrapped.data
+    quality = env.contact_quality
+    got = hand_object_contacts(model, data, quality.object_mask, quality.hand_geom)
+    want = mj_contact_force_reference(model, data, quality.object_mask, quality.hand_geom)
+    for key, value in want.items():
+        np.testing.assert_array_equal(getattr(got, key).reshape(value.shape), value,
+                                      err_msg=key)
+    return got.count
+
+
+def test_pyramidal_contacts_equal_mj_contact_force_on_our_hand():
+    """Our hold env with pyramidal cones (a physics variant): the compiled extraction
+    decodes the edge forces exactly as MuJoCo does."""
+    env = GraspQuality(gym.make("grasp_env/GraspCylinder-v0", cone="pyramidal"),
+                       object_body="object")
+    env.reset(seed=5)
+    touched = 0
+    for _ in range(15):
+        env.step(np.full(env.action_space.shape, 0.6, dtype=np.float32))
+        touched += assert_contacts_match_mj_contact_force(env) > 0
+    env.close()
+    assert touched > 0
+
+
+# ---------------------------------------------------------------- hands nobody here built
+def _fixed_joint_span(model, name: str, velocity: bool) -> slice:
+    """qpos (or qvel) slice of joint ``name``, its width from ``mujoco.mjtJoint`` of an int."""
+    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    assert joint != -1, f"Joint with name '{name}' is not part of the model!"
+    kind = mujoco.mjtJoint(int(model.jnt_type[joint]))
+    widths = {mujoco.mjtJoint.mjJNT_FREE: (7, 6), mujoco.mjtJoint.mjJNT_BALL: (4, 3)}
+    width = widths.get(kind, (1, 1))[1 if velocity else 0]
+    start = int(model.jnt_dofadr[joint] if velocity else model.jnt_qposadr[joint])
+    return slice(start, start + width)
+
+
+def _get_joint_qpos(model, data, name):
+    return data.qpos[_fixed_joint_span(model, name, False)].copy()
+
+
+def _get_joint_qvel(model, data, name):
+    return data.qvel[_fixed_joint_span(model, name, True)].copy()
+
+
+def _set_joint_qpos(model, data, name, value):
+    data.qpos[_fixed_joint_span(model, name, False)] = value
+
+
+def _set_joint_qvel(model, data, name, value):
+    data.qvel[_fixed_joint_span(model, name, True)] = value
+
+
+@pytest.fixture(scope="module")
+def robotics():
+    """Gymnasium-Robotics with its envs registered, and its joint-type fix.
+
+    Why the fix: gymnasium-robotics 1.4.2's ``utils.mujoco_utils`` get/set_joint_qpos/qvel
+    test ``model.jnt_type[i] in (mujoco.mjtJoint.mjJNT_HINGE, ...)``; on MuJoCo 4 a numpy int
+    never equals those enum members inside ``in`` (``enum == np.int32`` is False), so every
+    Shadow-hand env fails on reset. The four functions are replaced, for this module only, by
+    ones that read the type as ``mujoco.mjtJoint(int(...))``; nothing is forked or installed.
+    """
+    robotics = pytest.importorskip(
+        "gymnasium_robotics", reason="gymnasium-robotics is not installed (the foreign extra: "
+                                     "pip install -e '.[foreign]')")
+    from gymnasium_robotics.utils import mujoco_utils
+
+    gym.register_envs(robotics)
+    with pytest.MonkeyPatch.context() as patch:
+        for name, fixed in (("get_joint_qpos", _get_joint_qpos),
+                            ("get_joint_qvel", _get_joint_qvel),
+                            ("set_joint_qpos", _set_joint_qpos),
+                            ("set_joint_qvel", _set_joint_qvel)):
+            patch.setattr(mujoco_utils, name, fixed)
+        yield robotics
+
+
+def _shadow(prefix: str = DEFAULT_PREFIX) -> GraspQuality:
+    return GraspQuality(gym.make("HandManipulateBlock-v1"), object_body="object", prefix=prefix)
+
+
+def _adroit() -> GraspQuality:
+    return GraspQuality(gym.make("AdroitHandRelocate-v1"), object_body="Object")
+
+
+def shadow_close_action(model: mujoco.MjModel) -> np.ndarray:
+    """Normalised action that curls the Shadow hand's fingers and opposes its thumb."""
+    action = np.zeros(model.nu, dtype=np.float32)
+    for i in range(model.nu):
+        name = model.actuator(i).name.rsplit("_", 1)[-1]
+        if name.startswith(("FF", "MF", "RF", "LF")) and name.endswith(("J2", "J1")):
+            action[i] = 1.0
+        elif name in ("THJ4", "THJ3", "THJ1"):
+            action[i] = 1.0
+        elif name == "THJ0":
+            action[i] = -1.0
+    return action
+
+
+def _quality(info: dict, prefix: str = DEFAULT_PREFIX) -> dict:
+    return {k: info[prefix + k] for k in KEYS}
+
+
+def _assert_no_contact(q: dict) -> None:
+    assert q["contact_count"] == 0 and q["epsilon"] == 0.0 and not q["force_closure"]
+    assert q["min_grip_force"] == math.inf and q["load_margin"] == -1.0
+
+
+def test_shadow_hand_closed_on_the_block_is_force_closure(robotics):
+    env = _shadow()
+    try:
+        _, info = env.reset(seed=0)
+        assert "robot0:palm" in env.hand_bodies and "robot0:forearm" in env.hand_bodies
+        assert "floor0" not in env.hand_bodies and "object" not in env.hand_bodies
+        action = shadow_close_action(env.unwrapped.model)
+        for _ in range(6):  # the block lies in the palm; the fingers curl over it
+            _, _, _, _, info = env.step(action)
+        q = _quality(info)
+        assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
+        assert 0.0 < q["min_grip_force"] < math.inf
+    finally:
+        env.close()
+
+
+def test_shadow_hand_open_away_from_the_block_reports_no_contact(robotics):
+    env = _shadow()
+    try:
+        env.reset(seed=0)
+        model, data = env.unwrapped.model, env.unwrapped.data
+        joint = _fixed_joint_span(model, "object:joint", False)
+        data.qpos[joint.start + 2] += 0.2  # 20 cm above the palm: falls 1 cm in a step
+        mujoco.mj_forward(model, data)
+        open_hand = -np.ones(model.nu, dtype=np.float32)
+        _, _, _, _, info = env.step(open_hand)
+        _assert_no_contact(_quality(info))
+    finally:
+        env.close()
+
+
+def test_adroit_hand_closed_on_the_ball_is_force_closure(robotics):
+    """The ball is held at the hand's grasp site (its slide joints reset before each step)
+    while the fingers and thumb close around it."""
+    env = _adroit()
+    try:
+        _, info = env.reset(seed=0)
+        _assert_no_contact(_quality(info))  # the ball starts on the table, out of reach
+        u = env.unwrapped
+        model, data = u.model, u.data
+        ball = model.body("Object").id
+        slides = [model.jnt_qposadr[model.joint(f"OBJT{axis}").id] for axis in "xyz"]
+        dofs = slice(model.body_dofadr[ball], model.body_dofadr[ball] + 6)
+        where = data.site_xpos[model.site("S_grasp").id] - model.body_pos[ball]
+        action = np.zeros(model.nu, dtype=np.float32)
+        action[:6] = (data.qpos[:6] - u.act_mean[:6]) / u.act_rng[:6]  # the arm stays
+        for i in range(model.nu):
+            name = model.actuator(i).name[2:]
+            if name[:2] in ("FF", "MF", "RF", "LF") and name.endswith(("J2", "J1", "J0")):
+                action[i] = 1.0
+            elif name.startswith("TH") and name != "THJ2":
+                action[i] = 1.0
+        for _ in range(15):
+            data.qpos[slides] = where
+            data.qvel[dofs] = 0.0
+            _, _, _, _, info = env.step(action)
+        q = _quality(info)
+        assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
+        assert 0.0 < q["min_grip_force"] < math.inf
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("make", [_shadow, _adroit], ids=["shadow", "adroit"])
+def test_random_rollout_gives_finite_metrics_every_step(robotics, make):
+    """No NaN ever; every figure finite except ``min_grip_force``, which is +inf exactly
+    when no grip can carry the weight."""
+    env = make()
+    try:
+        env.reset(seed=1)
+        env.action_space.seed(1)
+        contact_steps = 0
+        for _ in range(40):
+            _, _, _, _, info = env.step(env.action_space.sample())
+            q = _quality(info)
+            for k in ("epsilon", "wrench_residual", "load_margin"):
+                assert math.isfinite(q[k]), (k, q)
+            assert q["epsilon"] >= 0.0 and q["force_closure"] == (q["epsilon"] > 0.0)
+            assert q["min_grip_force"] > 0.0  # positive or +inf, never NaN
+            contact_steps += q["contact_count"] > 0
+            assert assert_contacts_match_mj_contact_force(env) == q["contact_count"]
+        if make is _shadow:
+            assert contact_steps > 0  # the block starts in the palm
+    finally:
+        env.close()
