@@ -1,8 +1,9 @@
 """The lift tasks' reference agents against the trivial ones (the lift tasks' acceptance bar).
 
-For LiftCylinder-v0 and LiftPyramid-v0, over held-out seeds (``--seed-base`` + i, disjoint
-from the seeds the scripted agent was developed on, 1000-1039), the success rate with a 95 %
-Wilson interval, the drop rate and the median highest rise of:
+For LiftCylinder and LiftPyramid (``--version v0`` and / or ``v1``), over held-out seeds
+(``--seed-base`` + i, disjoint from the seeds the scripted agent was developed on,
+1000-1039), the success rate with a 95 % Wilson interval, the drop rate and the median
+highest rise of:
 
 * ``scripted_lift``: the privileged reference (``agents/scripted_lift.py``; target >= 80 %),
 * ``lift_no_close``: its reach and lift with the fingers never closing (target <= 5 %),
@@ -10,8 +11,14 @@ Wilson interval, the drop rate and the median highest rise of:
 * ``lift_frozen <c>``: wrist still, every tendon at the constant command c, for
   c in {-1, -0.5, 0, 0.5, 1} (<= 5 %).
 
+Every row also gives the contact sanity of its episodes (``benchmarks.contact_sanity``:
+deepest penetration per episode, median / p95 / max, mm; mean contact count; MuJoCo
+warnings). With both versions, each agent's v1 row is followed by its paired success
+difference from v0 on the same seeds (95 % interval, seeds lost / gained).
+
     python -m benchmarks.lift_reference_agents                    # 200 episodes per agent
     python -m benchmarks.lift_reference_agents --episodes 30 --only scripted_lift
+    python -m benchmarks.lift_reference_agents --version v0 v1 --episodes 400 --only scripted_lift
 """
 
 from __future__ import annotations
@@ -26,9 +33,12 @@ import numpy as np
 import grasp_env  # noqa: F401
 from agents.policies import RandomAgent
 from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent
+from benchmarks.contact_sanity import SANITY_HEADER, ContactSanity, sanity_summary
+from benchmarks.physics_probes import paired_difference
 from eval.stats import wilson_interval
 
 ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
+VERSIONS = ("v0", "v1")
 FROZEN_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 
 
@@ -41,13 +51,20 @@ def agents(env: gym.Env) -> dict[str, object]:
     return made
 
 
-def run(env: gym.Env, name: str, agent: object, episodes: int, seed_base: int) -> str:
+def run(env: gym.Env, name: str, agent: object, episodes: int,
+        seed_base: int) -> tuple[str, np.ndarray]:
+    """The agent's row (success, drops, rise, contact sanity) and its outcome per seed."""
     wins = drops = 0
     rises = []
+    outcomes = np.zeros(episodes, bool)
+    sanity = ContactSanity()
+    depth, contacts, warnings = [], [], []
+    data = env.unwrapped.data
     t0 = time.perf_counter()
     for i in range(episodes):
         seed = seed_base + i
         obs, info = env.reset(seed=seed)
+        sanity.start(data)
         if agent is None:
             policy = RandomAgent(env.action_space, seed=seed)
         else:
@@ -56,17 +73,24 @@ def run(env: gym.Env, name: str, agent: object, episodes: int, seed_base: int) -
         top = 0.0
         while True:
             obs, _, term, trunc, info = env.step(policy.predict(obs))
+            sanity.observe(data)
             top = max(top, info["object_rise"])
             if term or trunc:
                 break
+        outcomes[i] = bool(info["is_success"])
         wins += bool(info["is_success"])
         drops += bool(info["dropped"])
         rises.append(top)
+        episode = sanity.result(data)
+        depth.append(episode["depth_mm"])
+        contacts.append(episode["contacts"])
+        warnings.append(episode["warnings"])
     lo, hi = wilson_interval(wins, episodes)
     return (f"{name:<20s} {100 * wins / episodes:5.1f}%  [{100 * lo:5.1f}%, {100 * hi:5.1f}%]"
             f"  dropped {100 * drops / episodes:5.1f}%  median top rise "
             f"{1000 * float(np.median(rises)):6.1f} mm  n={episodes}  "
-            f"({time.perf_counter() - t0:.0f} s)")
+            f"({time.perf_counter() - t0:.0f} s)  sanity "
+            f"{sanity_summary(depth, contacts, warnings)}", outcomes)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,18 +99,32 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed-base", type=int, default=3_000_000)
     p.add_argument("--env", choices=ENV_IDS, action="append")
     p.add_argument("--only", action="append", help="agent names to run (default: all)")
+    p.add_argument("--version", nargs="+", choices=VERSIONS, default=["v0"],
+                   help="which registered version(s) of each id to run (v1: 5 ms x 8 physics)")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error(f"--episodes must be >= 1, got {args.episodes}")
-    for env_id in args.env or ENV_IDS:
-        env = gym.make(env_id)
-        print(f"## {env_id} (held-out seeds {args.seed_base}..."
-              f"{args.seed_base + args.episodes - 1})", flush=True)
-        for name, agent in agents(env).items():
-            if args.only and name.split()[0] not in args.only:
-                continue
-            print(run(env, name, agent, args.episodes, args.seed_base), flush=True)
-        env.close()
+    print(f"sanity columns: {SANITY_HEADER}")
+    for base_id in args.env or ENV_IDS:
+        outcomes: dict[tuple[str, str], np.ndarray] = {}
+        for version in args.version:
+            env_id = base_id.replace("-v0", f"-{version}")
+            env = gym.make(env_id)
+            print(f"## {env_id} (held-out seeds {args.seed_base}..."
+                  f"{args.seed_base + args.episodes - 1})", flush=True)
+            for name, agent in agents(env).items():
+                if args.only and name.split()[0] not in args.only:
+                    continue
+                row, outcomes[version, name] = run(env, name, agent, args.episodes,
+                                                   args.seed_base)
+                print(row, flush=True)
+                if version != "v0" and ("v0", name) in outcomes:
+                    d, lo, hi, lost, gained = paired_difference(outcomes["v0", name],
+                                                                outcomes[version, name])
+                    print(f"{'':<20s} {version} - v0, paired: {100 * d:+.1f} points "
+                          f"[{100 * lo:+.1f}, {100 * hi:+.1f}] (lost {lost} / gained {gained})",
+                          flush=True)
+            env.close()
     return 0
 
 

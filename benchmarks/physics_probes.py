@@ -1,6 +1,8 @@
-"""Candidate cheaper physics for a future ``-v1``: cost and fidelity, measured, NOT adopted.
+"""Cheaper physics for the hold tasks: cost and fidelity of candidates and of the ``-v1`` ids.
 
-Each candidate :class:`PhysicsSetting` is applied by :func:`apply_physics` to one env
+The setting ``v1`` is the registered ``-v1`` id itself (``gym.make("...-v1")``, nothing
+written into it): the adopted physics, compared with v0 on the same seeds. Each other
+candidate :class:`PhysicsSetting` is applied by :func:`apply_physics` to one env
 instance's own compiled model (``gym.make(id).unwrapped`` compiles its own ``MjModel``, so
 the registered v0 ids and every other env are untouched): solver options on ``model.opt``
 and ``env.frame_skip``. The control period ``timestep x frame_skip`` must stay the env's
@@ -23,7 +25,9 @@ them alike) this runs three kinds of seeded episodes:
   the held episodes, and how many held.
 
 Cost is MuJoCo's own ``mjData.timer`` (``mjTIMER_STEP``) per env step, so Python overhead
-is excluded; ``unstable`` counts steps flagged ``sim_unstable``.
+is excluded; ``unstable`` counts steps flagged ``sim_unstable``. A second table gives the
+contact sanity of the same episodes (``benchmarks.contact_sanity``: penetration depth,
+contact count, MuJoCo warnings) per policy.
 
 Success is reported with its Wilson interval and, since every setting runs the same seeds,
 as the paired difference from v0 (:func:`paired_difference`). ``--v1-rules`` makes the envs
@@ -33,10 +37,10 @@ interact; ``--env`` runs one env per process.
     MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --episodes 20   # quick screen
     MUJOCO_GL=egl .venv/bin/python benchmarks/physics_probes.py --env GraspPyramid-v0 \
         --episodes 200 --hold-episodes 100 --random-episodes 20 --only "5 ms x 8"  # the bar
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.physics_probes --episodes 400 --only v1
 
 The adoption bar also needs ``grasp_env.hand.measure``'s load sweep at the same solver options
-(``--timestep``, ``--iterations``, ``--tolerance``). Results: docs/environments.md
-"Candidate v1 physics".
+(``--timestep``, ``--iterations``, ``--tolerance``). Results: docs/v1_physics.md.
 """
 
 from __future__ import annotations
@@ -56,6 +60,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env
 from agents.scripted import MechanicsGripAgent
+from benchmarks.contact_sanity import SANITY_HEADER, ContactSanity, sanity_summary
 from eval.stats import Z_95, wilson_interval
 from grasp_env.envs import features
 from grasp_env.envs.config import V1_CANDIDATE_KWARGS
@@ -73,9 +78,11 @@ CREEP_STEPS = 10
 
 @dataclass(frozen=True)
 class PhysicsSetting:
-    """Solver options a candidate changes; None keeps the env's (v0) value."""
+    """Solver options a candidate changes; None keeps the env's value. ``version``: the
+    registered id the env is made from (``v0``, or ``v1`` for the adopted physics)."""
 
     name: str
+    version: str = "v0"
     cone: str | None = None
     impratio: float | None = None
     iterations: int | None = None
@@ -87,6 +94,7 @@ class PhysicsSetting:
 
 CANDIDATES = (
     PhysicsSetting("v0"),
+    PhysicsSetting("v1", version="v1"),  # the registered -v1 id (5 ms x 8)
     PhysicsSetting("impratio 10", impratio=10.0),
     PhysicsSetting("pyramidal", cone="pyramidal"),
     PhysicsSetting("iter 20, tol 1e-6", iterations=20, tolerance=1e-6),
@@ -167,6 +175,8 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
     hold_step = env.hold_step  # the env step whose pose is the hold pose
     hold_pos = None
     info = {}
+    sanity = ContactSanity()
+    sanity.start(env.data)
     while True:
         if policy == "random":
             a = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
@@ -176,6 +186,7 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
         else:
             a = agent.predict(obs)
         obs, _, term, trunc, info = env.step(a)
+        sanity.observe(env.data)
         steps += 1
         unstable += bool(info["sim_unstable"])
         if info["released"]:
@@ -204,6 +215,7 @@ def _episode(env, seed: int, policy: str) -> dict[str, float]:
         "slip_mm": 1e3 * dist[-1] if full else math.nan,
         "creep_mm_s": (1e3 * (dist[-1] - dist[-1 - CREEP_STEPS]) / (CREEP_STEPS * env.dt)
                        if full else math.nan),
+        **sanity.result(env.data),
     }
 
 
@@ -216,7 +228,7 @@ def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
     hold_episodes = episodes if hold_episodes is None else hold_episodes
     envs = {}
     for s in settings:
-        env = gym.make(env_id, **(env_kwargs or {})).unwrapped
+        env = gym.make(env_id.replace("-v0", f"-{s.version}"), **(env_kwargs or {})).unwrapped
         apply_physics(env, s)
         envs[s.name] = env
     runs: dict[str, dict[str, list]] = {s.name: {} for s in settings}
@@ -259,6 +271,9 @@ def probe(env_id: str, settings: tuple[PhysicsSetting, ...], episodes: int,
             "creep_mm_s": float(np.mean(creep)) if creep.size else math.nan,
             "unstable": int(sum(sum(r.get(f"{p}/unstable", []))
                                 for p in ("random", "scripted", "hold"))),
+            "sanity": {p: sanity_summary(r.get(f"{p}/depth_mm", []), r.get(f"{p}/contacts", []),
+                                         r.get(f"{p}/warnings", []))
+                       for p in ("random", "scripted", "hold")},
         }
     for env in envs.values():
         env.close()
@@ -335,6 +350,7 @@ def main(argv: list[str] | None = None) -> int:
           "mean epsilon | force closure | min grip N | T needed N | "
           "hold: held | slip mm | creep mm/s | unstable steps |")
     print("|---" * 16 + "|", flush=True)
+    sanity_rows = []
     for env_id in env_ids:
         t0 = time.perf_counter()
         kwargs = None
@@ -355,7 +371,13 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['epsilon']:.4f} | {r['closure']:.2f} | {r['grip']:.2f} | "
                   f"{r['needed']:.1f} | {r['held']}/{r['hold_n']} | {r['slip_mm']:.2f} | "
                   f"{r['creep_mm_s']:.2f} | {r['unstable']} |", flush=True)
+            sanity_rows += [f"| {env_id.split('/')[-1]} | {name} | {policy} | {row} |"
+                            for policy, row in r["sanity"].items()]
         print(f"<!-- {env_id}: {time.perf_counter() - t0:.0f} s -->", flush=True)
+    print("\ncontact sanity (after every env step; per-episode deepest penetration):\n")
+    print(f"| env | setting | policy | {SANITY_HEADER} |")
+    print("|---" * 8 + "|")
+    print("\n".join(sanity_rows), flush=True)
     return 0
 
 

@@ -5,11 +5,12 @@ load on ``gymnasium.make``; when they do, ``numba_cache`` and ``mujoco_log`` con
 
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
 * ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid;
-* ``grasp_env/LiftCylinder-v0``, ``grasp_env/LiftPyramid-v0``: lift one off a table.
+* ``grasp_env/LiftCylinder-v0``, ``grasp_env/LiftPyramid-v0``: lift one off a table;
+* the same four tasks as ``-v1``: v0's rules on cheaper physics (:data:`V1_PHYSICS`).
 
-All run at 25 Hz (frame_skip 20 x 2 ms): the hold tasks for 40 steps (1.6 s; the support is
-released at 0.2 s), the lift tasks for 125 (5 s). See ``docs/environments.md``, ``docs/lift.md``
-and the env classes' docstrings.
+All run at 25 Hz (v0: frame_skip 20 x 2 ms; v1: 8 x 5 ms): the hold tasks for 40 steps (1.6 s;
+the support is released at 0.2 s), the lift tasks for 125 (5 s). See ``docs/environments.md``,
+``docs/lift.md``, ``docs/v1_physics.md`` and the env classes' docstrings.
 """
 
 from __future__ import annotations
@@ -32,23 +33,32 @@ __version__ = "0.1.0"
 MAX_EPISODE_STEPS = 40
 LIFT_EPISODE_STEPS = 125
 
-#: Every registered id: (entry point, step limit). A task is a module in ``grasp_env.tasks``
-#: with a thin env class (``grasp_env.envs.grasp``, ``grasp_env.envs.lift``) and one row
-#: here; a variant of a task (other physics, other rules) is a row with ``kwargs``.
-_ENVS: dict[str, tuple[str, int]] = {
-    "grasp_env/GraspCylinder-v0": ("grasp_env.envs.grasp:GraspCylinderEnv", MAX_EPISODE_STEPS),
-    "grasp_env/GraspPyramid-v0": ("grasp_env.envs.grasp:GraspPyramidEnv", MAX_EPISODE_STEPS),
+#: The ``-v1`` ids' physics: 5 ms x 8 MuJoCo steps per 40 ms env step instead of 2 ms x 20,
+#: every other solver option v0's (about half the physics cost per env step, scripted success
+#: within 3 points of v0: docs/v1_physics.md). Written here, not in ``envs.config``, so that
+#: registering the ids does not import MuJoCo.
+V1_PHYSICS: dict[str, float | int] = {"timestep": 0.005, "frame_skip": 8}
+
+#: Every registered id: (entry point, step limit, kwargs). A task is a module in
+#: ``grasp_env.tasks`` with a thin env class (``grasp_env.envs.grasp``, ``grasp_env.envs.lift``)
+#: and rows here; a variant of a task (other physics, other rules) is a row with ``kwargs``.
+_ENVS: dict[str, tuple[str, int, dict[str, float | int]]] = {
+    "grasp_env/GraspCylinder-v0": ("grasp_env.envs.grasp:GraspCylinderEnv", MAX_EPISODE_STEPS, {}),
+    "grasp_env/GraspPyramid-v0": ("grasp_env.envs.grasp:GraspPyramidEnv", MAX_EPISODE_STEPS, {}),
     # lift tasks: grasp an object from a table with the hand on an actuated wrist
-    "grasp_env/LiftCylinder-v0": ("grasp_env.envs.lift:LiftCylinderEnv", LIFT_EPISODE_STEPS),
-    "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS),
+    "grasp_env/LiftCylinder-v0": ("grasp_env.envs.lift:LiftCylinderEnv", LIFT_EPISODE_STEPS, {}),
+    "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS, {}),
 }
+#: v1: v0's rules on :data:`V1_PHYSICS`
+_ENVS.update({env_id.replace("-v0", "-v1"): (entry, steps, dict(V1_PHYSICS))
+              for env_id, (entry, steps, _) in list(_ENVS.items())})
 
 #: Applied by ``gymnasium.make`` outside its TimeLimit: tells the env the step limit the caller
 #: chose, for the ``time`` observation (``grasp_env.envs.horizon``).
 _HORIZON = gymnasium.envs.registration.WrapperSpec(
     name="SyncTimeHorizon", entry_point="grasp_env.envs.horizon:SyncTimeHorizon", kwargs={})
 
-for _id, (_entry, _steps) in _ENVS.items():
+for _id, (_entry, _steps, _kwargs) in _ENVS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_steps,
-                           additional_wrappers=(_HORIZON,))
+                           kwargs=dict(_kwargs), additional_wrappers=(_HORIZON,))

@@ -15,15 +15,17 @@ registration with ``kwargs`` (see :data:`V1_PHYSICS`), not a new class.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from grasp_env import constants
+import numpy as np
+
+from grasp_env import V1_PHYSICS, constants
 from grasp_env.envs import arguments
 from grasp_env.envs.disturbance import DisturbanceSpec
 from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
-from grasp_env.envs.objects import MATERIALS, ObjectRanges
+from grasp_env.envs.objects import FRICTION_LIMITS, MASS_LIMITS, MATERIALS, ObjectRanges
 from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
@@ -57,10 +59,6 @@ DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
 HAND_LENGTH_RANGE = (0.15, 0.22)
 HAND_BREADTH_RANGE = (0.065, 0.10)
 
-#: The v1 physics (the physics probes, docs/environments.md "Candidate v1 physics"): 5 ms x 8
-#: substeps per 40 ms env step, ~0.5x the physics cost of v0's 2 ms x 20, scripted success and
-#: slip within the adoption bar.
-V1_PHYSICS: dict[str, Any] = {"timestep": 0.005, "frame_skip": 8}
 
 #: The candidate v1 rules (not registered yet): the v1 ids will be the v1 physics
 #: plus these kwargs once the scripted reference holds >= 85 % and no trivial policy > 20 %
@@ -131,9 +129,12 @@ class Argument:
 #: The object's ranges and contact model, the hand and the physics (every task, first).
 OBJECT_AND_HAND_ARGUMENTS: tuple[Argument, ...] = (
     Argument("height_range", None, "(low, high) object height, m", "see Starting State"),
-    Argument("mass_range", None, "(low, high) object mass, kg", "see Starting State"),
-    Argument("materials", ("plastic", "metal", "rubber"), f"names from {sorted(MATERIALS)}"),
-    Argument("mu_range", None, "(low, high) friction, overrides the materials' mu ranges",
+    Argument("mass_range", None, f"(low, high) object mass, kg, within [{MASS_LIMITS[0]:g}, "
+             f"{MASS_LIMITS[1]:g}]", "see Starting State"),
+    Argument("materials", ("plastic", "metal", "rubber"),
+             f"a name or a list of names from {sorted(MATERIALS)}, drawn uniformly"),
+    Argument("mu_range", None, f"(low, high) friction, within [{FRICTION_LIMITS[0]:g}, "
+             f"{FRICTION_LIMITS[1]:g}]; overrides the materials' mu ranges",
              "None: the materials' ranges"),
     Argument("object_condim", 3, "3 point contacts, 4 soft-finger (torsional friction)"),
     Argument("torsion", 0.005, f"torsional friction length, m (condim 4), <= "
@@ -300,6 +301,12 @@ def _hand(args: Mapping[str, Any]) -> HandParams:
     return HandParams(hand_length=length, hand_breadth=breadth)
 
 
+_MASS_WHY = (f" kg (objects a hand grasps: {MASS_LIMITS[0] * 1e3:g} g to {MASS_LIMITS[1]:g} "
+             "kg)")
+_FRICTION_WHY = (f" (Coulomb friction of solids: {FRICTION_LIMITS[0]:g}, ice on ice, to "
+                 f"{FRICTION_LIMITS[1]:g}, above soft rubber)")
+
+
 def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str, hl: float,
             dflt: Mapping[str, tuple[float, float]]) -> ObjectRanges:
     lim = OBJECT_LIMITS_HL[shape.kind]
@@ -310,7 +317,8 @@ def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str, hl: flo
         if value is None:
             value = tuple(s * scale for s in dflt[key]) if scaled else dflt[key]
         if key == "mass":
-            return arguments.real_pair(value, name, 0.0)
+            return arguments.real_pair(value, name, *MASS_LIMITS, why=_MASS_WHY,
+                                       low_open=False)
         low, high = lim[key][0] * hl, lim[key][1] * hl
         got = arguments.real_pair(value, name, 0.0, high, why=" m for this hand")
         if got[0] < low:
@@ -318,22 +326,35 @@ def _ranges(shape: ObjectShape, args: Mapping[str, Any], size_name: str, hl: flo
                              f"close on a smaller object), got {value!r}")
         return got
 
-    materials = args["materials"]
-    if isinstance(materials, str):
-        materials = (materials,)
-    mats = tuple(materials)
-    if not mats:
-        raise ValueError("materials must name at least one material")
-    for name in mats:
-        if name not in MATERIALS:
-            raise ValueError(f"materials: unknown material {name!r}; known: {sorted(MATERIALS)}")
     mu = args["mu_range"]
     return ObjectRanges(
         shape=shape,
         size_range=pair(size_name, "size", True),
         height_range=pair("height_range", "height", True),
         mass_range=pair("mass_range", "mass", False),
-        materials=mats,
-        mu_range=None if mu is None else arguments.real_pair(mu, "mu_range", 0.0),
+        materials=_materials(args["materials"]),
+        mu_range=None if mu is None else arguments.real_pair(
+            mu, "mu_range", *FRICTION_LIMITS, why=_FRICTION_WHY, low_open=False),
     )
+
+
+def _materials(value: object) -> tuple[str, ...]:
+    """A material name or an ordered sequence of names (a set has no order, so its draws
+    would differ between processes) -> a non-empty tuple of known names."""
+    if isinstance(value, str):
+        value = (value,)
+    elif isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, bytes) or not isinstance(value, Sequence):
+        raise ValueError(f"materials must be a material name or a list of names from "
+                         f"{sorted(MATERIALS)}, got {value!r} ({type(value).__name__})")
+    if not value:
+        raise ValueError("materials must name at least one material")
+    for name in value:
+        if not isinstance(name, str):
+            raise ValueError(f"materials: each entry must be a material name (str), got "
+                             f"{name!r} ({type(name).__name__}) in {value!r}")
+        if name not in MATERIALS:
+            raise ValueError(f"materials: unknown material {name!r}; known: {sorted(MATERIALS)}")
+    return tuple(str(name) for name in value)
 
