@@ -8,6 +8,14 @@ crush check (``fragility``) -> the task's reward terms -> info -> observation. R
 object from the task's ranges, lets the task place it, then starts the mechanics cache and
 the crush monitor. The registered envs are thin subclasses that name their task
 (``envs.grasp``, ``envs.lift``); variants (physics, rules) are keyword arguments.
+
+State API: :meth:`TaskEnv.get_state` returns an :class:`~grasp_env.envs.state.EnvState`, a
+self-contained, picklable snapshot (MuJoCo's integration state and last kinematics, the
+episode's object, the step count, tensions, outcome, mechanics cache, crush window, the
+task's trackers and schedules, the random generator); :meth:`TaskEnv.set_state` or
+``reset(options={"state": state})`` restores it into this env or a fresh one of the same
+class and arguments, and the same actions then replay the same trajectory bit for bit
+(docs/state_api.md). A plain ``reset()`` is untouched by it.
 """
 
 from __future__ import annotations
@@ -31,6 +39,19 @@ from grasp_env.envs.grasp_mechanics import (
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.rendering import RendersScene, SceneRenderer
+from grasp_env.envs.state import (
+    PHYSICS_STATE,
+    EnvState,
+    StateMismatchError,
+    as_env_state,
+    check_well_formed,
+    comparable_config,
+    config_difference,
+    read_kinematics,
+    read_only,
+    state_checksum,
+    write_kinematics,
+)
 from grasp_env.envs.view import AgentView
 from grasp_env.shapes import ObjectShape, SceneObject
 from grasp_env.tasks.base import Outcome, StepReadings, Task
@@ -146,21 +167,92 @@ class TaskEnv(RendersScene, gym.Env):
         """The observation of the current state (what ``step`` would return now)."""
         return self._observation()
 
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> EnvState:
+        """A snapshot of this env now (see ``envs.state``): :meth:`set_state` or
+        ``reset(options={"state": ...})`` puts this env or a fresh one back in it."""
+        if self.obj is None:
+            raise RuntimeError("call reset() before get_state()")
+        m, d = self.model, self.data
+        physics = np.empty(mujoco.mj_stateSize(m, PHYSICS_STATE))
+        mujoco.mj_getState(m, d, physics, PHYSICS_STATE)
+        physics.flags.writeable = False
+        kinematics = read_kinematics(d)
+        tension = read_only(self._tension)
+        return EnvState(
+            env_class=f"{type(self).__module__}.{type(self).__qualname__}",
+            config=comparable_config(self.config), hand=self.params, obj=self.obj,
+            step=self._step, horizon=self._horizon, tension=tension, outcome=self._outcome,
+            physics=physics, kinematics=kinematics,
+            mechanics=self._mechanics.cache_state(), crush=self._crush.window_state(),
+            task=self.task.episode_state(), rng=self.np_random.bit_generator.state,
+            checksum=state_checksum(physics, kinematics, self._step, tension))
+
+    def set_state(self, state: EnvState) -> None:
+        """Put this env in ``state`` (from :meth:`get_state` of an env of this class and
+        arguments): :class:`~grasp_env.envs.state.CorruptStateError` if it is not a whole
+        snapshot, :class:`~grasp_env.envs.state.StateMismatchError` if it fits another env."""
+        m, d = self.model, self.data
+        state = as_env_state(state)
+        self._check_fits(state)
+        check_well_formed(state, m, d, len(self.ids.actuators))
+        obj = state.obj
+        self._start_object(obj)
+        mujoco.mj_setState(m, d, np.asarray(state.physics, dtype=np.float64), PHYSICS_STATE)
+        write_kinematics(d, state.kinematics)
+        self._step = state.step
+        self._outcome = state.outcome
+        self._tension = np.array(state.tension, dtype=np.float64)
+        self._mechanics.restore_cache(state.mechanics)
+        self._crush.restore_window(state.crush)
+        self.task.restore_episode(state.task)
+        self.np_random.bit_generator.state = dict(state.rng)
+
+    def _check_fits(self, state: EnvState) -> None:
+        """:class:`StateMismatchError` unless ``state`` was taken from an env like this one."""
+        mine = f"{type(self).__module__}.{type(self).__qualname__}"
+        if state.env_class != mine:
+            raise StateMismatchError(f"the state is of a {state.env_class}, this env is a "
+                                     f"{mine}")
+        if state.obj is None or state.obj.shape.kind != self.config.shape.kind:
+            kind = None if state.obj is None else state.obj.shape.kind
+            raise StateMismatchError(f"the state's object is a {kind}, this env's a "
+                                     f"{self.config.shape.kind}")
+        differ = config_difference(comparable_config(self.config), state.config)
+        if differ:
+            raise StateMismatchError(f"the state was taken with other arguments: {differ} "
+                                     "differ (make the env with the same kwargs)")
+        if state.horizon != self._horizon:
+            raise StateMismatchError(f"the state's time horizon is {state.horizon} steps, "
+                                     f"this env's {self._horizon} (max_episode_steps)")
+        if state.hand != self.params:
+            raise StateMismatchError(f"the state's hand is {state.hand}, this env's "
+                                     f"{self.params}")
+
     # ------------------------------------------------------------------ reset
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """A new episode; ``options={"state": state}`` restores a snapshot instead
+        (:meth:`set_state`; no seed then: the state carries the generator)."""
+        if options is not None and "state" in options:
+            if seed is not None:
+                raise ValueError("reset: give a seed or options['state'], not both (the "
+                                 "state carries the random generator)")
+            self.set_state(options["state"])
+            outcome = self._outcome
+            info = self._reset_info(self._crush.limit)
+            info["is_success"] = bool(outcome.success) if outcome is not None else False
+            if self.render_mode == "human":
+                self.render()
+            return self._observation(), info
         super().reset(seed=seed)
         task, rng = self.task, self.np_random
         obj = self.config.ranges.sample(rng)
-        self.obj = obj
         shape = obj.shape
-        self._obj_dims = np.array([shape.size, shape.height])
-        task.load_object(obj)
+        self._start_object(obj)
         task.place(obj, rng)
         self._step = 0
         self._outcome = None
-        self._weight_force = obj.mass * self._gravity
-        self._length = shape.half_extent
         self._mechanics.reset()
         self._tension = np.zeros(len(self.ids.actuators))
         weight = obj.mass * float(np.linalg.norm(self._gravity))
@@ -169,12 +261,26 @@ class TaskEnv(RendersScene, gym.Env):
         self._crush.start(limit)
         # drawn last, and only when the task's options are on, so v0's random stream holds
         task.start(obj, weight, limit, self._horizon, rng)
-        info = {"object": obj.info(), **task.reset_info(), "sim_unstable": False,
-                "is_success": False, "crush_limit": limit}
+        info = self._reset_info(limit)
         obs = self._observation()
         if self.render_mode == "human":
             self.render()
         return obs, info
+
+    def _start_object(self, obj: SceneObject) -> None:
+        """The episode's object into the model (the task's ``load_object``) and the
+        engine's values derived from it."""
+        self.obj = obj
+        shape = obj.shape
+        self._obj_dims = np.array([shape.size, shape.height])
+        self.task.load_object(obj)
+        self._weight_force = obj.mass * self._gravity
+        self._length = shape.half_extent
+
+    def _reset_info(self, crush_limit: float) -> dict[str, Any]:
+        assert self.obj is not None
+        return {"object": self.obj.info(), **self.task.reset_info(), "sim_unstable": False,
+                "is_success": False, "crush_limit": crush_limit}
 
     # ------------------------------------------------------------------ step
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

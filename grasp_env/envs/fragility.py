@@ -82,6 +82,19 @@ class CrushMonitor:
         self._forces.extend([0.0] * self._window)
         self.limit = limit
 
+    def window_state(self) -> tuple[float, tuple[float, ...]]:
+        """The limit and the window's grip forces (N), for env snapshots (``envs.state``)."""
+        return self.limit, tuple(self._forces)
+
+    def restore_window(self, state: tuple[float, tuple[float, ...]]) -> None:
+        """Put back a :meth:`window_state` value."""
+        limit, forces = state
+        if len(forces) != self._window:
+            raise ValueError(f"the crush window holds {self._window} forces, got {len(forces)}")
+        self.limit = limit
+        self._forces.clear()
+        self._forces.extend(forces)
+
     def update(self, total_normal_force: float) -> tuple[float, bool]:
         """Add this step's grip force (N); the window mean and whether it crushed."""
         self._forces.append(total_normal_force)

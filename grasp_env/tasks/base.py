@@ -144,6 +144,17 @@ class Task:
         """The task's keys of ``reset``'s info (beside ``object`` and ``crush_limit``)."""
         return {}
 
+    # ------------------------------------------------------------------ snapshots
+    def episode_state(self) -> dict[str, Any]:
+        """The task's part of an env snapshot (``envs.state``): every value of this episode
+        that decides the next steps, as copies (default: none)."""
+        return {}
+
+    def restore_episode(self, state: dict[str, Any]) -> None:
+        """Put back an :meth:`episode_state` value; the engine has already called
+        :meth:`load_object` with the episode's object and restored MuJoCo's state, so only
+        the task's model writes since then and its own values are left to restore."""
+
     # ------------------------------------------------------------------ step
     def tensions(self, action: np.ndarray) -> np.ndarray:
         """Action -> tendon tensions in [0, T_max] (N); default: the action is the 16 tendon

@@ -245,6 +245,23 @@ class HoldTask(Task):
         self._props = np.array([weight, obj.mu,
                                 crush_limit if np.isfinite(crush_limit) else 0.0])
 
+    def episode_state(self) -> dict[str, Any]:
+        pulses = None if self.pulses is NO_PULSES else self.pulses
+        return {"released": self.released, "pulses": pulses, "push": self._push.copy(),
+                "props": self._props.copy(), "tracker": self.tracker.episode_state()}
+
+    def restore_episode(self, state: dict[str, Any]) -> None:
+        """The tracker, the disturbance schedule and, once released, the release's model
+        writes (the support is MuJoCo state: the mocap pose)."""
+        self.tracker.restore_episode(state["tracker"])
+        pulses = state["pulses"]
+        self.pulses = NO_PULSES if pulses is None else pulses
+        self._push = _NO_PUSH if pulses is None else np.array(state["push"])
+        self._props = np.array(state["props"])
+        self.released = bool(state["released"])
+        if self.released:
+            self._release_model()
+
     def _place_object(self, shape: ObjectShape, pos: np.ndarray, quat: np.ndarray) -> None:
         """Object at ``pos``/``quat`` (world); a shape that rests on the support gets the
         support column under it, others have it parked. Runs ``mj_forward``."""
@@ -281,13 +298,17 @@ class HoldTask(Task):
         """End of the settle phase: support, damper and gravity compensation removed; the
         hold is measured from here until the hold pose is taken."""
         scene = self.scene
-        m, ids = scene.model, scene.ids
-        release_support(m, scene.data)
+        release_support(scene.model, scene.data)
+        self._release_model()
+        self.released = True
+        pos, quat = features.object_pose(scene.data, scene.ids)
+        self.tracker.set_hold_pose(pos, quat)
+
+    def _release_model(self) -> None:
+        """The release's writes to the model: no gravity compensation, no damper."""
+        m, ids = self.scene.model, self.scene.ids
         m.body_gravcomp[ids.object_body] = 0.0
         m.dof_damping[ids.object_dof:ids.object_dof + 6] = 0.0
-        self.released = True
-        pos, quat = features.object_pose(scene.data, ids)
-        self.tracker.set_hold_pose(pos, quat)
 
     # ------------------------------------------------------------------ step
     def before_physics(self, step: int) -> None:

@@ -81,6 +81,20 @@ class HoldTracker:
         """The episode failed otherwise (the object was crushed): no success from now on."""
         self._held = False
 
+    def episode_state(self) -> dict[str, object]:
+        """This episode's tracked values (copies), for env snapshots (``envs.state``)."""
+        return {"start": self._start.copy(), "hold_pos": self._hold_pos.copy(),
+                "start_axis": self._start_axis, "hold_axis": self._hold_axis,
+                "held": self._held}
+
+    def restore_episode(self, state: dict[str, object]) -> None:
+        """Put back an :meth:`episode_state` value."""
+        self._start = np.array(state["start"], dtype=float)
+        self._hold_pos = np.array(state["hold_pos"], dtype=float)
+        self._start_axis = state["start_axis"]
+        self._hold_axis = state["hold_axis"]
+        self._held = bool(state["held"])
+
     def tilt_from_start(self, quat: np.ndarray) -> float:
         """Tilt (rad) of the object's axis from its orientation at reset."""
         return _angle(_z_axis(quat), self._start_axis)  # = axis_tilt(quat, start quat)

@@ -30,7 +30,7 @@ from grasp_env.envs import arguments, config, features
 from grasp_env.envs.actions import as_action_array, non_finite_error, wrist_action_tensions
 from grasp_env.envs.config import Argument, EngineConfig
 from grasp_env.envs.info import ENGINE_RESET_INFO, ENGINE_STEP_INFO
-from grasp_env.envs.liftability import GRAVITY, is_liftable
+from grasp_env.envs.liftability import GRAVITY, is_liftable, liftability_advice
 from grasp_env.envs.objects import ObjectRanges
 from grasp_env.envs.observation import OBSERVATION_DOC as ENGINE_OBSERVATION_DOC
 from grasp_env.envs.observation import copy_into, gather_into
@@ -58,9 +58,13 @@ WRIST_COMMANDS = len(WRIST_JOINTS)
 #: Object draws tried per reset before giving up (the ranges are checked at make, so this
 #: only guards against pathological ranges).
 MAX_DRAWS = 1000
-#: Draws of the acceptance check at make (a fixed generator: ranges with no liftable object
-#: raise there, not at some later reset).
+#: Draws of the acceptance check at make (a fixed generator: ranges with too few liftable
+#: objects raise there, not at some later reset).
 CHECK_DRAWS = 256
+#: Least liftable share of the check's draws that ``make`` accepts: a reset whose
+#: ``MAX_DRAWS`` draws hold no liftable object is then beyond chance (0.95^1000 ~ 5e-23;
+#: ~2e-9 even if the true share is 2 %, as 13 hits in 256 draws still allow).
+MIN_ACCEPTANCE = 0.05
 #: Largest object position range and hand start jitter (m).
 MAX_POSITION_RANGE = 0.1
 MAX_HAND_JITTER = 0.05
@@ -227,11 +231,15 @@ class LiftConfig(EngineConfig):
         ranges = LiftRanges(fields.pop("ranges"),
                             real(args["max_grip_weights"], "max_grip_weights", 1.0,
                                  config.MAX_WEIGHT, low_open=True))
-        if ranges.acceptance() == 0.0:
-            raise ValueError(f"no object in these ranges can be lifted (minimum-grip LP, "
-                             f"max_grip_weights={ranges.max_grip_weights!r}): "
-                             f"{ranges.describe()}; raise mu (materials, mu_range) or "
-                             "max_grip_weights, or use steeper faces")
+        share = ranges.acceptance()
+        if share < MIN_ACCEPTANCE:
+            lifted = ("no object in these ranges can be lifted" if share == 0.0 else
+                      f"only {share:.1%} of {CHECK_DRAWS} draws from these ranges can be lifted "
+                      f"(at least {MIN_ACCEPTANCE:.0%}, so that a reset finds one in "
+                      f"{MAX_DRAWS} draws)")
+            raise ValueError(f"{lifted} (minimum-grip LP, max_grip_weights="
+                             f"{ranges.max_grip_weights!r}): {ranges.describe()}; "
+                             f"{liftability_advice(ranges.ranges, ranges.max_grip_weights)}")
         lift_height = real(args["lift_height"], "lift_height", 0.02, 0.2)
         return cls(
             **fields,
@@ -341,6 +349,18 @@ class LiftTask(Task):
 
     def reset_info(self) -> dict[str, Any]:
         return {"object_pose": self._rest_pose}
+
+    def episode_state(self) -> dict[str, Any]:
+        return {"target": self.target.copy(), "lift": self.lift,
+                "rest_pose": self._rest_pose.copy(), "grasp_centre": self._grasp_centre.copy(),
+                "tracker": self.tracker.episode_state()}
+
+    def restore_episode(self, state: dict[str, Any]) -> None:
+        self.target = np.array(state["target"])
+        self.lift = state["lift"]
+        self._rest_pose = np.array(state["rest_pose"])
+        self._grasp_centre = np.array(state["grasp_centre"])
+        self.tracker.restore_episode(state["tracker"])
 
     # ------------------------------------------------------------------ step
     def tensions(self, action: np.ndarray) -> np.ndarray:

@@ -53,6 +53,20 @@ class LiftTracker:
         """The episode failed otherwise (crushed): no success from now on."""
         self._failed = True
 
+    def episode_state(self) -> dict[str, object]:
+        """This episode's tracked values (copies), for env snapshots (``envs.state``)."""
+        return {"rest_z": self._rest_z, "lifted": self._lifted,
+                "grip_pos": self._grip_pos.copy(), "steps_at_height": self._steps_at_height,
+                "failed": self._failed}
+
+    def restore_episode(self, state: dict[str, object]) -> None:
+        """Put back an :meth:`episode_state` value."""
+        self._rest_z = float(state["rest_z"])
+        self._lifted = bool(state["lifted"])
+        self._grip_pos = np.array(state["grip_pos"], dtype=float)
+        self._steps_at_height = int(state["steps_at_height"])
+        self._failed = bool(state["failed"])
+
     def update(self, pos: np.ndarray, pos_in_palm: np.ndarray) -> LiftOutcome:
         """The outcome with the object at ``pos`` (world) and ``pos_in_palm`` (palm frame)."""
         rise = float(pos[2]) - self._rest_z
