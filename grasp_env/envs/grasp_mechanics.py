@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from typing import Any
-from typing import Any
 
 import mujoco
 import numba
@@ -135,19 +134,6 @@ class GraspMechanics:
         self._local: tuple[np.ndarray, np.ndarray] | None = None
         self.metrics = GraspMetrics()
         return self.metrics
-
-    def cache_state(self) -> tuple[Any, ...]:
-        """The cache (key, object-frame contacts, metrics) as a value, for env snapshots
-        (``envs.state``): its reuse decides the next steps' figures."""
-        local = None if self._local is None else tuple(a.copy() for a in self._local)
-        return self._key, local, self.metrics
-
-    def restore_cache(self, cache: tuple[Any, ...]) -> None:
-        """Put back a :meth:`cache_state` value."""
-        key, local, metrics = cache
-        self._key = key
-        self._local = None if local is None else tuple(a.copy() for a in local)
-        self.metrics = metrics
 
     def cache_state(self) -> tuple[Any, ...]:
         """The cache (key, object-frame contacts, metrics) as a value, for env snapshots
