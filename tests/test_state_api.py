@@ -13,8 +13,8 @@ import pytest
 import grasp_env  # noqa: F401  (registers the ids)
 from grasp_env.envs.state import CorruptStateError, EnvState, StateMismatchError
 
-IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0",
-       "grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
+#: Every registered id.
+IDS = tuple(sorted(i for i in gym.registry if i.startswith("grasp_env/")))
 #: Steps replayed after the snapshot (the TimeLimit restarts counting at a restore, so the
 #: replay stays inside the horizon).
 REPLAY = 12
