@@ -1,34 +1,66 @@
 """Action checks and the command maps of every task, each beside its compiled twin.
 
-An action is a real array of the action space's shape, finite; entries outside [-1, 1] are
-clipped. A tendon command ``a`` maps affinely to the cable tension ``(a + 1) / 2 * T_max``
-(:func:`command_to_tension`); a wrist command moves its servo target by at most one step of
-its speed limit, within the joint range. The step runs the compiled twins
-(:func:`action_tensions`, :func:`wrist_action_tensions`), equal to these references bit for
-bit (``tests/test_env_kernels.py``).
+An action is an array (or a nested sequence) of real numbers of the action space's shape,
+finite; entries outside [-1, 1] are clipped. Strings, bools and complex numbers are not
+actions: numpy would parse ``"0.5"`` and cast ``True`` silently. A tendon command ``a`` maps
+affinely to the cable tension ``(a + 1) / 2 * T_max`` (:func:`command_to_tension`); a wrist
+command moves its servo target by at most one step of its speed limit, within the joint
+range. The step runs the compiled twins (:func:`action_tensions`,
+:func:`wrist_action_tensions`), equal to these references bit for bit
+(``tests/test_env_kernels.py``).
 """
 
 from __future__ import annotations
 
 import math
+from numbers import Real
 
 import numba
 import numpy as np
 
 __all__ = ["action_tensions", "as_action_array", "checked_action", "command_to_tension",
-           "non_finite_error", "wrist_action_tensions"]
+           "converted_action", "non_finite_error", "wrist_action_tensions"]
 
 
 def as_action_array(action: object, shape: tuple[int, ...]) -> np.ndarray:
-    """``action`` as float64 of ``shape`` (not yet checked for NaN/inf, not clipped);
-    complex raises TypeError, a wrong shape ValueError."""
-    if np.iscomplexobj(action):
+    """``action`` as float64 of ``shape`` (not yet checked for NaN/inf, not clipped).
+
+    A float array of ``shape`` is the fast path (one dtype-kind check); anything else goes
+    through :func:`converted_action`, which raises naming what the action is.
+    """
+    if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == shape:
+        return action.astype(np.float64, copy=False)
+    return converted_action(action, shape)
+
+
+def converted_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``action`` (a sequence or array of real numbers: float, int, or objects that are) as
+    float64 of ``shape``. Strings, bools, complex numbers and other objects raise TypeError
+    (numpy would parse ``"0.5"`` and cast ``True``); a ragged nesting or a wrong shape raises
+    ValueError."""
+    try:
+        raw = np.asarray(action)
+    except ValueError:  # numpy: "inhomogeneous shape"
+        raise ValueError(f"action must be an array of shape {shape} of real numbers, got a "
+                         f"ragged nested {type(action).__name__}") from None
+    kind = raw.dtype.kind
+    if kind == "c":
         raise TypeError("action must be real; got a complex array (its imaginary part "
                         "would be dropped)")
-    a = np.asarray(action, dtype=np.float64)
-    if a.shape != shape:
-        raise ValueError(f"action must have shape {shape}, got {a.shape}")
-    return a
+    if kind == "O":
+        bad = [x for x in raw.flat if isinstance(x, bool) or not isinstance(x, Real)]
+        if bad:
+            what = (f"{action!r} ({type(action).__name__})" if raw.ndim == 0 else
+                    f"{type(action).__name__} of dtype object with the entry {bad[0]!r} "
+                    f"({type(bad[0]).__name__})")
+            raise TypeError(f"action must be an array of real numbers, got {what}")
+    elif kind not in "fiu":
+        entries = {"U": " (strings)", "S": " (bytes)", "b": " (bools)"}.get(kind, "")
+        raise TypeError(f"action must be an array of real numbers, got "
+                        f"{type(action).__name__} of dtype {raw.dtype}{entries}")
+    if raw.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {raw.shape}")
+    return raw.astype(np.float64)
 
 
 def non_finite_error(a: np.ndarray) -> ValueError:
@@ -38,8 +70,9 @@ def non_finite_error(a: np.ndarray) -> ValueError:
 
 
 def checked_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
-    """``action`` as float64 of ``shape``, clipped to [-1, 1]; complex raises TypeError,
-    a wrong shape or a NaN/inf entry ValueError (naming the indices)."""
+    """``action`` as float64 of ``shape``, clipped to [-1, 1]; entries that are not real
+    numbers raise TypeError, a wrong shape or a NaN/inf entry ValueError (naming the
+    indices)."""
     a = as_action_array(action, shape)
     if not np.isfinite(a).all():
         raise non_finite_error(a)

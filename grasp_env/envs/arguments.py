@@ -45,12 +45,13 @@ def integer(value: object, name: str, low: int, high: int, why: str = "") -> int
 
 
 def real_pair(value: object, name: str, low: float, high: float = math.inf,
-              why: str = "") -> tuple[float, float]:
-    """A ``(lo, hi)`` pair of reals with ``low < lo <= hi <= high``, else ValueError."""
+              why: str = "", low_open: bool = True) -> tuple[float, float]:
+    """A ``(lo, hi)`` pair of reals with ``low < lo <= hi <= high`` (``low <= lo`` with
+    ``low_open=False``), else ValueError."""
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 2:
         raise ValueError(f"{name} must be a (low, high) pair of numbers, got {value!r}")
-    lo = real(value[0], f"{name}[0]", low=low, high=high, low_open=True, why=why)
-    hi = real(value[1], f"{name}[1]", low=low, high=high, low_open=True, why=why)
+    lo = real(value[0], f"{name}[0]", low=low, high=high, low_open=low_open, why=why)
+    hi = real(value[1], f"{name}[1]", low=low, high=high, low_open=low_open, why=why)
     if lo > hi:
         raise ValueError(f"{name} must have low <= high, got {value!r}")
     return lo, hi

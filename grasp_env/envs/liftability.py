@@ -17,10 +17,11 @@ import math
 
 import numpy as np
 
+from grasp_env.envs.objects import FRICTION_LIMITS, MATERIALS, ObjectRanges
 from grasp_env.mechanics import Grasp, min_grip_forces
 from grasp_env.shapes import ObjectShape, SceneObject
 
-__all__ = ["GRAVITY", "lift_grip_weights", "is_liftable"]
+__all__ = ["GRAVITY", "easiest_lift", "is_liftable", "lift_grip_weights", "liftability_advice"]
 
 #: Standard gravity (m/s^2); the scene's ``opt.gravity`` is (0, 0, -GRAVITY).
 GRAVITY = 9.81
@@ -44,3 +45,48 @@ def lift_grip_weights(shape: ObjectShape, mu: float, backend: str = "compiled") 
 def is_liftable(obj: SceneObject, max_grip_weights: float) -> bool:
     """True if :func:`lift_grip_weights` of ``obj`` is at most ``max_grip_weights``."""
     return lift_grip_weights(obj.shape, obj.mu) <= max_grip_weights
+
+
+def easiest_lift(ranges: ObjectRanges) -> tuple[ObjectShape, float, float]:
+    """(shape, mu, squeeze in weights) of the object in ``ranges`` that needs the least
+    squeeze: the top of its friction range (mu_range, else the materials') on the steepest
+    corner of the size and height ranges (the squeeze falls as mu and the face tilt rise)."""
+    if ranges.mu_range is not None:
+        mu = ranges.mu_range[1]
+    else:
+        mu = max(MATERIALS[name].mu[1] for name in ranges.materials)
+    corners = [ranges.shape.resized(size, height) for size in ranges.size_range
+               for height in ranges.height_range]
+    need = [lift_grip_weights(shape, mu) for shape in corners]
+    # ties (all inf: no squeeze lifts any corner) go to the steepest faces
+    best = min(range(len(corners)), key=lambda i: (need[i], -corners[i].side_face_tilt))
+    return corners[best], mu, need[best]
+
+
+def liftability_advice(ranges: ObjectRanges, max_grip_weights: float) -> str:
+    """What to change when too few objects in ``ranges`` are liftable: said from the easiest
+    object (:func:`easiest_lift`), so it never advises more friction than
+    :data:`~grasp_env.envs.objects.FRICTION_LIMITS` allows or steeper faces on a cylinder."""
+    shape, mu, need = easiest_lift(ranges)
+    down_tilt = -shape.side_face_tilt  # > 0: inward normals point down (apex-up pyramid)
+    tan_a = math.tan(down_tilt)
+    easiest = (f"the easiest object ({shape.size_name} {shape.size:.3g} m, height "
+               f"{shape.height:.3g} m, mu {mu:g})")
+    steeper = "use steeper faces (a smaller base or a taller object)"
+    more_mu = mu < FRICTION_LIMITS[1]
+    if math.isinf(need):
+        fixes = ([f"raise mu above tan a = {tan_a:.3g} (materials, mu_range)"]
+                 if tan_a < FRICTION_LIMITS[1] else []) + [steeper]
+        return (f"{easiest} cannot be lifted by any squeeze: its side faces tilt a = "
+                f"{down_tilt:.3g} rad with inward normals down, and a lift needs mu > tan a = "
+                f"{tan_a:.3g}; " + " or ".join(fixes))
+    tilted = (f" (faces tilted a = {down_tilt:.3g} rad: the squeeze grows without bound as mu "
+              f"falls to tan a = {tan_a:.3g})" if down_tilt > 0 else "")
+    fixes = ([f"raise max_grip_weights to at least {need:.3g}" if need > max_grip_weights
+              else "raise max_grip_weights"]
+             + (["raise mu (materials, mu_range)"] if more_mu else [])
+             + ([steeper] if down_tilt > 0 else []))
+    if need > max_grip_weights:
+        return f"{easiest} needs {need:.3g} weights of squeeze{tilted}; " + " or ".join(fixes)
+    return (f"only objects near {easiest}, which needs {need:.3g} weights of squeeze{tilted}, "
+            f"are liftable; " + " or ".join(fixes))

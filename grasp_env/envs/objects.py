@@ -20,7 +20,19 @@ import numpy as np
 
 from grasp_env.shapes import ObjectShape, SceneObject
 
-__all__ = ["MATERIALS", "Material", "ObjectRanges"]
+__all__ = ["FRICTION_LIMITS", "MASS_LIMITS", "MATERIALS", "Material", "ObjectRanges"]
+
+#: Object masses ``mass_range`` may span, kg: from 1 g (a foam or paper object of these sizes
+#: weighs about a gram or more) to 10 kg (a solid tungsten cylinder of the largest default
+#: size, 35 mm x 130 mm, weighs 9.7 kg). Far outside it the weight underflows or overflows
+#: the grip mechanics (1e-200 kg, 1e200 kg).
+MASS_LIMITS = (0.001, 10.0)
+#: Friction coefficients ``mu_range`` and the materials may span: from 0.01 (ice on ice,
+#: lubricated PTFE: about the slipperiest pairs of solids) to 3 (above soft rubber on a clean
+#: dry surface, ~1-2; beyond it "friction" stands for adhesion, which a Coulomb contact does
+#: not model). Far above it the physics blows up every step (1e200) and the minimum-grip LP
+#: that draws the lift tasks' objects loses its precision (above ~1e3).
+FRICTION_LIMITS = (0.01, 3.0)
 
 
 @dataclass(frozen=True)
