@@ -84,7 +84,8 @@ LIFT_DEFAULT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
 LIFT_ARGUMENTS: tuple[Argument, ...] = (
     Argument("max_grip_weights", 6.0,
              "only objects whose minimum-grip LP (four side-face contacts) needs at most this "
-             "total squeeze, in object weights, are drawn (> 1)"),
+             f"total squeeze, in object weights, are drawn (> 1; make raises where under "
+             f"{MIN_ACCEPTANCE:.0%} of the ranges' draws are)"),
     Argument("position_range", 0.05,
              f"object centre uniform in +- this (m) per horizontal axis about the table "
              f"centre, <= {MAX_POSITION_RANGE:g}"),
