@@ -26,6 +26,7 @@ this benchmark (and only it, in its own process and workers) gives that module a
 whose ``mjtJoint`` members are plain ints. Nothing in ``grasp_env`` is patched.
 
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.bench_training --rounds 3
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.bench_training --version v1   # the -v1 ids
 """
 
 from __future__ import annotations
@@ -169,12 +170,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ppo-steps", type=int, default=4096, help="per PPO row")
     parser.add_argument("--no-ppo", action="store_true")
     parser.add_argument("--torch-threads", type=int, default=1)
+    parser.add_argument("--version", nargs="+", default=None,
+                        help="only the grasp_env ids of these versions (e.g. v1; default all)")
     args = parser.parse_args(argv)
     set_torch_threads(args.torch_threads)
     for name in ("rounds", "env_steps", "ppo_steps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    ids = list(registered_env_ids())  # every grasp_env/ id (v1 rows once registered)
+    ids = [i for i in registered_env_ids()  # every grasp_env/ id, or those of --version
+           if args.version is None or i.rsplit("-", 1)[-1] in args.version]
     have_gr = load_gymnasium_robotics()
     if have_gr:
         ids.append(GR_ID)

@@ -29,6 +29,8 @@ weight *and its moment* (an LP, scipy HiGHS, ~1-2 ms: |t_i| <= s mu_i f_n,i on a
 8-gon; inf when no friction balances it); lower is better.
 
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --episodes 320
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --episodes 320 --version v1 \
+        --out outputs/metric_validity_v1 --img outputs/metric_validity_v1   # the -v1 ids
 
 Episode records are cached as JSON under ``--out`` per env (reused when the configuration
 matches; ``--fresh`` reruns). Runtime here: ~1-2 min per env on a 2-core machine.
@@ -299,8 +301,13 @@ def bootstrap_auc(score: np.ndarray, label: np.ndarray, boot: int,
     return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
 
 
+def is_lift(env_id: str) -> bool:
+    """A lift task's id, of any version (``grasp_env/Lift...-vN``)."""
+    return env_id.split("/")[-1].startswith("Lift")
+
+
 def moments_of(env_id: str) -> tuple[str, ...]:
-    return LIFT_MOMENTS if env_id in LIFT_ENV_IDS else MOMENTS
+    return LIFT_MOMENTS if is_lift(env_id) else MOMENTS
 
 
 def column(records: list[dict], moment: str, metric: str) -> tuple[np.ndarray, np.ndarray]:
@@ -461,7 +468,7 @@ def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
         if cached.get("config") == config:
             return cached["records"]
     t0 = time.perf_counter()
-    run = run_lift_episodes if env_id in LIFT_ENV_IDS else run_episodes
+    run = run_lift_episodes if is_lift(env_id) else run_episodes
     records = run(env_id, args.episodes, args.seed)
     print(f"{env_id}: {args.episodes} episodes in {time.perf_counter() - t0:.0f} s")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -476,9 +483,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--boot", type=int, default=2000)
     parser.add_argument("--out", type=Path, default=Path("outputs/metric_validity"))
     parser.add_argument("--img", type=Path, default=Path("docs/img"))
-    parser.add_argument("--envs", nargs="+", default=list(ENV_IDS + LIFT_ENV_IDS))
+    parser.add_argument("--envs", nargs="+", default=None,
+                        help="env ids (default: the four tasks of --version)")
+    parser.add_argument("--version", choices=("v0", "v1"), default="v0",
+                        help="the default envs' version (v1: the same tasks, 5 ms x 8 physics)")
     parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
     args = parser.parse_args(argv)
+    if args.envs is None:
+        args.envs = [e.replace("-v0", f"-{args.version}") for e in ENV_IDS + LIFT_ENV_IDS]
     if args.episodes < 20 or args.boot < 100:
         parser.error(f"need --episodes >= 20 and --boot >= 100, got {args.episodes}, "
                      f"{args.boot}")
@@ -486,7 +498,7 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in args.envs:
         records = _records(env_id, args)
         name = env_id.split("/")[-1]
-        slots = LIFT_POLICY_BY_SLOT if env_id in LIFT_ENV_IDS else POLICY_BY_SLOT
+        slots = LIFT_POLICY_BY_SLOT if is_lift(env_id) else POLICY_BY_SLOT
         mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(slots)}
         rate = {s: np.mean([r["success"] for r in records if r["policy"] == s]) for s in mix}
         report.append(f"## {env_id}: {len(records)} episodes, success "
@@ -501,7 +513,7 @@ def main(argv: list[str] | None = None) -> int:
                           f"{row['success']:.0%} | {row['auc']:.3f} "
                           f"[{row['lo']:.3f}, {row['hi']:.3f}] |")
         report.append("")
-        if env_id not in LIFT_ENV_IDS:
+        if not is_lift(env_id):
             report += ["    " + line for line in diagnostics(records)]
             report.append("")
             report.append("AUC per step (episodes not dropped by that step):")

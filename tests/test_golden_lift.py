@@ -1,4 +1,5 @@
-"""The Lift envs reproduce ``tests/golden/episodes_lift_v0.npz`` (``record_lift.py``).
+"""The Lift envs reproduce ``tests/golden/episodes_lift_v0.npz`` and, for the ``-v1`` ids,
+``episodes_lift_v1.npz`` (``record_lift.py``).
 
 Replaying the recorded actions must give the same observations (SHA-256), rewards, flags,
 info values and final MuJoCo state, and the scripted reference must choose the recorded
@@ -22,23 +23,31 @@ _SPEC.loader.exec_module(R)
 STEP_KEYS = ("action", "reward", "terminated", "truncated", *R.INFO_KEYS)
 
 
+VERSIONS = tuple(R.VERSIONS)
+
+
 @pytest.fixture(scope="module")
-def recording():
-    with np.load(R.PATH) as z:
-        return R.unpack({k: z[k] for k in z.files})
+def recordings():
+    out = {}
+    for version, rec in R.VERSIONS.items():
+        with np.load(rec.path) as z:
+            out[version] = R.unpack({k: z[k] for k in z.files})
+    return out
 
 
 _same = R.same  # record.py's comparison: bitwise but for its HOST_DEPENDENT keys
 
 
-@pytest.mark.parametrize("env_id", R.ENV_IDS)
+@pytest.mark.parametrize(("version", "env_id"),
+                         [(v, e) for v, rec in R.VERSIONS.items() for e in rec.env_ids])
 @pytest.mark.parametrize("policy", ["random", "scripted"])
-def test_lift_replay_matches_recording(recording, env_id, policy):
+def test_lift_replay_matches_recording(recordings, version, env_id, policy):
     import gymnasium as gym
 
+    recording = recordings[version]
     env = gym.make(env_id)
     try:
-        for n, (eid, pol, seed) in enumerate(R.episode_plan()):
+        for n, (eid, pol, seed) in enumerate(R.episode_plan(version)):
             if (eid, pol) != (env_id, policy):
                 continue
             want = recording[n]
@@ -53,11 +62,17 @@ def test_lift_replay_matches_recording(recording, env_id, policy):
         env.close()
 
 
-def test_lift_recording_covers_lifts_and_failures(recording):
-    plan = R.episode_plan()
-    assert len(recording) == len(plan) == len(R.ENV_IDS) * (R.N_RANDOM + R.N_SCRIPTED)
+@pytest.mark.parametrize("version", VERSIONS)
+def test_lift_recording_covers_lifts_and_failures(recordings, version):
+    """At least v0's counts (12 scripted successes, 24 failures, 12 lifts of 48 episodes),
+    the same shares of a smaller recording."""
+    recording, rec = recordings[version], R.VERSIONS[version]
+    plan = R.episode_plan(version)
+    assert len(recording) == len(plan) == len(rec.env_ids) * (rec.n_random + rec.n_scripted)
+    assert len(R.episode_plan()) == len(R.ENV_IDS) * (R.N_RANDOM + R.N_SCRIPTED)
+    share = len(recording) / 48
     lifted = [bool(e["lifted"].any()) for e in recording]
     success = [bool(e["is_success"][-1]) for e in recording]
     scripted = [p == "scripted" for _, p, _ in plan]
-    assert sum(s for s, k in zip(success, scripted, strict=True) if k) >= 12
-    assert sum(not s for s in success) >= 24 and sum(lifted) >= 12
+    assert sum(s for s, k in zip(success, scripted, strict=True) if k) >= 12 * share
+    assert sum(not s for s in success) >= 24 * share and sum(lifted) >= 12 * share

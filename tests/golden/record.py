@@ -1,4 +1,4 @@
-"""Record (or replay and compare) seeded episodes of every v0 grasp env: the refactor guard.
+"""Record (or replay and compare) seeded episodes of every hold env: the refactor guard.
 
 Each env runs ``N_RANDOM`` episodes with seeded uniform actions and ``N_SCRIPTED`` with the
 privileged scripted agent. Per step we keep the action, observation, reward, termination
@@ -10,6 +10,10 @@ deviation cannot snowball through the scripted agent's feedback; the scripted ag
 action is recomputed on every replayed step and compared with the recorded one.
 
     python tests/golden/record.py            # writes tests/golden/episodes_v0.npz
+    python tests/golden/record.py --version v1   # tests/golden/episodes_v1.npz
+
+The ``-v1`` ids (:data:`VERSIONS`) are recorded the same way with fewer episodes (25 + 25 per
+env, ~0.3 MB), on the same seeds as v0's first ones.
 
 The recording was made on main at commit bd540d9 (before the mechanics/env refactor), first
 stored one array per episode and key (7.3 MB, commit 9e74bf2), then repacked without
@@ -24,7 +28,7 @@ import argparse
 import hashlib
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -55,6 +59,24 @@ EPISODE_KEYS = ("object", "final_state")
 #: Arrays stored as a SHA-256 digest only (compared bitwise, never within a tolerance).
 DIGEST_KEYS = ("obs", "reset_obs")
 PATH = Path(__file__).with_name("episodes_v0.npz")
+
+
+class Recording(NamedTuple):
+    """One version's recording: its env ids, episodes per env and policy, and file (a
+    NamedTuple: this module is also loaded by path, outside ``sys.modules``)."""
+
+    env_ids: tuple[str, ...]
+    n_random: int
+    n_scripted: int
+    path: Path
+
+
+#: The recordings by version (v0: made before the refactor; v1: at the ids' registration).
+VERSIONS: dict[str, Recording] = {
+    "v0": Recording(ENV_IDS, N_RANDOM, N_SCRIPTED, PATH),
+    "v1": Recording(tuple(e.replace("-v0", "-v1") for e in ENV_IDS), 25, 25,
+                    Path(__file__).with_name("episodes_v1.npz")),
+}
 
 
 #: key -> why the replays compare it within :data:`TOL` instead of bitwise.
@@ -129,13 +151,14 @@ def unpack(z: dict[str, np.ndarray]) -> list[dict[str, object]]:
     return episodes
 
 
-def episode_plan() -> list[tuple[str, str, int]]:
-    """(env id, policy, seed) of every recorded episode, in recording order."""
+def episode_plan(version: str = "v0") -> list[tuple[str, str, int]]:
+    """(env id, policy, seed) of every recorded episode of ``version``, in recording order."""
+    rec = VERSIONS[version]
     plan = []
-    for e, env_id in enumerate(ENV_IDS):
-        for i in range(N_RANDOM):
+    for e, env_id in enumerate(rec.env_ids):
+        for i in range(rec.n_random):
             plan.append((env_id, "random", SEED_BASE + 10_000 * e + i))
-        for i in range(N_SCRIPTED):
+        for i in range(rec.n_scripted):
             plan.append((env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i))
     return plan
 
@@ -189,10 +212,10 @@ def run_episode(env: gym.Env, policy: str, seed: int,
     return out
 
 
-def record() -> dict[str, np.ndarray]:
-    envs = {env_id: gym.make(env_id) for env_id in ENV_IDS}
+def record(version: str = "v0") -> dict[str, np.ndarray]:
+    envs = {env_id: gym.make(env_id) for env_id in VERSIONS[version].env_ids}
     episodes = [run_episode(envs[env_id], policy, seed)
-                for env_id, policy, seed in episode_plan()]
+                for env_id, policy, seed in episode_plan(version)]
     for env in envs.values():
         env.close()
     return pack(episodes)
@@ -200,9 +223,10 @@ def record() -> dict[str, np.ndarray]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, default=PATH)
+    p.add_argument("--version", choices=sorted(VERSIONS), default="v0")
+    p.add_argument("--out", type=Path, default=None, help="default: the version's file")
     args = p.parse_args(argv)
-    save(record(), args.out)
+    save(record(args.version), args.out or VERSIONS[args.version].path)
     return 0
 
 

@@ -8,8 +8,10 @@ episode the final MuJoCo state; observations as SHA-256 digests. Replayed by
 recomputed beside them).
 
     python tests/golden/record_lift.py       # writes tests/golden/episodes_lift_v0.npz
+    python tests/golden/record_lift.py --version v1   # tests/golden/episodes_lift_v1.npz
 
-Recorded at commit 24e2b2f, before the Lift step's overhead work.
+Recorded at commit 24e2b2f, before the Lift step's overhead work. The ``-v1`` ids
+(:data:`VERSIONS`) are recorded the same way with 6 + 6 episodes per env, on v0's first seeds.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ if str(ROOT) not in sys.path:
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from record import digest, same, save  # noqa: E402,F401  (the hold recording's helpers)
+from record import Recording, digest, same, save  # noqa: E402,F401  (the hold recording's)
 
 import grasp_env  # noqa: E402,F401  (registers the envs)
 from grasp_env.tasks.lift import STEP_INFO_KEYS as LIFT_STEP_INFO_KEYS  # noqa: E402
@@ -39,14 +41,22 @@ SEED_BASE = 8_000_000
 #: Every numeric step-info key, in the contract's order (reward terms included).
 INFO_KEYS = LIFT_STEP_INFO_KEYS
 PATH = Path(__file__).with_name("episodes_lift_v0.npz")
+#: The recordings by version (v1: the same tasks on 5 ms x 8 physics).
+VERSIONS: dict[str, Recording] = {
+    "v0": Recording(ENV_IDS, N_RANDOM, N_SCRIPTED, PATH),
+    "v1": Recording(tuple(e.replace("-v0", "-v1") for e in ENV_IDS), 6, 6,
+                    Path(__file__).with_name("episodes_lift_v1.npz")),
+}
 
 
-def episode_plan() -> list[tuple[str, str, int]]:
+def episode_plan(version: str = "v0") -> list[tuple[str, str, int]]:
+    """(env id, policy, seed) of every recorded episode of ``version``, in recording order."""
+    rec = VERSIONS[version]
     plan = []
-    for e, env_id in enumerate(ENV_IDS):
-        plan += [(env_id, "random", SEED_BASE + 10_000 * e + i) for i in range(N_RANDOM)]
+    for e, env_id in enumerate(rec.env_ids):
+        plan += [(env_id, "random", SEED_BASE + 10_000 * e + i) for i in range(rec.n_random)]
         plan += [(env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i)
-                 for i in range(N_SCRIPTED)]
+                 for i in range(rec.n_scripted)]
     return plan
 
 
@@ -85,9 +95,9 @@ def run_episode(env: gym.Env, policy: str, seed: int,
     return out
 
 
-def record() -> dict[str, np.ndarray]:
-    envs = {env_id: gym.make(env_id) for env_id in ENV_IDS}
-    episodes = [run_episode(envs[e], p, s) for e, p, s in episode_plan()]
+def record(version: str = "v0") -> dict[str, np.ndarray]:
+    envs = {env_id: gym.make(env_id) for env_id in VERSIONS[version].env_ids}
+    episodes = [run_episode(envs[e], p, s) for e, p, s in episode_plan(version)]
     for env in envs.values():
         env.close()
     out = {"steps": np.array([len(e["reward"]) for e in episodes])}
@@ -115,9 +125,10 @@ def unpack(z: dict[str, np.ndarray]) -> list[dict[str, np.ndarray]]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, default=PATH)
+    p.add_argument("--version", choices=sorted(VERSIONS), default="v0")
+    p.add_argument("--out", type=Path, default=None, help="default: the version's file")
     args = p.parse_args(argv)
-    save(record(), args.out)
+    save(record(args.version), args.out or VERSIONS[args.version].path)
     return 0
 
 
