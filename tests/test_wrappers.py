@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401  (registers the envs)
+from benchmarks.bench_grasp_quality import CLOSE_STEPS, shadow_close_action
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.tasks.rewards import EPSILON_SCALE
 from grasp_env.wrappers import DEFAULT_PREFIX, QUALITY_TERMS, GraspQuality, GraspQualityReward
@@ -291,20 +292,6 @@ def _adroit() -> GraspQuality:
     return GraspQuality(gym.make("AdroitHandRelocate-v1"), object_body="Object")
 
 
-def shadow_close_action(model: mujoco.MjModel) -> np.ndarray:
-    """Normalised action that curls the Shadow hand's fingers and opposes its thumb."""
-    action = np.zeros(model.nu, dtype=np.float32)
-    for i in range(model.nu):
-        name = model.actuator(i).name.rsplit("_", 1)[-1]
-        if name.startswith(("FF", "MF", "RF", "LF")) and name.endswith(("J2", "J1")):
-            action[i] = 1.0
-        elif name in ("THJ4", "THJ3", "THJ1"):
-            action[i] = 1.0
-        elif name == "THJ0":
-            action[i] = -1.0
-    return action
-
-
 def _quality(info: dict, prefix: str = DEFAULT_PREFIX) -> dict:
     return {k: info[prefix + k] for k in KEYS}
 
@@ -321,7 +308,7 @@ def test_shadow_hand_closed_on_the_block_is_force_closure(robotics):
         assert "robot0:palm" in env.hand_bodies and "robot0:forearm" in env.hand_bodies
         assert "floor0" not in env.hand_bodies and "object" not in env.hand_bodies
         action = shadow_close_action(env.unwrapped.model)
-        for _ in range(6):  # the block lies in the palm; the fingers curl over it
+        for _ in range(CLOSE_STEPS):  # the block lies in the palm; the fingers curl over it
             _, _, _, _, info = env.step(action)
         q = _quality(info)
         assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
@@ -399,3 +386,24 @@ def test_random_rollout_gives_finite_metrics_every_step(robotics, make):
             assert contact_steps > 0  # the block starts in the palm
     finally:
         env.close()
+
+
+def test_fewer_cone_edges_give_a_smaller_epsilon_on_the_shadow_grasp(robotics):
+    """The 4 cone edges are a subset of the 8, so their wrench hull (epsilon) is inside."""
+    eight, four = _shadow(), GraspQuality(gym.make("HandManipulateBlock-v1"),
+                                          object_body="object", num_edges=4)
+    try:
+        for env in (eight, four):
+            env.reset(seed=0)
+        action = shadow_close_action(eight.unwrapped.model)
+        for _ in range(CLOSE_STEPS):
+            q8 = _quality(eight.step(action)[4])
+            q4 = _quality(four.step(action)[4])
+            assert q4["contact_count"] == q8["contact_count"]  # the same physics
+            assert q4["epsilon"] <= q8["epsilon"] + 1e-12
+        assert 0.0 < q4["epsilon"] < q8["epsilon"]
+        with pytest.raises(ValueError, match="num_edges"):
+            GraspQuality(eight.env, object_body="object", num_edges=2)
+    finally:
+        eight.close()
+        four.close()

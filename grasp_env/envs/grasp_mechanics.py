@@ -73,7 +73,8 @@ NO_CONTACT_FORCES = AppliedMetrics(load_margin=-1.0, friction_margin=0.0)
 
 
 def assess_hand_contacts(contacts: ContactSet, com: np.ndarray, load_force: np.ndarray,
-                         statics: TendonStatics | None, data: mujoco.MjData, geom_body: np.ndarray, *,
+                         statics: TendonStatics | None, data: mujoco.MjData,
+                         geom_body: np.ndarray, *,
                          backend: str = "compiled", quality: bool = True,
                          torque_scale: float | None = None, num_edges: int = CONE_EDGES,
                          max_tension: np.ndarray | None = None) -> GraspQuality:
@@ -108,18 +109,22 @@ class GraspMechanics:
             raise ValueError(f"hand_qpos {hand_qpos} are not the qpos of hand_dof {hand_dof}")
         if statics.compiled_unsupported is not None:  # the env needs the fast route
             raise ValueError(statics.compiled_unsupported)
-        self._start(model, statics)
+        self._start(model, statics, CONE_EDGES)
 
     @classmethod
-    def contacts_only(cls, model: mujoco.MjModel) -> GraspMechanics:
+    def contacts_only(cls, model: mujoco.MjModel, num_edges: int = CONE_EDGES
+                      ) -> GraspMechanics:
         """The mechanics of any MuJoCo hand, whose tendons (if any) are not modelled: the same
-        epsilon, force closure and minimum grip, with ``tension_needed`` 0 (no statics)."""
+        epsilon, force closure and minimum grip, with ``tension_needed`` 0 (no statics);
+        ``num_edges`` friction-cone edges per contact (fewer: faster, a smaller epsilon)."""
         mechanics = cls.__new__(cls)
-        mechanics._start(model, None)
+        mechanics._start(model, None, num_edges)
         return mechanics
 
-    def _start(self, model: mujoco.MjModel, statics: TendonStatics | None) -> None:
+    def _start(self, model: mujoco.MjModel, statics: TendonStatics | None,
+               num_edges: int) -> None:
         self._statics = statics
+        self._num_edges = num_edges
         self._geom_body = model.geom_bodyid.astype(np.int64)  # the kernels' index type
         self.reset()
 
@@ -165,7 +170,8 @@ class GraspMechanics:
                 return self.metrics
         self._key, self._local = key, (p_local, n_local)
         quality = assess_hand_contacts(cs, com, weight_force, self._statics, data,
-                                       self._geom_body, torque_scale=torque_scale)
+                                       self._geom_body, torque_scale=torque_scale,
+                                       num_edges=self._num_edges)
         self.metrics = GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,

@@ -18,7 +18,8 @@ import numpy as np
 
 from grasp_env.envs.contact_summary import contact_metrics
 from grasp_env.envs.features import hand_object_contacts
-from grasp_env.envs.grasp_mechanics import GraspMechanics
+from grasp_env.envs.grasp_mechanics import CONE_EDGES, GraspMechanics
+from grasp_env.mechanics.checks import check_num_edges
 
 __all__ = ["ContactQuality", "QualityReading"]
 
@@ -44,18 +45,19 @@ class QualityReading:
 
 class ContactQuality:
     """The grasp quality of ``object_body`` held by the geoms of ``hand_geom`` (0 for the
-    hand's geoms, -1 elsewhere) in ``model``, ``torque_scale`` (m) dividing torques.
+    hand's geoms, -1 elsewhere) in ``model``, with ``num_edges`` friction-cone edges per
+    contact (our envs': ``CONE_EDGES``).
 
     :meth:`start` reads the object's mass and gravity (call it whenever the model's object
     or physics may have changed, e.g. on reset) and forgets the mechanics cache."""
 
     def __init__(self, model: mujoco.MjModel, object_body: int, object_mask: np.ndarray,
-                 hand_geom: np.ndarray) -> None:
+                 hand_geom: np.ndarray, num_edges: int = CONE_EDGES) -> None:
         self._model = model
         self._body = int(object_body)
         self._object_mask = object_mask
         self._hand_geom = hand_geom
-        self._mechanics = GraspMechanics.contacts_only(model)
+        self._mechanics = GraspMechanics.contacts_only(model, check_num_edges(num_edges))
         self._mass = 0.0
         self._gravity = np.zeros(3)
         self._weight_force = np.zeros(3)

@@ -22,6 +22,7 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 
+from grasp_env.envs.grasp_mechanics import CONE_EDGES
 from grasp_env.wrappers.contact_quality import ContactQuality, QualityReading
 from grasp_env.wrappers.scene_bodies import (
     body_id,
@@ -51,11 +52,14 @@ class GraspQuality(gym.Wrapper):
             object's largest half-dimension; None reads that from the object's primitive
             geoms at every reset (a ValueError when they are not all primitives).
         prefix: put before every ``info`` key the wrapper adds.
+        num_edges: friction-cone edges per contact in epsilon and the grip LP (our envs' 8;
+            fewer cost less on many soft contacts and give a smaller, more conservative
+            epsilon).
     """
 
     def __init__(self, env: gym.Env, object_body: str, hand_bodies: Sequence[str] | None = None,
                  *, torque_scale: TorqueScale | None = None,
-                 prefix: str = DEFAULT_PREFIX) -> None:
+                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES) -> None:
         super().__init__(env)
         model = _mujoco_model(env.unwrapped)
         if not isinstance(prefix, str):
@@ -64,6 +68,7 @@ class GraspQuality(gym.Wrapper):
         self._object_name = object_body
         self._hand_names = None if hand_bodies is None else tuple(hand_bodies)
         self._torque_scale = torque_scale
+        self._num_edges = num_edges
         self._bind(model)
         self.last_reading: QualityReading | None = None
 
@@ -88,7 +93,8 @@ class GraspQuality(gym.Wrapper):
         self._object = body_id(model, self._object_name, "object_body")
         self._hand = hand_body_ids(model, self._object, self._hand_names)
         object_mask, hand_geom = geom_masks(model, self._object, self._hand)
-        self._quality = ContactQuality(model, self._object, object_mask, hand_geom)
+        self._quality = ContactQuality(model, self._object, object_mask, hand_geom,
+                                       self._num_edges)
         if self._torque_scale is None or not callable(self._torque_scale):
             self._scale_now()  # a missing or bad torque scale fails here, not at reset
 

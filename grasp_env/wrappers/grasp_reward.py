@@ -15,6 +15,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from grasp_env.envs.grasp_mechanics import CONE_EDGES
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.tasks.rewards import EPSILON_SCALE, RESIDUAL_CAP, margin_term
 from grasp_env.wrappers.contact_quality import QualityReading
@@ -41,7 +42,7 @@ class GraspQualityReward(GraspQuality):
 
     def __init__(self, env: gym.Env, object_body: str, hand_bodies: Sequence[str] | None = None,
                  *, terms: Mapping[str, float], torque_scale: TorqueScale | None = None,
-                 prefix: str = DEFAULT_PREFIX) -> None:
+                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES) -> None:
         unknown = sorted(set(terms) - set(QUALITY_TERMS))
         if unknown or not terms:
             raise ValueError(f"terms must name some of {', '.join(QUALITY_TERMS)}; "
@@ -52,7 +53,7 @@ class GraspQualityReward(GraspQuality):
                 raise ValueError(f"weight of term {name!r} must be a number, got {weight!r}")
             weights[name] = float(weight)
         super().__init__(env, object_body, hand_bodies, torque_scale=torque_scale,
-                         prefix=prefix)
+                         prefix=prefix, num_edges=num_edges)
         self.terms = weights
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
