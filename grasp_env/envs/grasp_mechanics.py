@@ -37,7 +37,7 @@ from grasp_env.mechanics.assess import GraspQuality, assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
 
 __all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "NO_CONTACT_FORCES", "AppliedMetrics",
-           "GraspMechanics", "GraspMetrics", "assess_hand_contacts", "within"]
+           "GraspMechanics", "GraspMetrics", "NoTendonStatics", "assess_hand_contacts", "within"]
 
 #: Contact movement in the object frame (m) below which the cached result is reused.
 CACHE_POS_TOL = 1e-3
@@ -72,15 +72,47 @@ class AppliedMetrics:
 NO_CONTACT_FORCES = AppliedMetrics(load_margin=-1.0, friction_margin=0.0)
 
 
+class NoTendonStatics:
+    """The statics of a hand whose tendons are not modelled (any MuJoCo hand): no tendons,
+    so no tensions. It stands in for :class:`TendonStatics` where ``mechanics.assess`` and
+    ``assess_contacts`` take one, so that the compiled one-pass route serves such hands too
+    (its epsilon and grip do not depend on the statics)."""
+
+    compiled_unsupported = None
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        none_int, none_float = np.zeros(0, dtype=np.int64), np.zeros(0)
+        no_chain = np.zeros(model.nbody, dtype=np.int64)  # no hinge on any body's chain
+        self._chain = (no_chain, no_chain, none_int, none_int)
+        self._dofs = (none_int, none_float, none_float, np.zeros(0))
+        self._none = none_float
+
+    def kernel_inputs(self, data: mujoco.MjData) -> tuple:
+        """``TendonStatics.kernel_inputs`` of a hand with no tendon dofs."""
+        qpos_ids, stiffness, spring_ref, tau = self._dofs
+        return (*self._chain, data.xaxis, data.xanchor, data.qpos, qpos_ids, stiffness,
+                spring_ref, tau)
+
+    def solve_tensions(self, torques: np.ndarray, max_tension: object = None) -> np.ndarray:
+        """No tendons: an empty tension vector."""
+        return self._none.copy()
+
+    def tensions(self, data: mujoco.MjData, bodies: np.ndarray, points: np.ndarray,
+                 forces_on_object: np.ndarray, max_tension: object = None,
+                 backend: str = "compiled") -> np.ndarray:
+        """No tendons: an empty tension vector."""
+        return self._none.copy()
+
+
 def assess_hand_contacts(contacts: ContactSet, com: np.ndarray, load_force: np.ndarray,
-                         statics: TendonStatics | None, data: mujoco.MjData,
+                         statics: TendonStatics | NoTendonStatics, data: mujoco.MjData,
                          geom_body: np.ndarray, *,
                          backend: str = "compiled", quality: bool = True,
                          torque_scale: float | None = None, num_edges: int = CONE_EDGES,
                          max_tension: np.ndarray | None = None) -> GraspQuality:
     """``mechanics.assess`` of the hand's ``contacts`` (world frame) carrying ``load_force``
     (3,) at ``com``, the tendon statics at ``data`` included (``geom_body``: the model's
-    ``geom_bodyid``; without ``statics``, no tensions).
+    ``geom_bodyid``).
 
     The compiled backend with ``quality`` and no ``max_tension`` (the env's per-step call)
     runs ``mechanics.assess_contacts`` on the raw contact arrays, the same figures bit for
@@ -115,13 +147,14 @@ class GraspMechanics:
     def contacts_only(cls, model: mujoco.MjModel, num_edges: int = CONE_EDGES
                       ) -> GraspMechanics:
         """The mechanics of any MuJoCo hand, whose tendons (if any) are not modelled: the same
-        epsilon, force closure and minimum grip, with ``tension_needed`` 0 (no statics);
-        ``num_edges`` friction-cone edges per contact (fewer: faster, a smaller epsilon)."""
+        epsilon, force closure and minimum grip, with ``tension_needed`` 0
+        (:class:`NoTendonStatics`); ``num_edges`` friction-cone edges per contact (fewer:
+        faster, a smaller epsilon)."""
         mechanics = cls.__new__(cls)
-        mechanics._start(model, None, num_edges)
+        mechanics._start(model, NoTendonStatics(model), num_edges)
         return mechanics
 
-    def _start(self, model: mujoco.MjModel, statics: TendonStatics | None,
+    def _start(self, model: mujoco.MjModel, statics: TendonStatics | NoTendonStatics,
                num_edges: int) -> None:
         self._statics = statics
         self._num_edges = num_edges
@@ -129,8 +162,8 @@ class GraspMechanics:
         self.reset()
 
     @property
-    def statics(self) -> TendonStatics | None:
-        """The hand's tendon statics, prepared once from the model (None: contacts only)."""
+    def statics(self) -> TendonStatics | NoTendonStatics:
+        """The hand's tendon statics, prepared once from the model."""
         return self._statics
 
     def reset(self) -> GraspMetrics:
@@ -175,7 +208,7 @@ class GraspMechanics:
         self.metrics = GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
-            tension_needed=0.0 if quality.tensions is None else float(quality.tensions.sum()))
+            tension_needed=float(quality.tensions.sum()))
         return self.metrics
 
     def applied(self, contacts: ContactSet, com: np.ndarray,
