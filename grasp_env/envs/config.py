@@ -25,6 +25,7 @@ from grasp_env import V1_PHYSICS, constants
 from grasp_env.envs import arguments
 from grasp_env.envs.disturbance import DisturbanceSpec
 from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
+from grasp_env.envs.hand_sizes import HandSizeRanges, hand_size_ranges
 from grasp_env.envs.objects import FRICTION_LIMITS, MASS_LIMITS, MATERIALS, ObjectRanges
 from grasp_env.hand.model import TIMESTEP
 from grasp_env.hand.params import HandParams
@@ -32,7 +33,8 @@ from grasp_env.shapes import ObjectShape
 
 __all__ = ["Argument", "DEFAULT_RANGES", "EngineConfig", "HAND_LENGTH_RANGE",
            "HAND_BREADTH_RANGE", "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS",
-           "V1_PHYSICS", "argument_names", "engine_arguments", "engine_fields", "parse_kwargs",
+           "V1_PHYSICS", "argument_names", "engine_arguments", "engine_fields",
+           "object_ranges_for_hand", "parse_kwargs",
            "optional_real"]
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
@@ -144,6 +146,11 @@ OBJECT_AND_HAND_ARGUMENTS: tuple[Argument, ...] = (
     Argument("hand_breadth", HandParams().hand_breadth,
              f"HB, m, in [{HAND_BREADTH_RANGE[0]:g}, {HAND_BREADTH_RANGE[1]:g}]"),
     Argument("allow_any_hand_size", False, "True: skip the plausible hand-size range"),
+    Argument("hand_length_range", None, "(low, high) HL drawn per episode, m, within "
+             "hand_length's bounds (the observation gains ``hand_size``; docs/hand_sizes.md)",
+             "None: hand_length every episode"),
+    Argument("hand_breadth_range", None, "(low, high) HB drawn per episode, m, within "
+             "hand_breadth's bounds", "None: hand_breadth every episode"),
     Argument("frame_skip", 20, f"physics steps per env step, 1-{MAX_FRAME_SKIP}"),
     Argument("timestep", TIMESTEP, f"physics step, s, in (0, {MAX_TIMESTEP:g}]; the env step "
              "is timestep x frame_skip"),
@@ -232,6 +239,7 @@ class EngineConfig:
     weights: Mapping[str, float]
     fragility: FragilitySpec = FragilitySpec()
     disturbance: DisturbanceSpec = DisturbanceSpec()
+    hand_sizes: HandSizeRanges | None = None
 
 
 def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
@@ -273,7 +281,21 @@ def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
             scale=optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
             window=arguments.integer(args["crush_window"], "crush_window", 1,
                                      MAX_CRUSH_WINDOW)),
+        hand_sizes=hand_size_ranges(
+            args["hand_length_range"], args["hand_breadth_range"], hand, HAND_LENGTH_RANGE,
+            HAND_BREADTH_RANGE, arguments.boolean(args["allow_any_hand_size"],
+                                                  "allow_any_hand_size")),
     )
+
+
+def object_ranges_for_hand(shape: ObjectShape, args: Mapping[str, Any], hand_length: float,
+                           default_ranges: Mapping[str, Mapping[str, tuple[float, float]]]
+                           ) -> ObjectRanges:
+    """The object ranges of ``args`` (as :func:`parse_kwargs` completes them) for a hand of
+    ``hand_length`` m: the defaults scaled to it, given ranges checked against its limits
+    (a randomised hand's episode ranges)."""
+    return _ranges(shape, args, f"{shape.size_name}_range", hand_length,
+                   default_ranges[shape.kind])
 
 
 def _timestep(args: Mapping[str, Any]) -> float:

@@ -20,7 +20,8 @@ class and arguments, and the same actions then replay the same trajectory bit fo
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from collections import OrderedDict
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -36,9 +37,11 @@ from grasp_env.envs.grasp_mechanics import (
     GraspMechanics,
     GraspMetrics,
 )
+from grasp_env.envs.hand_sizes import CACHE_SIZE, HAND_SIZE_BLOCK
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.envs.observation import ObservationBuilder
 from grasp_env.envs.rendering import RendersScene, SceneRenderer
+from grasp_env.envs.scene import HandScene
 from grasp_env.envs.state import (
     PHYSICS_STATE,
     EnvState,
@@ -53,6 +56,7 @@ from grasp_env.envs.state import (
     write_kinematics,
 )
 from grasp_env.envs.view import AgentView
+from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape, SceneObject
 from grasp_env.tasks.base import Outcome, StepReadings, Task
 from grasp_env.tasks.rewards import scale_terms
@@ -60,6 +64,14 @@ from grasp_env.tasks.rewards import scale_terms
 __all__ = ["TaskEnv"]
 
 _CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+class HandVariant(NamedTuple):
+    """One hand size's compiled scene, the task's config for it and its mechanics."""
+
+    config: Any
+    scene: HandScene
+    mechanics: GraspMechanics
 
 
 class TaskEnv(RendersScene, gym.Env):
@@ -85,38 +97,95 @@ class TaskEnv(RendersScene, gym.Env):
         self.render_mode = cfg.render_mode
         self.camera, self.width, self.height = cfg.camera, cfg.width, cfg.height
 
-        self.scene = task.build_scene()
-        self.model, self.data, self.ids = self.scene.model, self.scene.data, self.scene.ids
-        m, ids = self.model, self.ids
-        self._t_max = self.scene.t_max
-        self._t_max_sum = float(self._t_max.sum())
-        m.opt.timestep = cfg.timestep
-        m.opt.cone = _CONES[cfg.cone]
+        scene = self._compile_hand()
+        m, ids = scene.model, scene.ids
         self._gravity = m.opt.gravity.copy()
-        self._mechanics = GraspMechanics(m, ids.tendons, ids.hand_dof, ids.hand_qpos)
         self.dt = float(m.opt.timestep) * self.frame_skip
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.dt)))
-        task.bind(self.scene, self.dt)
+        self._renderer: SceneRenderer | None = None
+        #: per-episode hand sizes (None: the one hand of the arguments, v0)
+        self.hand_sizes = cfg.hand_sizes
+        self._hands: OrderedDict[HandParams, HandVariant] = OrderedDict()
+        self._use_variant(HandVariant(cfg, scene, self._new_mechanics(scene)))
         self._crush = CrushMonitor(cfg.fragility.window)
         self._horizon = cfg.max_episode_steps_hint
-        self._obs = ObservationBuilder(ids, task.observation_extras)
-        self._write_extras = task.write_observation_extras if task.observation_extras else None
+        extras = dict(task.observation_extras)
+        if self.hand_sizes is not None:
+            extras.update(HAND_SIZE_BLOCK)
+        self._obs = ObservationBuilder(ids, extras)
+        self._write_task_extras = (task.write_observation_extras if task.observation_extras
+                                   else None)
+        self._write_extras = (self._write_hand_extras if self.hand_sizes is not None
+                              else self._write_task_extras)
         self.obs_layout = self._obs.layout
         self.observation_space = self._obs.space
         self.action_space = gym.spaces.Box(-1.0, 1.0, task.action_shape, np.float32)
-        self._renderer = None if self.render_mode is None else SceneRenderer(
-            m, self.render_mode, self.camera, self.width, self.height, self.scene.writer.mesh)
         self.obj: SceneObject | None = None
         self._obj_dims = np.zeros(2)
         self._step = 0
         self._tension = np.zeros(len(ids.actuators))
         self._outcome: Outcome | None = None
 
+    # ------------------------------------------------------------------ hand sizes
+    def _compile_hand(self) -> HandScene:
+        """The task's scene for its current config's hand, with this env's physics."""
+        cfg = self.task.config
+        scene = self.task.build_scene()
+        scene.model.opt.timestep = cfg.timestep
+        scene.model.opt.cone = _CONES[cfg.cone]
+        return scene
+
+    def _new_mechanics(self, scene: HandScene) -> GraspMechanics:
+        ids = scene.ids
+        return GraspMechanics(scene.model, ids.tendons, ids.hand_dof, ids.hand_qpos)
+
+    def _use_hand(self, hand: HandParams) -> None:
+        """Make ``hand`` this env's hand: its compiled scene from the cache, or built now
+        (through MjSpec; the least recently used of :data:`CACHE_SIZE` is dropped)."""
+        if hand == self.params:
+            return
+        variant = self._hands.get(hand)
+        if variant is None:
+            self.task.config = self.task.config_for_hand(hand)
+            scene = self._compile_hand()
+            variant = HandVariant(self.task.config, scene, self._new_mechanics(scene))
+        self._use_variant(variant)
+
+    def _use_variant(self, variant: HandVariant) -> None:
+        """Point the engine and the task at ``variant``'s scene (the task rebinds to it)."""
+        hand = variant.config.hand
+        self._hands[hand] = variant
+        self._hands.move_to_end(hand)
+        while len(self._hands) > CACHE_SIZE:
+            self._hands.popitem(last=False)
+        task = self.task
+        task.config = variant.config
+        self.params = hand
+        self.scene = scene = variant.scene
+        self.model, self.data, self.ids = scene.model, scene.data, scene.ids
+        self._t_max = scene.t_max
+        self._t_max_sum = float(self._t_max.sum())
+        self._mechanics = variant.mechanics
+        task.bind(scene, self.dt)
+        if self.render_mode is not None:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = SceneRenderer(scene.model, self.render_mode, self.camera,
+                                           self.width, self.height, scene.writer.mesh)
+
+    def _write_hand_extras(self, buf: np.ndarray, start: int) -> None:
+        """The task's blocks, then ``hand_size``: (HL, HB) of this episode's hand, m."""
+        if self._write_task_extras is not None:
+            self._write_task_extras(buf, start)
+        buf[-2] = self.params.hand_length
+        buf[-1] = self.params.hand_breadth
+
     # ------------------------------------------------------------------ public views
     @property
     def object_ranges(self) -> dict[str, object]:
-        """The resolved sampling ranges (defaults scaled to this hand), by argument name."""
-        return self.config.ranges.describe()
+        """The resolved sampling ranges (defaults scaled to this episode's hand), by
+        argument name."""
+        return self.task.config.ranges.describe()
 
     @property
     def agent_view(self) -> AgentView:
@@ -192,9 +261,10 @@ class TaskEnv(RendersScene, gym.Env):
         """Put this env in ``state`` (from :meth:`get_state` of an env of this class and
         arguments): :class:`~grasp_env.envs.state.CorruptStateError` if it is not a whole
         snapshot, :class:`~grasp_env.envs.state.StateMismatchError` if it fits another env."""
-        m, d = self.model, self.data
         state = as_env_state(state)
         self._check_fits(state)
+        self._use_hand(state.hand)
+        m, d = self.model, self.data
         check_well_formed(state, m, d, len(self.ids.actuators))
         obj = state.obj
         self._start_object(obj)
@@ -225,9 +295,12 @@ class TaskEnv(RendersScene, gym.Env):
         if state.horizon != self._horizon:
             raise StateMismatchError(f"the state's time horizon is {state.horizon} steps, "
                                      f"this env's {self._horizon} (max_episode_steps)")
-        if state.hand != self.params:
-            raise StateMismatchError(f"the state's hand is {state.hand}, this env's "
-                                     f"{self.params}")
+        sizes = self.hand_sizes
+        if (state.hand != self.config.hand if sizes is None
+                else not isinstance(state.hand, HandParams) or not sizes.contains(state.hand)):
+            drawn = self.config.hand if sizes is None else sizes
+            raise StateMismatchError(f"the state's hand is {state.hand}, this env's hands "
+                                     f"are {drawn}")
 
     # ------------------------------------------------------------------ reset
     def reset(self, *, seed: int | None = None,
@@ -246,8 +319,11 @@ class TaskEnv(RendersScene, gym.Env):
                 self.render()
             return self._observation(), info
         super().reset(seed=seed)
-        task, rng = self.task, self.np_random
-        obj = self.config.ranges.sample(rng)
+        rng = self.np_random
+        if self.hand_sizes is not None:  # drawn first, and only when on: v0's stream holds
+            self._use_hand(self.hand_sizes.sample(rng))
+        task = self.task
+        obj = task.config.ranges.sample(rng)
         shape = obj.shape
         self._start_object(obj)
         task.place(obj, rng)

@@ -13,6 +13,7 @@ with a subclass and one registration (``tests/test_task_layer.py`` builds one).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import Any, ClassVar, NamedTuple, Protocol
 
@@ -24,7 +25,9 @@ from grasp_env.envs.actions import action_tensions, as_action_array, non_finite_
 from grasp_env.envs.contact_summary import ContactMetrics
 from grasp_env.envs.grasp_mechanics import AppliedMetrics, GraspMetrics
 from grasp_env.envs.info import ENGINE_RESET_INFO, ENGINE_STEP_INFO
+from grasp_env.envs.objects import ObjectRanges
 from grasp_env.envs.scene import HandScene, compile_scene
+from grasp_env.hand.params import HandParams
 from grasp_env.hand.scene import build_scene
 from grasp_env.shapes import ObjectShape, SceneObject
 from grasp_env.tasks.rewards import term_table
@@ -90,7 +93,40 @@ class Task:
 
     def __init__(self, shape: ObjectShape, kwargs: Mapping[str, Any]) -> None:
         self.config = self.make_config(shape, kwargs)
+        #: the config of the arguments (``config`` is the current hand's, see
+        #: :meth:`config_for_hand`)
+        self.base_config = self.config
         self.reward_names, _, _ = term_table(self.terms)
+        self._kwargs = dict(kwargs)
+        sizes = self.config.hand_sizes
+        if sizes is not None:
+            for hand in sizes.corners():
+                self._check_hand(shape, hand)
+
+    def _check_hand(self, shape: ObjectShape, hand: HandParams) -> None:
+        """Every size-dependent bound of the arguments, checked for ``hand`` (at make, on the
+        extreme hands of the ranges, so no later reset raises)."""
+        fixed = {**self._kwargs, "hand_length": hand.hand_length,
+                 "hand_breadth": hand.hand_breadth, "hand_length_range": None,
+                 "hand_breadth_range": None}
+        try:
+            self.make_config(shape, fixed)
+        except ValueError as exc:
+            raise type(exc)(f"for the hand {hand.hand_length:g} x {hand.hand_breadth:g} m "
+                            f"of hand_length_range / hand_breadth_range: {exc}") from exc
+
+    def config_for_hand(self, hand: HandParams) -> Any:
+        """The arguments' config with ``hand`` and the object ranges for it (defaults
+        scaled to its length, as ``hand_length`` does); drawn hands only."""
+        base = self.base_config
+        args = config.parse_kwargs(base.shape, self._kwargs, self.arguments, tuple(self.terms))
+        ranges = config.object_ranges_for_hand(base.shape, args, hand.hand_length,
+                                               self.default_ranges)
+        return dataclasses.replace(base, hand=hand, ranges=self.episode_ranges(ranges))
+
+    def episode_ranges(self, ranges: ObjectRanges) -> Any:
+        """What draws the episode's object from ``ranges`` (default: the ranges)."""
+        return ranges
 
     # ------------------------------------------------------------------ definitions
     @classmethod

@@ -352,4 +352,4 @@ class HoldTask(Task):
         return 1.0 if self.released else 0.0
 
     def write_observation_extras(self, buf: np.ndarray, start: int) -> None:
-        buf[start:] = self._props
+        buf[start:start + 3] = self._props

@@ -325,6 +325,11 @@ class LiftTask(Task):
     def action_size(self) -> int:
         return WRIST_COMMANDS + len(self.scene.ids.actuators)
 
+    def episode_ranges(self, ranges: ObjectRanges) -> LiftRanges:
+        """Only liftable objects (the grip LP is scale-free: the arguments' acceptance holds
+        for every hand, as the sizes scale together)."""
+        return LiftRanges(ranges, self.base_config.ranges.max_grip_weights)
+
     # ------------------------------------------------------------------ reset
     def place(self, obj: SceneObject, rng: np.random.Generator) -> None:
         """Object at rest on the table (base on z = 0) at a random position and yaw; the

@@ -1,0 +1,177 @@
+"""Hand-size generalisation: the shipped baselines and reference agents on five hand sizes.
+
+Every PPO baseline and scripted reference agent of the manifest (``agents/baselines/
+manifest.yml``; the trivial policies are left out) is evaluated on each of the five
+reference hands (``envs.hand_sizes.REFERENCE_HANDS``: the 5th-percentile woman to the
+95th-percentile man, the default 190 x 85 mm hand among them) as a fixed size
+(``hand_length`` / ``hand_breadth`` kwargs; the PPO baselines were trained on the 190 mm
+hand, so they are evaluated with ``allow_env_mismatch``), over the held-out seeds of
+``python -m eval`` (2e10 + i): success with its 95 % Wilson interval. Writes
+``results.json`` (every cell), ``table.md`` and ``success_vs_hand_length.png`` to ``--out``;
+``--table-only`` rebuilds the table and the plot from the committed ``results.json``.
+
+Run: ``python -m benchmarks.hand_size_generalisation [--episodes 200] [--out DIR]``;
+docs/hand_sizes.md quotes the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+REPO = Path(__file__).resolve().parents[1]
+MANIFEST = REPO / "agents" / "baselines" / "manifest.yml"
+OUT = REPO / "benchmarks" / "results" / "hand_size_generalisation"
+#: The manifest's agents this table evaluates (learned baselines and reference scripts).
+AGENTS = ("ppo", "scripted", "scripted_lift")
+
+
+def cells(manifest: Path, agents: tuple[str, ...], envs: tuple[str, ...] | None
+          ) -> list[dict[str, Any]]:
+    """The manifest's runs of ``agents`` (on ``envs``, if given), in manifest order."""
+    from eval.suite import load_manifest
+
+    runs = [r for r in load_manifest(manifest) if r.get("agent", "ppo") in agents]
+    return [r for r in runs if envs is None or r["env"] in envs]
+
+
+def evaluate_cell(run: dict[str, Any], hand_length: float, hand_breadth: float,
+                  episodes: int, workdir: Path) -> dict[str, Any]:
+    """One agent on one hand size: the success summary and the wall time."""
+    from eval.cli import evaluate
+    from eval.config import EvalConfig
+
+    agent = run.get("agent", "ppo")
+    checkpoint = run.get("checkpoint")
+    cfg = EvalConfig(
+        env=run["env"], out=str(workdir), agent=agent,
+        checkpoint=None if checkpoint is None else str(REPO / checkpoint),
+        episodes=episodes, seed=int(run.get("seed", 0)),
+        env_kwargs=[f"hand_length={hand_length}", f"hand_breadth={hand_breadth}"],
+        allow_env_mismatch=True)
+    start = time.monotonic()
+    results = evaluate(cfg)
+    return {"env": run["env"], "agent": run.get("label") or agent,
+            "hand_length": hand_length, "hand_breadth": hand_breadth,
+            "success": results["summary"]["success"],
+            "wall_clock_s": round(time.monotonic() - start, 1)}
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """Markdown: one row per (env, agent), one column per hand length."""
+    lengths = sorted({r["hand_length"] for r in rows})
+    by_hand = {ln: next(r["hand_breadth"] for r in rows if r["hand_length"] == ln)
+               for ln in lengths}
+    head = ["env", "agent", *(f"HL {1e3 * ln:.0f} x HB {1e3 * by_hand[ln]:.0f} mm"
+                              for ln in lengths)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
+    episodes = {r["success"]["n"] for r in rows}
+    for env, agent in keys:
+        cells_ = []
+        for ln in lengths:
+            hit = [r for r in rows if (r["env"], r["agent"], r["hand_length"]) ==
+                   (env, agent, ln)]
+            if not hit:
+                cells_.append("–")
+                continue
+            s = hit[0]["success"]
+            lo, hi = s["ci95"]
+            cells_.append(f"{100 * s['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]")
+        lines.append("| " + " | ".join([env.removeprefix("grasp_env/"), agent, *cells_]) + " |")
+    lines.append("")
+    lines.append(f"Episodes per cell: {', '.join(map(str, sorted(episodes)))}; success with "
+                 "its 95 % Wilson interval.")
+    return "\n".join(lines) + "\n"
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """Success against hand length, one line per (env, agent), 95 % intervals as bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for env, agent in keys:
+        pts = sorted((r for r in rows if (r["env"], r["agent"]) == (env, agent)),
+                     key=lambda r: r["hand_length"])
+        x = [1e3 * r["hand_length"] for r in pts]
+        y = [100 * r["success"]["rate"] for r in pts]
+        err = [[100 * (r["success"]["rate"] - r["success"]["ci95"][0]) for r in pts],
+               [100 * (r["success"]["ci95"][1] - r["success"]["rate"]) for r in pts]]
+        style = "-o" if agent.startswith("PPO") else "--s"
+        ax.errorbar(x, y, yerr=err, fmt=style, capsize=3, markersize=4,
+                    label=f"{env.removeprefix('grasp_env/')} {agent}")
+    ax.axvline(190, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("hand length HL, mm (the baselines were trained at 190)")
+    ax.set_ylabel("success, % (95 % interval)")
+    ax.set_ylim(-3, 103)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_outputs(rows: list[dict[str, Any]], out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table(rows))
+    plot(rows, out / "success_vs_hand_length.png")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=200, help="episodes per cell")
+    parser.add_argument("--out", type=Path, default=OUT, help="output folder")
+    parser.add_argument("--manifest", type=Path, default=MANIFEST)
+    parser.add_argument("--agents", nargs="+", default=list(AGENTS),
+                        help=f"manifest agents to evaluate (default: {' '.join(AGENTS)})")
+    parser.add_argument("--envs", nargs="+", default=None, help="only these env ids")
+    parser.add_argument("--table-only", action="store_true",
+                        help="rebuild table.md and the plot from --out/results.json")
+    args = parser.parse_args(argv)
+    results_file = args.out / "results.json"
+    if args.table_only:
+        write_outputs(json.loads(results_file.read_text())["cells"], args.out)
+        return
+    from grasp_env.envs.hand_sizes import REFERENCE_HANDS
+
+    rows: list[dict[str, Any]] = []
+    done: set[tuple[str, str, float]] = set()
+    if results_file.is_file():  # resume: keep the cells already measured at this size
+        old = json.loads(results_file.read_text())
+        if old.get("episodes") == args.episodes:
+            rows = old["cells"]
+            done = {(r["env"], r["agent"], r["hand_length"]) for r in rows}
+    for run in cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)):
+        label = run.get("label") or run.get("agent", "ppo")
+        for hand in REFERENCE_HANDS:
+            if (run["env"], label, hand.hand_length) in done:
+                continue
+            with tempfile.TemporaryDirectory() as tmp:
+                row = evaluate_cell(run, hand.hand_length, hand.hand_breadth, args.episodes,
+                                    Path(tmp))
+            rows.append(row)
+            s = row["success"]
+            print(f"{run['env']:30s} {label:26s} HL {1e3 * hand.hand_length:5.1f} mm: "
+                  f"{100 * s['rate']:5.1f} % [{100 * s['ci95'][0]:.1f}, "
+                  f"{100 * s['ci95'][1]:.1f}] ({row['wall_clock_s']} s)", flush=True)
+            args.out.mkdir(parents=True, exist_ok=True)
+            results_file.write_text(json.dumps(
+                {"episodes": args.episodes, "manifest": str(args.manifest.relative_to(REPO))
+                 if args.manifest.is_relative_to(REPO) else str(args.manifest),
+                 "cells": rows}, indent=1) + "\n")
+    write_outputs(rows, args.out)
+
+
+if __name__ == "__main__":
+    main()
