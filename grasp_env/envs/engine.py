@@ -16,6 +16,11 @@ task's trackers and schedules, the random generator); :meth:`TaskEnv.set_state` 
 ``reset(options={"state": state})`` restores it into this env or a fresh one of the same
 class and arguments, and the same actions then replay the same trajectory bit for bit
 (docs/state_api.md). A plain ``reset()`` is untouched by it.
+
+Hand sizes: with ``hand_length_range`` / ``hand_breadth_range`` (``envs.hand_sizes``) each
+reset first draws the episode's hand; a new size gets its scene compiled through MjSpec
+(the task's config for that hand, its mechanics; the last ``CACHE_SIZE`` sizes are kept),
+the task rebinds to it and the observation's last block is the hand (docs/hand_sizes.md).
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 The engine's blocks (:func:`observation_layout`: hand, object in the palm frame, touch, phase,
 time, dimensions) are followed by the task's own (``Task.observation_extras``: the hold
-tasks' ``object_props``, the lift tasks' wrist and table blocks). :data:`OBSERVATION_DOC` is
+tasks' ``object_props``, the lift tasks' wrist and table blocks) and, with per-episode hand
+sizes on (``envs.hand_sizes``), by ``hand_size``. :data:`OBSERVATION_DOC` is
 what the docstrings' tables are rendered from; :class:`ObservationBuilder` fills the vector
 from MuJoCo state in one compiled pass (:func:`fill_observation`, the twin of the readable
 assembly in ``tests/test_env_kernels.py``), lets the task write its blocks, then clips and
@@ -78,6 +79,8 @@ OBSERVATION_DOC: dict[str, str] = {
     "phase": "0 before the support is released, 1 after",
     "time": "elapsed steps / the episode's step limit (see Episode End), in [0, 1]",
     "object_dims": "known shape: (radius or base side, height), m",
+    "hand_size": ("the episode's hand (HL, HB), m; the last block, only with "
+                  "hand_length_range / hand_breadth_range (docs/hand_sizes.md)"),
 }
 
 #: A task's writer of its own blocks: ``(buffer, index of its first block)``.
