@@ -151,9 +151,13 @@ class TaskEnv(RendersScene, gym.Env):
             return
         variant = self._hands.get(hand)
         if variant is None:
+            current = self.task.config
             self.task.config = self.task.config_for_hand(hand)
-            scene = self._compile_hand()
-            variant = HandVariant(self.task.config, scene, self._new_mechanics(scene))
+            try:
+                scene = self._compile_hand()
+            finally:
+                config, self.task.config = self.task.config, current
+            variant = HandVariant(config, scene, self._new_mechanics(scene))
         self._use_variant(variant)
 
     def _use_variant(self, variant: HandVariant) -> None:
