@@ -296,6 +296,11 @@ def _quality(info: dict, prefix: str = DEFAULT_PREFIX) -> dict:
     return {k: info[prefix + k] for k in KEYS}
 
 
+def _assert_grasped(q: dict) -> None:
+    assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
+    assert 0.0 < q["min_grip_force"] < math.inf
+
+
 def _assert_no_contact(q: dict) -> None:
     assert q["contact_count"] == 0 and q["epsilon"] == 0.0 and not q["force_closure"]
     assert q["min_grip_force"] == math.inf and q["load_margin"] == -1.0
@@ -310,9 +315,7 @@ def test_shadow_hand_closed_on_the_block_is_force_closure(robotics):
         action = shadow_close_action(env.unwrapped.model)
         for _ in range(CLOSE_STEPS):  # the block lies in the palm; the fingers curl over it
             _, _, _, _, info = env.step(action)
-        q = _quality(info)
-        assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
-        assert 0.0 < q["min_grip_force"] < math.inf
+        _assert_grasped(_quality(info))
     finally:
         env.close()
 
@@ -357,9 +360,7 @@ def test_adroit_hand_closed_on_the_ball_is_force_closure(robotics):
             data.qpos[slides] = where
             data.qvel[dofs] = 0.0
             _, _, _, _, info = env.step(action)
-        q = _quality(info)
-        assert q["force_closure"] and q["epsilon"] > 0.0 and q["contact_count"] >= 3
-        assert 0.0 < q["min_grip_force"] < math.inf
+        _assert_grasped(_quality(info))
     finally:
         env.close()
 
