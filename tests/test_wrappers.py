@@ -1,8 +1,8 @@
 """``grasp_env.wrappers``: our grasp metrics on our own envs (equal to their ``info``) and on
 two hands nobody here built (Gymnasium-Robotics' Shadow hand and Adroit).
 
-On our envs the wrapper replays recorded episodes (``tests/golden``: hold and lift, random and
-scripted actions) and must report exactly the env's own ``epsilon``, ``force_closure``,
+On our envs the wrapper replays recorded episodes (``tests/golden``: hold and lift, -v0 and
+-v1, random and scripted actions) and must report exactly the env's own ``epsilon``, ``force_closure``,
 ``min_grip_force``, ``wrench_residual``, ``load_margin`` and ``contact_count`` on every step:
 bitwise (none of these keys is host-dependent, see ``tests/golden/record.py``), and the
 recorded values where the recording has the key.
@@ -43,9 +43,10 @@ def _load_recorder(name: str):
 
 HOLD = _load_recorder("record")
 LIFT = _load_recorder("record_lift")
-#: Recorded episodes replayed per (env id, policy): enough to cover contact changes, release,
-#: lift-off and drops while keeping the test to seconds.
-EPISODES_PER_CASE = {"hold": 2, "lift": 1}
+#: Recorded episodes replayed per (version, env id, policy): enough to cover contact changes,
+#: release, lift-off and drops while keeping the test to seconds.
+EPISODES_PER_CASE = {("hold", "v0"): 2, ("lift", "v0"): 1, ("hold", "v1"): 1, ("lift", "v1"): 1}
+RECORDERS = {"hold": HOLD, "lift": LIFT}
 
 
 def _half_extent(env) -> float:
@@ -61,38 +62,42 @@ def _wrap_ours(env_id: str) -> GraspQuality:
                         prefix="wrapped/")
 
 
-def _cases() -> list[tuple[object, str, str, list[int]]]:
+def _cases() -> list[tuple[str, str, str, str, list[int]]]:
+    """(kind, version, env id, policy, recording indices) per test case."""
     cases = []
-    for kind, recorder in (("hold", HOLD), ("lift", LIFT)):
+    for (kind, version), per_case in EPISODES_PER_CASE.items():
         picked: dict[tuple[str, str], list[int]] = {}
-        for n, (env_id, policy, _seed) in enumerate(recorder.episode_plan()):
+        for n, (env_id, policy, _seed) in enumerate(RECORDERS[kind].episode_plan(version)):
             chosen = picked.setdefault((env_id, policy), [])
-            if len(chosen) < EPISODES_PER_CASE[kind]:
+            if len(chosen) < per_case:
                 chosen.append(n)
-        cases += [(kind, env_id, policy, idx) for (env_id, policy), idx in picked.items()]
+        cases += [(kind, version, env_id, policy, idx)
+                  for (env_id, policy), idx in picked.items()]
     return cases
 
 
 @pytest.fixture(scope="module")
-def recordings() -> dict[str, list[dict[str, object]]]:
+def recordings() -> dict[tuple[str, str], list[dict[str, object]]]:
     out = {}
-    for kind, recorder in (("hold", HOLD), ("lift", LIFT)):
-        with np.load(recorder.PATH) as z:
-            out[kind] = recorder.unpack({k: z[k] for k in z.files})
+    for kind, version in EPISODES_PER_CASE:
+        recorder = RECORDERS[kind]
+        with np.load(recorder.VERSIONS[version].path) as z:
+            out[kind, version] = recorder.unpack({k: z[k] for k in z.files})
     return out
 
 
-@pytest.mark.parametrize(("kind", "env_id", "policy", "episodes"), _cases(),
+@pytest.mark.parametrize(("kind", "version", "env_id", "policy", "episodes"), _cases(),
                          ids=lambda v: v if isinstance(v, str) else None)
-def test_wrapper_equals_our_env_info_on_recorded_episodes(recordings, kind, env_id, policy,
-                                                          episodes):
-    recorder = HOLD if kind == "hold" else LIFT
+def test_wrapper_equals_our_env_info_on_recorded_episodes(recordings, kind, version, env_id,
+                                                          policy, episodes):
+    recorder = RECORDERS[kind]
+    plan = recorder.episode_plan(version)
     env = _wrap_ours(env_id)
     contact_steps = 0
     try:
         for n in episodes:
-            _, _, seed = recorder.episode_plan()[n]
-            want = recordings[kind][n]
+            _, _, seed = plan[n]
+            want = recordings[kind, version][n]
             env.reset(seed=seed)
             got = {k: [] for k in KEYS}
             for t, action in enumerate(want["action"]):
