@@ -116,19 +116,12 @@ class MechanicsGripAgent:
         cocontraction = prof["cocontraction"] if cocontraction is None else cocontraction
         if not safety >= 1.0:
             raise ValueError(f"safety must be >= 1, got {safety!r}")
-        view = self.env.agent_view
-        ids = view.ids
-        t_max = view.t_max
-        self.t_max = t_max
-        self.statics = TendonStatics(view.model, ids.tendons, ids.hand_dof)
         #: per-tendon factor on the closing and statics tensions (all 1 without an upright
         #: bound, so v0's actions are unchanged bit for bit).
         self.tendon_scale = np.array([UPRIGHT_TENDON_SCALE.get(n, 1.0) if upright else 1.0
                                       for n in constants.ALL_TENDONS])
-        self.closing = np.zeros(len(ids.actuators))
-        for i, name in enumerate(constants.ALL_TENDONS):
-            frac = closing_scale * CLOSING.get(name, 0.0) + cocontraction
-            self.closing[i] = min(frac, 1.0) * t_max[i] * self.tendon_scale[i]
+        self.closing_scale, self.cocontraction = closing_scale, cocontraction
+        self._read_model()
         self.safety = float(safety)
         self.min_fingers = int(min_fingers)
         self.floor = float(floor)
@@ -139,7 +132,22 @@ class MechanicsGripAgent:
         self.last_tension = self.closing.copy()
         self.latched = upright
 
+    def _read_model(self) -> None:
+        """T_max, the tendon statics and the closing tensions of the env's current model
+        (a hand drawn per episode comes with its own model)."""
+        view = self.env.agent_view
+        self._model = view.model
+        t_max = view.t_max
+        self.t_max = t_max
+        self.statics = TendonStatics(view.model, view.ids.tendons, view.ids.hand_dof)
+        self.closing = np.zeros(len(view.ids.actuators))
+        for i, name in enumerate(constants.ALL_TENDONS):
+            frac = self.closing_scale * CLOSING.get(name, 0.0) + self.cocontraction
+            self.closing[i] = min(frac, 1.0) * t_max[i] * self.tendon_scale[i]
+
     def reset(self, obs: np.ndarray | None = None, info: dict | None = None) -> None:
+        if self.env.agent_view.model is not self._model:  # another hand size this episode
+            self._read_model()
         self.last_tension = self.closing.copy()
         self.latched = self.latch_from_start
 

@@ -168,3 +168,23 @@ def test_states_carry_their_hand() -> None:
     assert [fresh.step(action)[0].tobytes() for _ in range(5)] == want
     with pytest.raises(StateMismatchError, match="hand"):
         gym.make(env_id, hand_length_range=(0.15, 0.16)).reset(options={"state": state})
+
+
+def test_the_scripted_agent_follows_the_drawn_hand() -> None:
+    """It reads T_max and the tendon statics from the episode's model, so it keeps
+    holding on drawn hands (the reference agents' success per size: docs/hand_sizes.md)."""
+    from agents.scripted import MechanicsGripAgent
+
+    env = gym.make("grasp_env/GraspCylinder-v0", **EVERY_HAND)
+    agent = MechanicsGripAgent(env)
+    successes = 0
+    for seed in range(6):
+        obs, info = env.reset(seed=seed)
+        agent.reset(obs, info)
+        assert agent.statics.model is env.unwrapped.model
+        for _ in range(40):
+            obs, _, terminated, truncated, info = env.step(agent.predict(obs))
+            if terminated or truncated:
+                break
+        successes += bool(info["is_success"])
+    assert successes >= 5
