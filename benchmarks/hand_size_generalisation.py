@@ -69,12 +69,13 @@ def table(rows: list[dict[str, Any]]) -> str:
     lengths = sorted({r["hand_length"] for r in rows})
     by_hand = {ln: next(r["hand_breadth"] for r in rows if r["hand_length"] == ln)
                for ln in lengths}
-    head = ["env", "agent", *(f"HL {1e3 * ln:.0f} x HB {1e3 * by_hand[ln]:.0f} mm"
-                              for ln in lengths)]
+    head = ["env", "agent", "episodes per cell",
+            *(f"HL {1e3 * ln:.0f} x HB {1e3 * by_hand[ln]:.0f} mm" for ln in lengths)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
-    episodes = {r["success"]["n"] for r in rows}
     for env, agent in keys:
+        counts = sorted({r["success"]["n"] for r in rows if (r["env"], r["agent"]) ==
+                         (env, agent)})
         cells_ = []
         for ln in lengths:
             hit = [r for r in rows if (r["env"], r["agent"], r["hand_length"]) ==
@@ -85,10 +86,10 @@ def table(rows: list[dict[str, Any]]) -> str:
             s = hit[0]["success"]
             lo, hi = s["ci95"]
             cells_.append(f"{100 * s['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]")
-        lines.append("| " + " | ".join([env.removeprefix("grasp_env/"), agent, *cells_]) + " |")
+        lines.append("| " + " | ".join([env.removeprefix("grasp_env/"), agent,
+                                         "/".join(map(str, counts)), *cells_]) + " |")
     lines.append("")
-    lines.append(f"Episodes per cell: {', '.join(map(str, sorted(episodes)))}; success with "
-                 "its 95 % Wilson interval.")
+    lines.append("Success with its 95 % Wilson interval.")
     return "\n".join(lines) + "\n"
 
 
@@ -145,13 +146,13 @@ def main(argv: list[str] | None = None) -> None:
         return
     from grasp_env.envs.hand_sizes import REFERENCE_HANDS
 
+    def key(row: dict[str, Any]) -> tuple[str, str, float]:
+        return row["env"], row["agent"], row["hand_length"]
+
     rows: list[dict[str, Any]] = []
-    done: set[tuple[str, str, float]] = set()
-    if results_file.is_file():  # resume: keep the cells already measured at this size
-        old = json.loads(results_file.read_text())
-        if old.get("episodes") == args.episodes:
-            rows = old["cells"]
-            done = {(r["env"], r["agent"], r["hand_length"]) for r in rows}
+    if results_file.is_file():  # resume / extend: keep every cell, redo those of other n
+        rows = json.loads(results_file.read_text())["cells"]
+    done = {key(r) for r in rows if r["success"]["n"] == args.episodes}
     for run in cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)):
         label = run.get("label") or run.get("agent", "ppo")
         for hand in REFERENCE_HANDS:
@@ -160,14 +161,14 @@ def main(argv: list[str] | None = None) -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 row = evaluate_cell(run, hand.hand_length, hand.hand_breadth, args.episodes,
                                     Path(tmp))
-            rows.append(row)
+            rows = [r for r in rows if key(r) != key(row)] + [row]
             s = row["success"]
             print(f"{run['env']:30s} {label:26s} HL {1e3 * hand.hand_length:5.1f} mm: "
                   f"{100 * s['rate']:5.1f} % [{100 * s['ci95'][0]:.1f}, "
                   f"{100 * s['ci95'][1]:.1f}] ({row['wall_clock_s']} s)", flush=True)
             args.out.mkdir(parents=True, exist_ok=True)
             results_file.write_text(json.dumps(
-                {"episodes": args.episodes, "manifest": str(args.manifest.relative_to(REPO))
+                {"manifest": str(args.manifest.relative_to(REPO))
                  if args.manifest.is_relative_to(REPO) else str(args.manifest),
                  "cells": rows}, indent=1) + "\n")
     write_outputs(rows, args.out)
