@@ -2,10 +2,10 @@
 two hands nobody here built (Gymnasium-Robotics' Shadow hand and Adroit).
 
 On our envs the wrapper replays recorded episodes (``tests/golden``: hold and lift, -v0 and
--v1, random and scripted actions) and must report exactly the env's own ``epsilon``, ``force_closure``,
-``min_grip_force``, ``wrench_residual``, ``load_margin`` and ``contact_count`` on every step:
-bitwise (none of these keys is host-dependent, see ``tests/golden/record.py``), and the
-recorded values where the recording has the key.
+-v1, random and scripted actions) and must report exactly the env's own ``epsilon``,
+``force_closure``, ``min_grip_force``, ``wrench_residual``, ``load_margin`` and
+``contact_count`` on every step: bitwise (none of these keys is host-dependent, see
+``tests/golden/record.py``), and the recorded values where the recording has the key.
 
 The foreign hands need the ``foreign`` extra (gymnasium-robotics 1.4.2, which ``make test``
 installs); those tests skip, saying so, only where it cannot be imported.
@@ -115,6 +115,31 @@ def test_wrapper_equals_our_env_info_on_recorded_episodes(recordings, kind, vers
         env.close()
     if kind == "hold" or policy == "scripted":  # random lift actions rarely reach the object
         assert contact_steps > 0  # the comparison covered grasps, not only empty hands
+
+
+def test_wrapper_follows_a_model_the_env_replaces_at_reset():
+    """With per-episode hand sizes our env builds a new MuJoCo model at reset; the wrapper
+    binds to it and still equals the env's info on every step (scripted grasps)."""
+    from agents.scripted import MechanicsGripAgent
+
+    env = GraspQuality(gym.make("grasp_env/GraspCylinder-v0", hand_length_range=(0.17, 0.21)),
+                       object_body="object", prefix="wrapped/")
+    models, contact_steps = set(), 0
+    try:
+        for episode in range(3):
+            obs, _ = env.reset(seed=100 + episode)
+            models.add(id(env.unwrapped.model))
+            agent = MechanicsGripAgent(env)
+            done = False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(agent.predict(obs))
+                for k in KEYS:
+                    assert info["wrapped/" + k] == info[k], (episode, k)
+                contact_steps += info["contact_count"] > 0
+                done = terminated or truncated
+    finally:
+        env.close()
+    assert len(models) == 3 and contact_steps > 0
 
 
 def test_default_hand_bodies_of_our_scenes():
