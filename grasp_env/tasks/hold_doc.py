@@ -77,11 +77,11 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
 
     Known object parameters: by default only the shape's dimensions (what a camera gives a
     robot); mass and friction must then be inferred from touch and slip. With
-    ``observe_object=True`` (v1) the ``object_props`` block ({props_size} values) is
+    ``observe_object=True`` the ``object_props`` block ({props_size} values) is
     appended: the object's weight (N), friction mu and crush limit (N; 0 when objects never
     crush), what a person reads from the object's look and heft.
     Kinematic quantities (sites, object pose, contacts) are those of MuJoCo's last
-    substep, one timestep ({dt_ms:g} ms) behind ``qpos``.
+    substep, one timestep ({dt_ms:g} ms; 5 ms on v1) behind ``qpos``.
 
     ## Rewards
     ``reward = sum_t info["reward_<t>"]`` with ``info["reward_<t>"] = <t>_weight * term``:
@@ -181,12 +181,19 @@ _DOC = """Tendon-driven hand holding a{article} {kind} against gravity (MuJoCo, 
     """
 
 
-_V1_PLANNED = ("    - v1 (planned, not registered yet): the v0 task on 5 ms x 8 physics with "
-               "soft-finger contacts, disturbance pulses, a crush limit, an upright bound, "
-               "wider object ranges and the object's properties in the observation "
-               "(``envs.config.V1_CANDIDATE_KWARGS``); registered once the scripted reference "
-               "holds >= 85 % and no trivial policy > 20 % (docs/environments.md, \"Candidate "
-               "v1 rules\").")
+_V1_HISTORY = """\
+    - v1: v0's rules on cheaper physics, ``timestep=0.005, frame_skip=8``
+      (``grasp_env.V1_PHYSICS``: 5 ms x 8 MuJoCo steps per 40 ms env step instead of
+      2 ms x 20, every other solver option v0's), for about half of v0's physics per env step
+      (0.43x cylinder, 0.49x pyramid under random actions, MuJoCo's timer). Against v0 on the
+      same 400 held-out seeds (``python -m benchmarks.physics_probes --episodes 400 --only
+      v1``): scripted success 95.2 % vs 94.0 % (cylinder, paired +1.2 points [-1.6, +4.1])
+      and 88.8 % vs 88.2 % (pyramid, +0.5 [-3.0, +4.0]); the constant hold keeps the same
+      objects with the same slip and creep; mean epsilon +4 % / -2 %; no MuJoCo warning; the
+      cylinder's contacts sink ~2 mm deeper (scripted, median per-episode deepest 12.7 vs
+      10.8 mm), the pyramid's 0.2 mm (docs/v1_physics.md). The rule changes once planned for
+      a v1 (disturbances, crush limit, soft fingers) were dropped (docs/hold_v1_rules.md) and
+      stay keyword arguments."""
 
 
 def render_doc(shape: ObjectShape, env_id: str) -> str:
@@ -211,5 +218,5 @@ def render_doc(shape: ObjectShape, env_id: str) -> str:
             shape, hold.ARGUMENTS, f"the hand's limits ({_limits_text(shape)})"), low=LOW_FRACTION,
         multiples=", ".join(f"{k} {v:g}" for k, v in CRUSH_MULTIPLES.items()),
         props_size=hold.OBJECT_PROPS["object_props"],
-        v1_history=_V1_PLANNED,
+        v1_history=_V1_HISTORY,
     ))
