@@ -74,6 +74,11 @@ METRICS: dict[str, int] = {
     # the benchmark's own LP (not in info; hold envs, the two moments only): lp_utilisation
     "lp_utilisation": -1,
 }
+#: The analytic grasp metrics among :data:`METRICS` (not the squeeze, the finger count or the
+#: benchmark's own LP): the report names the best of them at each moment, the figure a
+#: cheaper physics must keep (the ``-v1`` ids: docs/v1_physics.md).
+ANALYTIC = ("epsilon", "force_closure", "grip_feasible", "min_grip_force", "wrench_residual",
+            "tension_needed", "tension_ratio", "load_margin", "friction_margin")
 #: The per-step sweep reads these (info keys, and tension_ratio computed from two of them).
 STEP_METRICS = tuple(k for k in METRICS if k != "lp_utilisation")
 MOMENTS = ("pre_release", "hold_start")
@@ -459,6 +464,19 @@ def diagnostics(records: list[dict]) -> list[str]:
     return lines
 
 
+def best_analytic(rows: list[dict], name: str) -> list[str]:
+    """Per moment, the :data:`ANALYTIC` metric with the highest AUC (one line each)."""
+    lines = []
+    for moment in dict.fromkeys(r["moment"] for r in rows):
+        best = max((r for r in rows if r["moment"] == moment and r["metric"] in ANALYTIC),
+                   key=lambda r: r["auc"], default=None)
+        if best is not None:
+            lines.append(f"best analytic metric, {name}, {moment}: {best['metric']} AUC "
+                         f"{best['auc']:.3f} [{best['lo']:.3f}, {best['hi']:.3f}] "
+                         f"(n={best['n']})")
+    return lines
+
+
 # --------------------------------------------------------------------------- main
 def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
     path = args.out / (env_id.split("/")[-1] + ".json")
@@ -508,10 +526,13 @@ def main(argv: list[str] | None = None) -> int:
         report.append("")
         report.append("| moment | metric | n | success | AUC [95% CI] |")
         report.append("|---|---|---|---|---|")
-        for row in auc_table(records, args.boot, args.seed, moments_of(env_id)):
+        rows = auc_table(records, args.boot, args.seed, moments_of(env_id))
+        for row in rows:
             report.append(f"| {row['moment']} | {row['metric']} | {row['n']} | "
                           f"{row['success']:.0%} | {row['auc']:.3f} "
                           f"[{row['lo']:.3f}, {row['hi']:.3f}] |")
+        report.append("")
+        report += best_analytic(rows, name)
         report.append("")
         if not is_lift(env_id):
             report += ["    " + line for line in diagnostics(records)]
