@@ -58,7 +58,7 @@ def _grasp_env(env: gym.Env) -> Any:
     return base
 
 
-#: Per-object defaults (measured over 40 seeds each, see docs/environments.md). The
+#: Per-object defaults (measured over 40 seeds each, see docs/hold_tasks.md). The
 #: apex-down pyramid is a wedge: its faces' inward normals point up, so squeezing harder
 #: lifts it out of the hand; its profile closes with a uniform 25 % co-contraction of all
 #: tendons (stiff but gentle) and tops it up where the statics ask for more.
@@ -75,7 +75,7 @@ CRUSH_CAP = 0.6
 #: closing profile and the statics ask: its contacts are the lowest on the object (~25 mm
 #: below the com), and at full tension they tip a low-friction cylinder onto the palm the
 #: moment its weight comes on (metal and glass: 30-45 degrees from upright; at 0.5 the
-#: median tilt is ~11 degrees; 48 seeds, docs/environments.md "v1 tasks").
+#: median tilt is ~11 degrees; 48 seeds, docs/hold_v1_rules.md).
 UPRIGHT_TENDON_SCALE: dict[str, float] = {"ring_flexor": 0.5, "ring_arch": 0.5}
 #: ... and no tendon below its closing tension (``floor`` 1; v0's cylinder profile 0.5): the
 #: statics' grip for a heavy cylinder may unload a finger whose contact keeps it upright

@@ -18,7 +18,7 @@ them alike) this runs three kinds of seeded episodes:
   closure, min grip force (feasible steps) and tension needed, over the steps after release;
 * ``hold`` (a constant uniform action, :data:`HOLD_ACTION`: every tendon at T_max / 2 for
   the cylinder, T_max / 4 for the pyramid, the grips that hold most default objects; see
-  docs/environments.md "What success alone does not measure"): slip and creep of the held
+  docs/hold_tasks.md "What success alone does not measure"): slip and creep of the held
   object, as ``python -m grasp_env.hand.measure`` measures them on its fixed scene:
   ``slip`` = distance (mm) of the object from its hold pose (taken 0.32 s after release)
   at the end, ``creep`` = the rate (mm/s) of that distance over the last 0.4 s; means over
@@ -102,7 +102,7 @@ CANDIDATES = (
     PhysicsSetting("5 ms x 8", timestep=0.005, frame_skip=8),
     PhysicsSetting("4 ms x 10, impratio 10", timestep=0.004, frame_skip=10, impratio=10.0),
     PhysicsSetting("impratio 10, noslip 3", impratio=10.0, noslip_iterations=3),
-    # the adoption-bar pair (docs/environments.md "Candidate v1 physics"):
+    # the adoption-bar pair (docs/v1_physics.md):
     PhysicsSetting("5 ms x 8, iter 20, tol 1e-6", timestep=0.005, frame_skip=8,
                    iterations=20, tolerance=1e-6),
     PhysicsSetting("4 ms x 10, iter 20, tol 1e-6", timestep=0.004, frame_skip=10,

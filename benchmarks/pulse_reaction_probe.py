@@ -15,7 +15,7 @@ env's probe hooks (``set_disturbance``, ``set_crush_limit``).
     python benchmarks/pulse_reaction_probe.py K C WINDOW reactive|baseline|const:<a> \
         [EPISODES [DUR RAMP [preview]]]
 
-Measured (12 episodes, seeds 9000-9011; docs/environments.md, "Candidate v1 rules"): even
+Measured (12 episodes, seeds 9000-9011; docs/hold_v1_rules.md, "Where it stands"): even
 max squeeze holds 2 / 12 through a 3-weight pulse, so the pulses a constant grip cannot
 survive under a crush limit also defeat every grip this simulated hand can apply.
 """

@@ -4,7 +4,7 @@ A policy cloned by ``python -m train.bc`` was fitted to observations normalised 
 demonstrations' statistics. If PPO's VecNormalize kept updating them, the entries nearly
 constant in the demonstrations (floored there, see ``--obs-std-floor``) would shrink back to
 their tiny running variance and saturate the inputs the clone never saw so scaled: measured
-on LiftCylinder-v0 (docs/lift.md, runs A and B), a clone whose actor was frozen for the
+on LiftCylinder-v0 (docs/lift_baseline.md, runs A and B), a clone whose actor was frozen for the
 first 20k steps scored 0 % validation success there with updating statistics, 25 % with
 them fixed. ``python -m train --init-policy`` therefore keeps
 the clone's observation statistics as they are (the reward statistics still update).

@@ -3,7 +3,7 @@
 The seed writes horizontal/vertical force balance with friction at its limit (F = mu N) and
 moments about finger joints with a tendon term T d, a friction-lever term mu N r and a spring
 term k x l / 2, but gives no dimensions and mixes signs. This module solves a consistent
-version of the same model (docs/mechanics.md, "Cylinder example"):
+version of the same model (docs/seed_examples.md, "Cylinder example"):
 
 * Planar, x horizontal, z up; a cylinder of radius R (axis along y) centred at the origin,
   weight W along -z. A finger on the right and the thumb on the left, mirror images, each a

@@ -1,7 +1,7 @@
 """The seed's pyramid example (sections 2.5-2.6), recomputed and checked for equilibrium.
 
 The seed gives angles, friction, weight and forces but no dimensions or figure, so the grasp
-is reconstructed (docs/mechanics.md, "Pyramid example"):
+is reconstructed (docs/seed_examples.md, "Pyramid example"):
 
 * Frame: x horizontal towards the right-hand-side (RHS) face, z up, y along the faces; the
   object's centre of mass c at the origin; weight W along -z.

@@ -39,7 +39,7 @@ __all__ = ["Argument", "DEFAULT_RANGES", "EngineConfig", "HAND_LENGTH_RANGE",
 
 #: Object size limits (fractions of hand length) beyond which ``make`` raises: where the
 #: scripted agent's success falls to ~50-70 % on the default hand (20 seeds per probe,
-#: other ranges at their defaults; docs/environments.md lists the probes). Cylinder: radius
+#: other ranges at their defaults; docs/hold_tasks.md lists the probes). Cylinder: radius
 #: 14-15 mm 95 %, 45-47 mm 70 %, 52-55 mm 30 %; height 45-50 mm 35 %, 67-70 mm 75 %,
 #: 180-190 mm 100 %. Pyramid: base 35-40 mm 10 %, 45-50 mm 70 %, 50-55 mm 100 %,
 #: 70-75 mm 50 %; height 40-45 mm 100 %, 120-130 mm 60 %.
@@ -64,8 +64,8 @@ HAND_BREADTH_RANGE = (0.065, 0.10)
 
 #: The candidate v1 rules (not registered yet): the v1 ids will be the v1 physics
 #: plus these kwargs once the scripted reference holds >= 85 % and no trivial policy > 20 %
-#: (``benchmarks/trivial_policies.py``; table and probes: docs/environments.md, "Candidate v1
-#: rules"). Soft-finger contacts (condim 4, the paper's soft-finger model: with point contacts
+#: (``benchmarks/trivial_policies.py``; table and probes: docs/hold_v1_rules.md).
+#: Soft-finger contacts (condim 4, the paper's soft-finger model: with point contacts
 #: the scripted grip tips heavy, slippery cylinders ~40 degrees onto the palm), heavier objects
 #: and glass, a crush limit, the object's weight, friction and crush limit observed. Cylinder:
 #: two pulses of up to one weight and a 20-degree upright bound (every constant <= 18 %, the

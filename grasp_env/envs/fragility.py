@@ -15,7 +15,7 @@ squeeze that could hold it": a grip of a few times the minimum fits under it, ma
 N on objects of 1-10 N) does not. Because the limit follows the object's own weight and
 friction, it is meant to keep one constant command from both holding the heavy, slippery
 objects and sparing the light, grippy ones; measured, it does not do that yet (the best
-constants still hold 56 % / 82 %: docs/environments.md, "Candidate v1 rules"). Exceeding the
+constants still hold 56 % / 82 %: docs/hold_v1_rules.md). Exceeding the
 limit crushes the object: the episode fails and terminates with ``info["crushed"] = True``.
 """
 
