@@ -229,7 +229,7 @@ class ScriptedLiftAgent:
 class MarkovLiftAgent(ScriptedLiftAgent):
     """The scripted lift with its phase read from the state on every step instead of kept
     in a clock: a teacher for imitation (DAgger asks it for labels on states its own plan
-    never visited, docs/lift.md "Learned baseline"). Same reach, grip and lift geometry:
+    never visited, docs/lift_baseline.md). Same reach, grip and lift geometry:
 
     * the hand at the grasp pose (within :data:`MARKOV_AT_POSE` m and
       :data:`REACHED_ANGLE`), the object touched within :data:`MARKOV_TOUCH_ALONG` m of it,
@@ -387,7 +387,7 @@ FUNNEL_FREE_ANGLE = 0.05
 #: higher; this only tells the teacher that the grip, not the table, carries it).
 MARKOV_LIFTED_RISE = 0.005
 #: Rules per object kind (see :class:`MarkovLiftAgent`). The pyramid's, from exploratory
-#: 24-episode probes on the demonstration seeds 2e11 + i (docs/lift.md): the cylinder's rules
+#: 24-episode probes on the demonstration seeds 2e11 + i (docs/lift_baseline.md): cylinder rules
 #: 11 / 24; a 15-step ramp 18 / 24; keeping the lifted grip as well: no ramp 20 / 24, 15 steps
 #: 20 / 24, 10 steps 22 / 24; all rules with the funnel: 191 / 200 demonstration episodes
 #: (eval.collect), 93.0 % of 200 held-out ones.

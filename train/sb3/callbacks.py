@@ -168,7 +168,7 @@ class BCRegularizer(BaseCallback):
     the run normalises them, stepped by PPO's own optimiser (its learning rate, its gradient
     clipping), so the weight sets the term's size against PPO's loss. Why: a cloned policy
     fine-tuned by PPO alone can lose what it copied before its stochastic rollouts succeed
-    (docs/lift.md)."""
+    (docs/lift_baseline.md)."""
 
     def __init__(self, data: Path, weight: float, batches: int, target: int,
                  not_before: int = 0, verbose: int = 0) -> None:
