@@ -94,32 +94,36 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    """Success against hand length, one line per (env, agent), 95 % intervals as bars."""
+    """Success against hand length, one panel per task family (hold, lift), one line per
+    (env, agent), 95 % intervals as bars."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for env, agent in keys:
-        pts = sorted((r for r in rows if (r["env"], r["agent"]) == (env, agent)),
-                     key=lambda r: r["hand_length"])
-        x = [1e3 * r["hand_length"] for r in pts]
-        y = [100 * r["success"]["rate"] for r in pts]
-        err = [[100 * (r["success"]["rate"] - r["success"]["ci95"][0]) for r in pts],
-               [100 * (r["success"]["ci95"][1] - r["success"]["rate"]) for r in pts]]
-        style = "-o" if agent.startswith("PPO") else "--s"
-        ax.errorbar(x, y, yerr=err, fmt=style, capsize=3, markersize=4,
-                    label=f"{env.removeprefix('grasp_env/')} {agent}")
-    ax.axvline(190, color="0.6", lw=0.8, ls=":")
-    ax.set_xlabel("hand length HL, mm (the baselines were trained at 190)")
-    ax.set_ylabel("success, % (95 % interval)")
-    ax.set_ylim(-3, 103)
-    ax.legend(fontsize=7, loc="lower left")
+    families = [("hold", "grasp_env/Grasp"), ("lift", "grasp_env/Lift")]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+    for ax, (family, prefix) in zip(axes, families, strict=True):
+        for env, agent in (k for k in keys if k[0].startswith(prefix)):
+            pts = sorted((r for r in rows if (r["env"], r["agent"]) == (env, agent)),
+                         key=lambda r: r["hand_length"])
+            x = [1e3 * r["hand_length"] for r in pts]
+            y = [100 * r["success"]["rate"] for r in pts]
+            err = [[100 * (r["success"]["rate"] - r["success"]["ci95"][0]) for r in pts],
+                   [100 * (r["success"]["ci95"][1] - r["success"]["rate"]) for r in pts]]
+            style = "-o" if agent.startswith("PPO") else "--s"
+            ax.errorbar(x, y, yerr=err, fmt=style, capsize=3, markersize=4,
+                        label=f"{env.removeprefix('grasp_env/')} {agent}")
+        ax.axvline(190, color="0.6", lw=0.8, ls=":")
+        ax.set_title(f"{family} tasks")
+        ax.set_xlabel("hand length HL, mm (baselines trained at 190)")
+        ax.set_ylim(-3, 103)
+        ax.legend(fontsize=7, loc="lower right")
+    axes[0].set_ylabel("success, % (95 % interval)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
