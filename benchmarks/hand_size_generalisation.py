@@ -72,7 +72,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     head = ["env", "agent", "episodes per cell",
             *(f"HL {1e3 * ln:.0f} x HB {1e3 * by_hand[ln]:.0f} mm" for ln in lengths)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
+    keys = sorted({(r["env"], r["agent"]) for r in rows})  # env, then PPO before scripts
     for env, agent in keys:
         counts = sorted({r["success"]["n"] for r in rows if (r["env"], r["agent"]) ==
                          (env, agent)})
@@ -101,7 +101,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = list(dict.fromkeys((r["env"], r["agent"]) for r in rows))
+    keys = sorted({(r["env"], r["agent"]) for r in rows})  # env, then PPO before scripts
     families = [("hold", "grasp_env/Grasp"), ("lift", "grasp_env/Lift")]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     for ax, (family, prefix) in zip(axes, families, strict=True):
