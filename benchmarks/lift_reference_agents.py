@@ -19,11 +19,14 @@ difference from v0 on the same seeds (95 % interval, seeds lost / gained).
     python -m benchmarks.lift_reference_agents                    # 200 episodes per agent
     python -m benchmarks.lift_reference_agents --episodes 30 --only scripted_lift
     python -m benchmarks.lift_reference_agents --version v0 v1 --episodes 400 --only scripted_lift
+    python -m benchmarks.lift_reference_agents --kwargs '{"timestep": 0.004, "frame_skip": 10}' \
+        --episodes 40 --only scripted_lift          # another physics on every id (a screen)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 
@@ -101,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", action="append", help="agent names to run (default: all)")
     p.add_argument("--version", nargs="+", choices=VERSIONS, default=["v0"],
                    help="which registered version(s) of each id to run (v1: 5 ms x 8 physics)")
+    p.add_argument("--kwargs", type=json.loads, default={},
+                   help="gym.make keyword arguments for every id, as JSON (e.g. other physics)")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error(f"--episodes must be >= 1, got {args.episodes}")
@@ -109,8 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         outcomes: dict[tuple[str, str], np.ndarray] = {}
         for version in args.version:
             env_id = base_id.replace("-v0", f"-{version}")
-            env = gym.make(env_id)
-            print(f"## {env_id} (held-out seeds {args.seed_base}..."
+            env = gym.make(env_id, **args.kwargs)
+            print(f"## {env_id} {args.kwargs or ''} (held-out seeds {args.seed_base}..."
                   f"{args.seed_base + args.episodes - 1})", flush=True)
             for name, agent in agents(env).items():
                 if args.only and name.split()[0] not in args.only:
