@@ -33,7 +33,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import grasp_env  # noqa: F401
+import grasp_env
 from agents.policies import RandomAgent
 from agents.scripted_lift import FrozenWristAgent, ScriptedLiftAgent
 from benchmarks.contact_sanity import SANITY_HEADER, ContactSanity, sanity_summary
@@ -103,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", choices=ENV_IDS, action="append")
     p.add_argument("--only", action="append", help="agent names to run (default: all)")
     p.add_argument("--version", nargs="+", choices=VERSIONS, default=["v0"],
-                   help="which registered version(s) of each id to run (v1: 5 ms x 8 physics)")
+                   help="v0, and / or v1: the v0 id on grasp_env.V1_PHYSICS (5 ms x 8; the lift "
+                        "tasks have no registered -v1)")
     p.add_argument("--kwargs", type=json.loads, default={},
                    help="gym.make keyword arguments for every id, as JSON (e.g. other physics)")
     args = p.parse_args(argv)
@@ -113,9 +114,11 @@ def main(argv: list[str] | None = None) -> int:
     for base_id in args.env or ENV_IDS:
         outcomes: dict[tuple[str, str], np.ndarray] = {}
         for version in args.version:
-            env_id = base_id.replace("-v0", f"-{version}")
-            env = gym.make(env_id, **args.kwargs)
-            print(f"## {env_id} {args.kwargs or ''} (held-out seeds {args.seed_base}..."
+            # the lift tasks have no -v1 id: "v1" is v0 on the hold tasks' -v1 physics
+            kwargs = {**(grasp_env.V1_PHYSICS if version == "v1" else {}), **args.kwargs}
+            env = gym.make(base_id, **kwargs)
+            env_id = f"{base_id} ({version})"
+            print(f"## {env_id} {kwargs or ''} (held-out seeds {args.seed_base}..."
                   f"{args.seed_base + args.episodes - 1})", flush=True)
             for name, agent in agents(env).items():
                 if args.only and name.split()[0] not in args.only:

@@ -502,13 +502,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("outputs/metric_validity"))
     parser.add_argument("--img", type=Path, default=Path("docs/img"))
     parser.add_argument("--envs", nargs="+", default=None,
-                        help="env ids (default: the four tasks of --version)")
+                        help="env ids (default: the registered tasks of --version)")
     parser.add_argument("--version", choices=("v0", "v1"), default="v0",
                         help="the default envs' version (v1: the same tasks, 5 ms x 8 physics)")
     parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
     args = parser.parse_args(argv)
     if args.envs is None:
-        args.envs = [e.replace("-v0", f"-{args.version}") for e in ENV_IDS + LIFT_ENV_IDS]
+        # the registered ids of that version (the lift tasks have no -v1)
+        args.envs = [i for i in (e.replace("-v0", f"-{args.version}")
+                                 for e in ENV_IDS + LIFT_ENV_IDS) if i in gym.registry]
     if args.episodes < 20 or args.boot < 100:
         parser.error(f"need --episodes >= 20 and --boot >= 100, got {args.episodes}, "
                      f"{args.boot}")

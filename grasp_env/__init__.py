@@ -6,7 +6,7 @@ load on ``gymnasium.make``; when they do, ``numba_cache`` and ``mujoco_log`` con
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
 * ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid;
 * ``grasp_env/LiftCylinder-v0``, ``grasp_env/LiftPyramid-v0``: lift one off a table;
-* the same four tasks as ``-v1``: v0's rules on cheaper physics (:data:`V1_PHYSICS`).
+* the hold tasks again as ``-v1``: v0's rules on cheaper physics (:data:`V1_PHYSICS`).
 
 All run at 25 Hz (v0: frame_skip 20 x 2 ms; v1: 8 x 5 ms): the hold tasks for 40 steps (1.6 s;
 the support is released at 0.2 s), the lift tasks for 125 (5 s). See ``docs/environments.md``,
@@ -49,9 +49,12 @@ _ENVS: dict[str, tuple[str, int, dict[str, float | int]]] = {
     "grasp_env/LiftCylinder-v0": ("grasp_env.envs.lift:LiftCylinderEnv", LIFT_EPISODE_STEPS, {}),
     "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS, {}),
 }
-#: v1: v0's rules on :data:`V1_PHYSICS`
-_ENVS.update({env_id.replace("-v0", "-v1"): (entry, steps, dict(V1_PHYSICS))
-              for env_id, (entry, steps, _) in list(_ENVS.items())})
+#: v1: v0's rules on :data:`V1_PHYSICS`, for the tasks whose fidelity it keeps (the hold
+#: tasks). The lift tasks are not registered as -v1: on 5 ms x 8 the scripted lift of the
+#: cylinder loses 25.5 points (docs/v1_physics.md), so their cheaper physics is still open.
+V1_TASKS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
+_ENVS.update({env_id.replace("-v0", "-v1"): (_ENVS[env_id][0], _ENVS[env_id][1],
+                                             dict(V1_PHYSICS)) for env_id in V1_TASKS})
 
 #: Applied by ``gymnasium.make`` outside its TimeLimit: tells the env the step limit the caller
 #: chose, for the ``time`` observation (``grasp_env.envs.horizon``).

@@ -1,4 +1,5 @@
-"""The -v1 ids: each v0 task again, same entry point and step limit, on ``V1_PHYSICS``."""
+"""The -v1 ids: the hold tasks again, same entry point and step limit, on ``V1_PHYSICS``; the
+lift tasks have no -v1 (their fidelity on that physics fails: docs/v1_physics.md)."""
 
 from __future__ import annotations
 
@@ -13,12 +14,13 @@ from benchmarks.contact_sanity import ContactSanity
 V0_IDS = sorted(i for i in gym.registry if i.startswith("grasp_env/") and i.endswith("-v0"))
 
 
-def test_every_task_has_both_versions():
+def test_the_hold_tasks_have_both_versions_and_the_lift_tasks_only_v0():
     v1 = sorted(i for i in gym.registry if i.startswith("grasp_env/") and i.endswith("-v1"))
-    assert len(V0_IDS) == 4 and v1 == [i.replace("-v0", "-v1") for i in V0_IDS]
+    assert len(V0_IDS) == 4 and v1 == [i.replace("-v0", "-v1") for i in grasp_env.V1_TASKS]
+    assert v1 == ["grasp_env/GraspCylinder-v1", "grasp_env/GraspPyramid-v1"]
 
 
-@pytest.mark.parametrize("v0_id", V0_IDS)
+@pytest.mark.parametrize("v0_id", grasp_env.V1_TASKS)
 def test_v1_is_v0_on_the_v1_physics(v0_id):
     v0, v1 = gym.spec(v0_id), gym.spec(v0_id.replace("-v0", "-v1"))
     assert v1.entry_point == v0.entry_point and v1.max_episode_steps == v0.max_episode_steps

@@ -69,10 +69,16 @@ grasp_env/GraspCylinder-v0: &grasp_ppo
 # log_std_init -1 (std ~0.37) PPO's own exploration noise drops nearly every pyramid, and runs
 # stalled at 25-40 % validation success over 270k steps. log_std_init -2.5 (std ~0.08) learns
 # (the shipped baseline's run). gSDE (use_sde, per-rollout noise) was tried and did worse.
-grasp_env/GraspPyramid-v0:
+grasp_env/GraspPyramid-v0: &pyramid_ppo
   <<: *grasp_ppo
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-2.5, ortho_init=True)"
+# The hold tasks' -v1 ids (v0's rules on 5 ms x 8 physics, the same 40 ms control step):
+# v0's settings, not yet tuned on v1.
+grasp_env/GraspCylinder-v1:
+  <<: *grasp_ppo
+grasp_env/GraspPyramid-v1:
+  <<: *pyramid_ppo
 
 # Lift tasks: PPO fine-tuning of a policy behaviour-cloned from the scripted
 # reference (python -m train.bc, then python -m train --init-policy; docs/lift.md has the
@@ -131,9 +137,13 @@ rllib:
     normalize_reward: true
     clip_reward: 10.0
   # log_std_init -2.5 for the pyramid, for the reason given at the SB3 entry above.
-  grasp_env/GraspPyramid-v0:
+  grasp_env/GraspPyramid-v0: &pyramid_rllib
     <<: *grasp_rllib
     log_std_init: -2.5
+  grasp_env/GraspCylinder-v1:
+    <<: *grasp_rllib
+  grasp_env/GraspPyramid-v1:
+    <<: *pyramid_rllib
   # Lift tasks: the SB3 lift entries' settings where RLlib has the knob (n_timesteps 2e5,
   # lin_5e-5, log_std_init -4.0, the hold tasks' networks and batches). SB3's target_kl stops
   # an update's epochs early, which RLlib's PPO cannot do, so there is no counterpart here

@@ -145,13 +145,15 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
 
     ## Version History
     - v0: initial version.
-    - v1: v0's rules on ``timestep=0.005, frame_skip=8`` (``grasp_env.V1_PHYSICS``, the hold
-      tasks' cheaper physics; every other solver option v0's). It does **not** keep v0's
-      fidelity here: against v0 on the same 200 held-out seeds (``python -m
+    - v1 (not registered): v0's rules on ``timestep=0.005, frame_skip=8``
+      (``grasp_env.V1_PHYSICS``, the hold tasks' cheaper physics; every other solver option
+      v0's) was measured and does **not** keep v0's fidelity here, so the lift tasks have no
+      ``-v1`` id yet: against v0 on the same 200 held-out seeds (``python -m
       benchmarks.lift_reference_agents --version v0 v1 --only scripted_lift``) the scripted
       reference lifts 65.5 % vs 91.0 % of the cylinders (paired -25.5 points [-31.5, -19.5])
       and 85.0 % vs 89.0 % of the pyramids (-4.0 [-9.3, +1.3], drops 11.5 % vs 3.0 %); no
-      trivial policy lifts (0 % of 100 each). Use v0 for results (docs/v1_physics.md).
+      trivial policy lifts (0 % of 100 each). Measured with ``--kwargs`` on v0
+      (docs/v1_physics.md).
     """
 
 
