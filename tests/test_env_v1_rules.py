@@ -181,10 +181,12 @@ def test_check_env_with_the_candidate_rules(env_id):
     from stable_baselines3.common.env_checker import check_env
 
     kwargs = V1_CANDIDATE_KWARGS[KIND[env_id]]
+    # made outside the check: gymnasium's make notes that a -v1 of the id exists
+    bare, wrapped = gym.make(env_id, **kwargs).unwrapped, gym.make(env_id, **kwargs)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        gym_check_env(gym.make(env_id, **kwargs).unwrapped, skip_render_check=True)
-        check_env(gym.make(env_id, **kwargs), warn=True)
+        gym_check_env(bare, skip_render_check=True)
+        check_env(wrapped, warn=True)
     assert [str(w.message) for w in caught] == []
 
 

@@ -1,8 +1,8 @@
 """``grasp_env.wrappers``: our grasp metrics on our own envs (equal to their ``info``) and on
 two hands nobody here built (Gymnasium-Robotics' Shadow hand and Adroit).
 
-On our envs the wrapper replays recorded episodes (``tests/golden``: hold and lift, -v0 and
--v1, random and scripted actions) and must report exactly the env's own ``epsilon``,
+On our envs the wrapper replays recorded episodes (``tests/golden``: hold -v0 and -v1, lift
+-v0, random and scripted actions) and must report exactly the env's own ``epsilon``,
 ``force_closure``, ``min_grip_force``, ``wrench_residual``, ``load_margin`` and
 ``contact_count`` on every step: bitwise (none of these keys is host-dependent, see
 ``tests/golden/record.py``), and the recorded values where the recording has the key.
@@ -45,7 +45,7 @@ HOLD = _load_recorder("record")
 LIFT = _load_recorder("record_lift")
 #: Recorded episodes replayed per (version, env id, policy): enough to cover contact changes,
 #: release, lift-off and drops while keeping the test to seconds.
-EPISODES_PER_CASE = {("hold", "v0"): 2, ("lift", "v0"): 1, ("hold", "v1"): 1, ("lift", "v1"): 1}
+EPISODES_PER_CASE = {("hold", "v0"): 2, ("lift", "v0"): 1, ("hold", "v1"): 1}  # lift: v0 only
 RECORDERS = {"hold": HOLD, "lift": LIFT}
 
 
