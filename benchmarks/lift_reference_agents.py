@@ -14,11 +14,16 @@ highest rise of:
 Every row also gives the contact sanity of its episodes (``benchmarks.contact_sanity``:
 deepest penetration per episode, median / p95 / max, mm; mean contact count; MuJoCo
 warnings). With both versions, each agent's v1 row is followed by its paired success
-difference from v0 on the same seeds (95 % interval, seeds lost / gained).
+difference from v0 on the same seeds (95 % interval, seeds lost / gained). ``--candidate``
+sets the physics the v1 arm runs (default :data:`grasp_env.V1_PHYSICS`), and ``--outcomes``
+writes every episode's outcome (one CSV row per env, version, agent and seed), so that runs
+on disjoint seed ranges can be paired and pooled afterwards.
 
     python -m benchmarks.lift_reference_agents                    # 200 episodes per agent
     python -m benchmarks.lift_reference_agents --episodes 30 --only scripted_lift
     python -m benchmarks.lift_reference_agents --version v0 v1 --episodes 400 --only scripted_lift
+    python -m benchmarks.lift_reference_agents --version v0 v1 --episodes 400 --only scripted_lift \
+        --candidate '{"timestep": 0.004, "frame_skip": 10}' --outcomes /tmp/lift_outcomes.csv
     python -m benchmarks.lift_reference_agents --kwargs '{"timestep": 0.004, "frame_skip": 10}' \
         --episodes 40 --only scripted_lift          # another physics on every id (a screen)
 """
@@ -26,6 +31,7 @@ difference from v0 on the same seeds (95 % interval, seeds lost / gained).
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import sys
 import time
@@ -42,6 +48,9 @@ from eval.stats import wilson_interval
 
 ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
 VERSIONS = ("v0", "v1")
+#: Columns of the ``--outcomes`` CSV, one row per episode.
+OUTCOME_COLUMNS = ("env", "version", "physics", "agent", "seed", "success", "dropped",
+                   "top_rise_mm", "depth_mm", "contacts", "warnings")
 FROZEN_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 
 
@@ -55,11 +64,13 @@ def agents(env: gym.Env) -> dict[str, object]:
 
 
 def run(env: gym.Env, name: str, agent: object, episodes: int,
-        seed_base: int) -> tuple[str, np.ndarray]:
-    """The agent's row (success, drops, rise, contact sanity) and its outcome per seed."""
+        seed_base: int) -> tuple[str, np.ndarray, list[dict[str, object]]]:
+    """The agent's row (success, drops, rise, contact sanity), its outcome per seed, and one
+    record per episode (the ``OUTCOME_COLUMNS`` an episode determines)."""
     wins = drops = 0
     rises = []
     outcomes = np.zeros(episodes, bool)
+    records: list[dict[str, object]] = []
     sanity = ContactSanity()
     depth, contacts, warnings = [], [], []
     data = env.unwrapped.data
@@ -88,12 +99,15 @@ def run(env: gym.Env, name: str, agent: object, episodes: int,
         depth.append(episode["depth_mm"])
         contacts.append(episode["contacts"])
         warnings.append(episode["warnings"])
+        records.append({"seed": seed, "success": int(outcomes[i]),
+                        "dropped": int(bool(info["dropped"])),
+                        "top_rise_mm": round(1000 * top, 3), **episode})
     lo, hi = wilson_interval(wins, episodes)
     return (f"{name:<20s} {100 * wins / episodes:5.1f}%  [{100 * lo:5.1f}%, {100 * hi:5.1f}%]"
             f"  dropped {100 * drops / episodes:5.1f}%  median top rise "
             f"{1000 * float(np.median(rises)):6.1f} mm  n={episodes}  "
             f"({time.perf_counter() - t0:.0f} s)  sanity "
-            f"{sanity_summary(depth, contacts, warnings)}", outcomes)
+            f"{sanity_summary(depth, contacts, warnings)}", outcomes, records)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,19 +117,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", choices=ENV_IDS, action="append")
     p.add_argument("--only", action="append", help="agent names to run (default: all)")
     p.add_argument("--version", nargs="+", choices=VERSIONS, default=["v0"],
-                   help="v0, and / or v1: the v0 id on grasp_env.V1_PHYSICS (5 ms x 8; the lift "
-                        "tasks have no registered -v1)")
+                   help="v0, and / or v1: the v0 id on --candidate's physics (the lift tasks "
+                        "have no registered -v1)")
     p.add_argument("--kwargs", type=json.loads, default={},
                    help="gym.make keyword arguments for every id, as JSON (e.g. other physics)")
+    p.add_argument("--candidate", type=json.loads, default=dict(grasp_env.V1_PHYSICS),
+                   help="the physics of the v1 arm, as JSON gym.make keyword arguments "
+                        "(default grasp_env.V1_PHYSICS)")
+    p.add_argument("--outcomes", help="append every episode's outcome to this CSV")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error(f"--episodes must be >= 1, got {args.episodes}")
     print(f"sanity columns: {SANITY_HEADER}")
+    writer = None
+    if args.outcomes:
+        out = open(args.outcomes, "a", newline="")  # noqa: SIM115 - open for the whole run
+        writer = csv.DictWriter(out, fieldnames=OUTCOME_COLUMNS)
+        if out.tell() == 0:
+            writer.writeheader()
     for base_id in args.env or ENV_IDS:
         outcomes: dict[tuple[str, str], np.ndarray] = {}
         for version in args.version:
             # the lift tasks have no -v1 id: "v1" is v0 on the hold tasks' -v1 physics
-            kwargs = {**(grasp_env.V1_PHYSICS if version == "v1" else {}), **args.kwargs}
+            kwargs = {**(args.candidate if version == "v1" else {}), **args.kwargs}
             env = gym.make(base_id, **kwargs)
             env_id = f"{base_id} ({version})"
             print(f"## {env_id} {kwargs or ''} (held-out seeds {args.seed_base}..."
@@ -123,9 +147,14 @@ def main(argv: list[str] | None = None) -> int:
             for name, agent in agents(env).items():
                 if args.only and name.split()[0] not in args.only:
                     continue
-                row, outcomes[version, name] = run(env, name, agent, args.episodes,
-                                                   args.seed_base)
+                row, outcomes[version, name], records = run(env, name, agent, args.episodes,
+                                                            args.seed_base)
                 print(row, flush=True)
+                if writer is not None:
+                    physics = json.dumps(kwargs, sort_keys=True)
+                    writer.writerows({"env": base_id, "version": version, "physics": physics,
+                                      "agent": name, **r} for r in records)
+                    out.flush()
                 if version != "v0" and ("v0", name) in outcomes:
                     d, lo, hi, lost, gained = paired_difference(outcomes["v0", name],
                                                                 outcomes[version, name])
@@ -133,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
                           f"[{100 * lo:+.1f}, {100 * hi:+.1f}] (lost {lost} / gained {gained})",
                           flush=True)
             env.close()
+    if writer is not None:
+        out.close()
     return 0
 
 
