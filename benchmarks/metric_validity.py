@@ -32,6 +32,16 @@ weight *and its moment* (an LP, scipy HiGHS, ~1-2 ms: |t_i| <= s mu_i f_n,i on a
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --episodes 320 --version v1 \
         --out outputs/metric_validity_v1 --img outputs/metric_validity_v1   # the -v1 ids
 
+``--kwargs`` passes ``gym.make`` keyword arguments to every id (another physics on the same
+task: ``--kwargs '{"timestep": 0.004, "frame_skip": 10}'``; use another ``--out``), and
+``--baseline`` compares every AUC with another run's cached records, paired by episode:
+
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --envs grasp_env/LiftCylinder-v0 \
+        --episodes 200 --out outputs/mv_v0                                 # then
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --envs grasp_env/LiftCylinder-v0 \
+        --episodes 200 --out outputs/mv_4ms --kwargs '{"timestep": 0.004, "frame_skip": 10}' \
+        --baseline outputs/mv_v0
+
 Episode records are cached as JSON under ``--out`` per env (reused when the configuration
 matches; ``--fresh`` reruns). Runtime here: ~1-2 min per env on a 2-core machine.
 """
@@ -180,9 +190,11 @@ def _policy(env: gym.Env, slot: str, rng: np.random.Generator):
     raise ValueError(f"unknown policy slot {slot!r}")
 
 
-def run_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
-    """One record per episode: policy, outcome, metrics at both moments."""
-    env = gym.make(env_id)
+def run_episodes(env_id: str, episodes: int, seed: int,
+                 kwargs: dict | None = None) -> list[dict]:
+    """One record per episode: policy, outcome, metrics at both moments (``kwargs``: of
+    ``gym.make``)."""
+    env = gym.make(env_id, **(kwargs or {}))
     base = env.unwrapped
     settle = int(round(base.config.settle_time / base.dt))
     hold = settle + int(round(base.config.hold_delay / base.dt))  # the hold pose's step
@@ -238,11 +250,13 @@ def _read_lift(info: dict) -> dict[str, float]:
     return out
 
 
-def run_lift_episodes(env_id: str, episodes: int, seed: int) -> list[dict]:
-    """One record per lift episode: policy, outcome, metrics at both lift moments."""
+def run_lift_episodes(env_id: str, episodes: int, seed: int,
+                      kwargs: dict | None = None) -> list[dict]:
+    """One record per lift episode: policy, outcome, metrics at both lift moments
+    (``kwargs``: of ``gym.make``)."""
     from agents.scripted_lift import ScriptedLiftAgent
 
-    env = gym.make(env_id)
+    env = gym.make(env_id, **(kwargs or {}))
     records = []
     for i in range(episodes):
         rng = np.random.default_rng([seed, i])
@@ -304,6 +318,59 @@ def bootstrap_auc(score: np.ndarray, label: np.ndarray, boot: int,
     if values.size == 0:  # one class only: no AUC, so no interval
         return math.nan, math.nan
     return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
+
+
+def paired_auc_difference(base: list[dict], other: list[dict], moment: str, metric: str,
+                          boot: int, rng: np.random.Generator) -> tuple[float, float, float]:
+    """AUC(other) - AUC(base) of one metric at one moment, with a 95 % bootstrap interval that
+    resamples the *episodes* (the same seeds and policies on both: records pair up by
+    ``episode``), each side scored on the resampled episodes that reach the moment. Pairing
+    cancels the episode mix's share of the variance, which two separate intervals double."""
+    by_episode = {r["episode"]: r for r in other}
+    pairs = [(r, by_episode[r["episode"]]) for r in base if r["episode"] in by_episode]
+    if not pairs:
+        raise ValueError("no episode is in both record lists")
+
+    def difference(chosen: list[tuple[dict, dict]]) -> float:
+        aucs = [auc(*column([pair[side] for pair in chosen], moment, metric))
+                for side in (0, 1)]
+        return aucs[1] - aucs[0]
+
+    values = np.array([difference([pairs[i] for i in idx])
+                       for idx in rng.integers(0, len(pairs), (boot, len(pairs)))])
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return difference(pairs), math.nan, math.nan
+    return (difference(pairs), float(np.percentile(values, 2.5)),
+            float(np.percentile(values, 97.5)))
+
+
+def comparison_table(base: list[dict], other: list[dict], boot: int, seed: int,
+                     moments: tuple[str, ...]) -> list[str]:
+    """Markdown rows: per moment and :data:`ANALYTIC` metric, AUC on ``base`` and ``other`` and
+    the paired difference, then each side's best analytic metric."""
+    rng = np.random.default_rng(seed)
+    lines = ["| moment | metric | AUC baseline | AUC this | this - baseline [95% paired] |",
+             "|---|---|---|---|---|"]
+    best: dict[tuple[str, int], tuple[float, str]] = {}
+    for moment in moments:
+        for metric in ANALYTIC:
+            a, b = (auc(*column(records, moment, metric)) for records in (base, other))
+            if not (np.isfinite(a) or np.isfinite(b)):
+                continue
+            d, lo, hi = paired_auc_difference(base, other, moment, metric, boot, rng)
+            lines.append(f"| {moment} | {metric} | {a:.3f} | {b:.3f} | {d:+.3f} "
+                         f"[{lo:+.3f}, {hi:+.3f}] |")
+            for side, value in enumerate((a, b)):
+                if np.isfinite(value) and value > best.get((moment, side), (-1.0, ""))[0]:
+                    best[moment, side] = (value, metric)
+    lines.append("")
+    for moment in moments:
+        if (moment, 0) in best and (moment, 1) in best:
+            (a, ma), (b, mb) = best[moment, 0], best[moment, 1]
+            lines.append(f"best analytic metric at {moment}: baseline {ma} {a:.3f}, this "
+                         f"{mb} {b:.3f}, difference {b - a:+.3f}")
+    return lines
 
 
 def is_lift(env_id: str) -> bool:
@@ -481,14 +548,17 @@ def best_analytic(rows: list[dict], name: str) -> list[str]:
 def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
     path = args.out / (env_id.split("/")[-1] + ".json")
     config = {"version": VERSION, "episodes": args.episodes, "seed": args.seed}
+    if args.kwargs:
+        config["kwargs"] = args.kwargs
     if path.exists() and not args.fresh:
         cached = json.loads(path.read_text())
         if cached.get("config") == config:
             return cached["records"]
     t0 = time.perf_counter()
     run = run_lift_episodes if is_lift(env_id) else run_episodes
-    records = run(env_id, args.episodes, args.seed)
-    print(f"{env_id}: {args.episodes} episodes in {time.perf_counter() - t0:.0f} s")
+    records = run(env_id, args.episodes, args.seed, args.kwargs)
+    print(f"{env_id} {args.kwargs or ''}: {args.episodes} episodes in "
+          f"{time.perf_counter() - t0:.0f} s")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"config": config, "records": records}))
     return records
@@ -505,6 +575,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="env ids (default: the registered tasks of --version)")
     parser.add_argument("--version", choices=("v0", "v1"), default="v0",
                         help="the default envs' version (v1: the same tasks, 5 ms x 8 physics)")
+    parser.add_argument("--kwargs", type=json.loads, default={},
+                        help="gym.make keyword arguments for every id, as JSON (other physics)")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="another run's --out: compare each env's AUCs with its records "
+                             "there, paired by episode (the same --episodes and --seed)")
     parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
     args = parser.parse_args(argv)
     if args.envs is None:
@@ -521,7 +596,7 @@ def main(argv: list[str] | None = None) -> int:
         slots = LIFT_POLICY_BY_SLOT if is_lift(env_id) else POLICY_BY_SLOT
         mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(slots)}
         rate = {s: np.mean([r["success"] for r in records if r["policy"] == s]) for s in mix}
-        report.append(f"## {env_id}: {len(records)} episodes, success "
+        report.append(f"## {env_id} {args.kwargs or ''}: {len(records)} episodes, success "
                       f"{np.mean([r['success'] for r in records]):.1%}")
         report.append("policies (episodes, success): " + ", ".join(
             f"{s} {mix[s]} / {rate[s]:.0%}" for s in mix))
@@ -542,6 +617,14 @@ def main(argv: list[str] | None = None) -> int:
             report.append("AUC per step (episodes not dropped by that step):")
             report.append("")
             report += per_step_table(records)
+            report.append("")
+        if args.baseline is not None:
+            cached = json.loads((args.baseline / f"{name}.json").read_text())
+            report.append(f"against the baseline records in {args.baseline} (paired by "
+                          f"episode, {cached['config']}):")
+            report.append("")
+            report += comparison_table(cached["records"], records, args.boot, args.seed,
+                                       moments_of(env_id))
             report.append("")
         img = args.img / f"metric_validity_{name}.png"
         calibration_plot(env_id, records, img)

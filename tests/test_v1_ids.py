@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import grasp_env
+from benchmarks import metric_validity
 from benchmarks.contact_sanity import ContactSanity
 
 V0_IDS = sorted(i for i in gym.registry if i.startswith("grasp_env/") and i.endswith("-v0"))
@@ -53,3 +54,26 @@ def test_contact_sanity_reads_penetration_and_warnings():
     sanity.observe(data)
     assert sanity.result(data) == {"depth_mm": 0.0, "contacts": 0.0, "warnings": 0}
     assert np.isnan(ContactSanity().result(data)["contacts"])
+
+
+def test_paired_auc_difference_pairs_records_by_episode():
+    rng = np.random.default_rng(0)
+    success = rng.random(60) < 0.5
+    noise = rng.normal(0.0, 1.0, 60)
+
+    def records(separation: float) -> list[dict]:
+        return [{"episode": i, "success": bool(s), "grasped": {"load_margin": n + separation * s}}
+                for i, (s, n) in enumerate(zip(success, noise, strict=True))]
+
+    same = metric_validity.paired_auc_difference(records(1.0), records(1.0), "grasped",
+                                                 "load_margin", 200, rng)
+    assert same == (0.0, 0.0, 0.0)
+    d, lo, hi = metric_validity.paired_auc_difference(records(0.0), records(10.0), "grasped",
+                                                      "load_margin", 200, rng)
+    assert d == pytest.approx(1.0 - metric_validity.auc(noise, success)) and lo <= d <= hi
+    assert lo > 0.0
+    lines = metric_validity.comparison_table(records(0.0), records(10.0), 200, 0, ("grasped",))
+    assert lines[-1].startswith("best analytic metric at grasped: baseline load_margin")
+    with pytest.raises(ValueError, match="no episode"):
+        metric_validity.paired_auc_difference(records(0.0), [], "grasped", "load_margin", 10,
+                                              rng)
