@@ -620,6 +620,10 @@ def main(argv: list[str] | None = None) -> int:
             report.append("")
         if args.baseline is not None:
             cached = json.loads((args.baseline / f"{name}.json").read_text())
+            if (cached["config"]["episodes"], cached["config"]["seed"]) != (args.episodes,
+                                                                             args.seed):
+                parser.error(f"--baseline {args.baseline}: {name} has {cached['config']}, not "
+                             f"--episodes {args.episodes} --seed {args.seed}")
             report.append(f"against the baseline records in {args.baseline} (paired by "
                           f"episode, {cached['config']}):")
             report.append("")
