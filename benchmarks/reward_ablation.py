@@ -63,11 +63,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import t as t_dist
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from eval.plots import read_progress, series  # noqa: E402
+from benchmarks.learning_curves import mean_validation, steps_to, validation_curve  # noqa: E402
+from benchmarks.run_archive import ARCHIVED, copy_run_files  # noqa: E402
+from benchmarks.seed_stats import seed_summary, welch_difference  # noqa: E402
 from eval.trust_region import trust_region  # noqa: E402
 from grasp_env.tasks.hold import DEFAULT_WEIGHTS, REWARD_TERMS  # noqa: E402
 
@@ -169,32 +170,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"FAILED   {spec.arm} s{spec.seed}: exit {rc}, see {log}", flush=True)
             return rc
     return 0
-
-
-def validation_curve(folder: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(timesteps, validation success rate) of one run, over all its sessions."""
-    steps, rates = series(read_progress(folder), "eval/success_rate")
-    return steps.astype(np.int64), rates
-
-
-def steps_to(steps: np.ndarray, rates: np.ndarray, level: float) -> int | None:
-    """First validation point at or above ``level`` (None: never reached)."""
-    hit = np.flatnonzero(rates >= level)
-    return int(steps[hit[0]]) if hit.size else None
-
-
-def mean_validation(steps: np.ndarray, rates: np.ndarray, budget: int) -> float:
-    """Validation success averaged over training: the area under the curve from 0 to
-    ``budget`` steps (0 % at step 0, linear between validation points) over ``budget``. One
-    number for sample efficiency that uses every validation point, not only the first one
-    that crosses a level (20 validation episodes make single points noisy)."""
-    x = np.concatenate([[0.0], steps.astype(float)])
-    y = np.concatenate([[0.0], rates.astype(float)])
-    keep = x <= budget
-    x, y = x[keep], y[keep]
-    if x[-1] < budget:
-        raise ValueError(f"curve ends at {int(x[-1])} steps, before the budget {budget}")
-    return float(np.sum((x[1:] - x[:-1]) * (y[1:] + y[:-1]) / 2.0) / budget)
 
 
 def held_out(spec: RunSpec, root: Path, episodes: int) -> dict:
@@ -302,13 +277,6 @@ def _plot(curves: dict[str, list[tuple[np.ndarray, np.ndarray]]], env: str,
     plt.close(fig)
 
 
-#: What ``archive`` keeps of a run folder: everything ``report`` reads (state, progress logs,
-#: the cached held-out results) and what says how the run was made; no model, statistics or
-#: checkpoint (those stay in the run root).
-ARCHIVED = ("state.json", "seed.txt", "config.yaml", "command.txt", "versions.json",
-            "logs/session_*/progress.csv", "heldout_*/results.json")
-
-
 def cmd_archive(args: argparse.Namespace) -> int:
     """Copy the finished runs' small files into ``--dest`` (committed with the docs), so the
     report can be rebuilt on another machine: ``report --root DEST`` reads them as it reads
@@ -324,38 +292,10 @@ def cmd_archive(args: argparse.Namespace) -> int:
             if not list(src.glob("heldout_*/results.json")):
                 print(f"skip     {arm} s{seed}: no held-out results yet (run report first)")
                 continue
-            for pattern in ARCHIVED:
-                for f in src.glob(pattern):
-                    out = spec.folder(dest) / f.relative_to(src)
-                    out.parent.mkdir(parents=True, exist_ok=True)
-                    out.write_bytes(f.read_bytes())
+            copy_run_files(src, spec.folder(dest), ARCHIVED)
             copied += 1
     print(f"archived {copied} finished run(s) of {args.env} into {dest}")
     return 0
-
-
-def seed_summary(rates: list[float]) -> tuple[float, float, float]:
-    """(mean, 95 % t-interval low, high) of per-seed success rates: the seeds are the sample,
-    so the interval says how well 3 seeds pin the arm's expected end result."""
-    x = np.asarray(rates, float)
-    if x.size < 2:
-        raise ValueError(f"need >= 2 seeds for an interval, got {x.size}")
-    half = float(t_dist.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return float(x.mean()), float(x.mean() - half), float(x.mean() + half)
-
-
-def welch_difference(a: list[float], b: list[float]) -> tuple[float, float, float]:
-    """(mean(a) - mean(b), 95 % Welch interval): the seed-level difference of two arms."""
-    x, y = np.asarray(a, float), np.asarray(b, float)
-    if x.size < 2 or y.size < 2:
-        raise ValueError(f"need >= 2 seeds per arm, got {x.size} and {y.size}")
-    vx, vy = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
-    d = float(x.mean() - y.mean())
-    if vx + vy == 0.0:
-        return d, d, d
-    dof = (vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1))
-    half = float(t_dist.ppf(0.975, dof) * math.sqrt(vx + vy))
-    return d, d - half, d + half
 
 
 def _arm_rates(text: str) -> tuple[str, list[float]]:
