@@ -501,7 +501,8 @@ def test_ctrl_c_saves_a_checkpoint_and_shuts_ray_down(tmp_path: Path) -> None:
         deadline = time.monotonic() + 180
         while time.monotonic() < deadline:  # two iterations done
             try:
-                if json.loads((run / "state.json").read_text())["num_timesteps"] >= 400:
+                progress = json.loads((run / "state.json").read_text())["sessions"][-1]
+                if progress["end_timesteps"] >= 400:  # no checkpoint: the session's record
                     break
             except (OSError, ValueError):
                 pass

@@ -23,7 +23,7 @@ import yaml
 from run_tools.atomic import atomic_write_text
 from run_tools.checkpoints import read_state
 from run_tools.errors import CheckpointError, UsageError
-from run_tools.run_lock import LOCK_FILE, ensure_unlocked
+from run_tools.run_lock import LOCK_FILE, ensure_unlocked, holds_run_files
 
 #: MuJoCo's warnings of every process of a run (instead of MUJOCO_LOG.TXT in the cwd).
 MUJOCO_LOG = Path("logs") / "mujoco_warnings.log"
@@ -60,7 +60,7 @@ def command_line(argv: list[str], backend_args: tuple[str, ...] = ()) -> str:
 def new_run_dir(run_dir: str | None, env_id: str, seed: int) -> Path:
     """The folder of a new run: ``--run-dir`` (absent or empty) or the default one."""
     folder = Path(run_dir) if run_dir else default_run_dir(env_id, seed)
-    if folder.exists() and any(p.name != LOCK_FILE for p in folder.iterdir()):
+    if folder.exists() and holds_run_files(folder):
         ensure_unlocked(folder, "--run-dir")
         raise UsageError(f"--run-dir {folder} exists and is not empty "
                          f"(use --resume {folder} to continue it)")
@@ -107,13 +107,35 @@ def merge_resumed_config(config_class: type, saved: dict[str, Any], cfg: Any, gi
     return merged, raw
 
 
+#: A checkpoint's name, which holds its timestep count: SB3's ``model_<N>_steps.zip``,
+#: RLlib's ``algo_<N>_steps`` folder.
+CHECKPOINT_NAME = re.compile(r"(?:model|algo)_(\d+)_steps(?:\.zip)?")
+
+
+def checkpoint_timesteps(checkpoint: str | Path) -> int | None:
+    """The timestep count in a checkpoint's file name; None for a name of another form."""
+    match = CHECKPOINT_NAME.fullmatch(Path(checkpoint).name)
+    return None if match is None else int(match.group(1))
+
+
 def read_resume_state(run_dir: Path) -> dict[str, Any]:
-    """The resumed run's state.json, which must name a checkpoint."""
+    """The resumed run's state.json, which must name a checkpoint.
+
+    Its ``num_timesteps`` is the checkpoint's count. A folder written before state.json kept
+    them equal may hold a count recorded after the checkpoint (a best-model save or a
+    progress record of a session that was killed later): the checkpoint's name is then
+    trusted, with a warning, since it is what the run continues from."""
     state = read_state(run_dir)
     if state is None or not state.get("checkpoint"):
         raise CheckpointError(f"--resume: {run_dir / STATE_FILE} names no checkpoint yet "
                               "(the run stopped before its first checkpoint; remove the "
                               "folder to start it again)")
+    steps = checkpoint_timesteps(state["checkpoint"])
+    if steps is not None and steps != state.get("num_timesteps"):
+        print(f"warning: {run_dir / STATE_FILE} records {state.get('num_timesteps')} "
+              f"timesteps but its checkpoint {state['checkpoint']} holds {steps}; resuming "
+              "from the checkpoint", file=sys.stderr)
+        state["num_timesteps"] = steps
     return state
 
 
@@ -163,10 +185,15 @@ def remove_new_run(run_dir: Path, created: bool) -> None:
 
 
 class SessionState:
-    """``state.json`` during one training session: the run's timesteps, this session's end
-    timesteps and wall-clock and the run's total wall-clock, written atomically (a reader
-    sees the old file or the new one). Written last by every save, so it always names
-    complete checkpoint files."""
+    """``state.json`` during one training session, written atomically (a reader sees the old
+    file or the new one).
+
+    Its ``num_timesteps`` and the checkpoint keys (``checkpoint`` and the files saved with
+    it) describe the latest complete checkpoint - what ``--resume`` continues from, after a
+    kill at any moment - and change only in :meth:`write_checkpoint`, called once the
+    checkpoint's files are written. Every write also records the session's progress
+    (``end_timesteps``, which may be ahead of the checkpoint), its wall-clock and the run's,
+    and the other keys of the state (best-model bookkeeping, ``finished``)."""
 
     def __init__(self, run_dir: Path, state: dict[str, Any]) -> None:
         self.run_dir, self.state = Path(run_dir), state
@@ -174,9 +201,16 @@ class SessionState:
         self.wall_clock_before = float(state.get("wall_clock_s", 0.0))
 
     def write(self, steps: int) -> None:
+        """Record the session's progress at ``steps``; the resume point stays as it is."""
         elapsed = time.monotonic() - self.started
-        self.state["num_timesteps"] = int(steps)
         self.state["sessions"][-1].update(wall_clock_s=round(elapsed, 3),
                                           end_timesteps=int(steps))
         self.state["wall_clock_s"] = round(self.wall_clock_before + elapsed, 3)
         atomic_write_text(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2))
+
+    def write_checkpoint(self, steps: int, files: dict[str, str | None]) -> None:
+        """Make the complete checkpoint of ``steps`` (``files``: state key -> path relative
+        to the run folder, already written) the run's resume point."""
+        self.state.update(files)
+        self.state["num_timesteps"] = int(steps)
+        self.write(steps)

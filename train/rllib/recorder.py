@@ -21,7 +21,10 @@ FINAL_POLICY = "final_policy.pt"
 
 class RllibRunRecorder:
     """Owns state.json and the checkpoint/policy files of an RLlib run; state.json is
-    written last, so it always names a complete checkpoint folder and policy file."""
+    written last, so it always names a complete checkpoint folder and policy file. Only a
+    checkpoint moves its resume point (``num_timesteps``, ``checkpoint``, ``policy``); the
+    record of every iteration is the session's progress, so a run killed between
+    checkpoints resumes from the latest one."""
 
     def __init__(self, run_dir: Path, state: dict[str, Any], activation: str,
                  env_id: str) -> None:
@@ -30,6 +33,7 @@ class RllibRunRecorder:
         self.session_state = SessionState(run_dir, state)
 
     def write_state(self, steps: int) -> None:
+        """Record the session's progress (the resume point stays the latest checkpoint)."""
         self.session_state.write(steps)
 
     def _export(self, algo: Any, path: Path, steps: int, checkpoint: str | None) -> Path:
@@ -51,9 +55,8 @@ class RllibRunRecorder:
         os.replace(tmp, final)  # a directory: complete under its final name, or absent
         rel = str(final.relative_to(self.run_dir))
         policy = self._export(algo, ckpt_dir / f"policy_{steps}_steps.pt", steps, rel)
-        self.state["checkpoint"] = rel
-        self.state["policy"] = str(policy.relative_to(self.run_dir))
-        self.write_state(steps)
+        self.session_state.write_checkpoint(steps, {
+            "checkpoint": rel, "policy": str(policy.relative_to(self.run_dir))})
         return final
 
     def save_final(self, algo: Any, steps: int, target: int) -> None:

@@ -15,6 +15,9 @@ class RunRecorder:
 
     Every save writes model and VecNormalize files atomically and updates ``state.json`` last,
     so ``state.json`` always names a complete (model, statistics) pair, even after a kill.
+    Only a checkpoint moves its resume point (``num_timesteps``, ``checkpoint``,
+    ``vecnormalize``); a best-model save records ``best_mean_reward`` and
+    ``best_timesteps`` beside it, so a run killed after one resumes from its checkpoint.
     """
 
     def __init__(self, run_dir: Path, state: dict[str, Any]) -> None:
@@ -23,6 +26,7 @@ class RunRecorder:
         self.session_state = SessionState(self.run_dir, state)
 
     def write_state(self, model: Any) -> None:
+        """Record the session's progress (the resume point stays the latest checkpoint)."""
         self.session_state.write(model.num_timesteps)
 
     def _save_pair(self, model: Any, model_path: Path, vecnorm_path: Path) -> Path | None:
@@ -38,11 +42,10 @@ class RunRecorder:
         ckpt_dir = self.run_dir / "checkpoints"
         model_path = ckpt_dir / f"model_{n}_steps.zip"
         vecnorm = self._save_pair(model, model_path, ckpt_dir / f"vecnormalize_{n}_steps.pkl")
-        self.state["checkpoint"] = str(model_path.relative_to(self.run_dir))
-        self.state["vecnormalize"] = (
-            None if vecnorm is None else str(vecnorm.relative_to(self.run_dir))
-        )
-        self.write_state(model)
+        self.session_state.write_checkpoint(n, {
+            "checkpoint": str(model_path.relative_to(self.run_dir)),
+            "vecnormalize": None if vecnorm is None else str(vecnorm.relative_to(self.run_dir)),
+        })
         return model_path
 
     def save_best(self, model: Any, mean_reward: float) -> None:
