@@ -48,6 +48,12 @@ def read_owner(path: Path) -> dict[str, Any] | None:
     return owner if isinstance(owner, dict) else None
 
 
+def holds_run_files(folder: Path) -> bool:
+    """Whether a folder holds anything but its lock file: a folder with only a lock file (a
+    stale one is taken over) is still empty for a new run."""
+    return any(path.name != LOCK_FILE for path in Path(folder).iterdir())
+
+
 def _try_flock(fd: int) -> bool:
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

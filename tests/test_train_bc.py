@@ -218,3 +218,42 @@ def test_bad_input_is_a_usage_error(bc_run, dataset, tmp_path, capsys):
     assert "training_data.npz not found" in capsys.readouterr().err
     assert train_cli(["--env", ENV, "--freeze-actor-steps", "-1"]) == 2
     assert "--freeze-actor-steps must be >= 0" in capsys.readouterr().err
+
+
+def test_a_held_run_folder_refuses_a_second_cloning(dataset, tmp_path, capsys):
+    """Two writers never share a folder: a cloning into a folder another process holds
+    fails at once naming the holder, as python -m train does."""
+    import os
+
+    from run_tools.run_lock import LOCK_FILE, RunFolderLock
+
+    run = tmp_path / "run"
+    run.mkdir()
+    base = ["--dataset", DATASET, "--datasets-path", str(dataset), "--run-dir", str(run),
+            "--epochs", "1", *SMALL]
+    with RunFolderLock(run):
+        assert bc_cli(base) == 2
+        err = capsys.readouterr().err
+        assert f"--run-dir {run} is in use by another training: pid {os.getpid()}" in err
+        assert [p.name for p in run.iterdir()] == [LOCK_FILE]  # nothing written
+
+
+def test_a_cloning_holds_its_run_folder_while_it_writes(dataset, tmp_path, monkeypatch):
+    import os
+
+    import train.bc
+    from run_tools.run_lock import LOCK_FILE, lock_holder
+
+    holders = []
+    save = train.bc.save_model_atomic
+
+    def save_and_look(model, path):
+        holders.append(lock_holder(path.parent))
+        return save(model, path)
+
+    monkeypatch.setattr(train.bc, "save_model_atomic", save_and_look)
+    run = tmp_path / "run"
+    assert bc_cli(["--dataset", DATASET, "--datasets-path", str(dataset), "--run-dir",
+                   str(run), "--epochs", "1", *SMALL]) == 0
+    assert len(holders) == 1 and f"pid {os.getpid()} on host" in holders[0]
+    assert not (run / LOCK_FILE).exists()  # released at the end

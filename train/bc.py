@@ -46,6 +46,7 @@ from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnorma
 from run_tools.envs import make_env
 from run_tools.errors import UsageError, run_cli
 from run_tools.provenance import collect_versions
+from run_tools.run_lock import RunFolderLock, ensure_unlocked, holds_run_files
 from run_tools.runtime import set_torch_threads
 from run_tools.seeds import check_seed, set_global_seed
 from train.hyperparams import DEFAULT_HYPERPARAMS, load_hyperparams, resolve_hyperparams
@@ -146,7 +147,9 @@ class BCConfig:
         if not (math.isfinite(self.val_fraction) and 0.0 <= self.val_fraction < 0.5):
             raise UsageError(f"--val-fraction must be in [0, 0.5), got {self.val_fraction!r}")
         run_dir = Path(self.run_dir)
-        if run_dir.exists() and (not run_dir.is_dir() or any(run_dir.iterdir())):
+        if run_dir.is_dir():
+            ensure_unlocked(run_dir, "--run-dir")  # another cloning (or training) writes it
+        if run_dir.exists() and (not run_dir.is_dir() or holds_run_files(run_dir)):
             raise UsageError(f"--run-dir {self.run_dir} exists and is not an empty folder")
 
 
@@ -374,76 +377,78 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
         venv = VecNormalize(venv, **hp.normalize)
     run_dir = Path(cfg.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    try:
-        model = PPO(env=venv, seed=cfg.seed, device="cpu", verbose=0, **hp.ppo_kwargs)
-    except (ValueError, TypeError, RuntimeError, AssertionError) as exc:
-        raise UsageError(f"PPO rejected the hyperparameters of {demos.env_id!r} ({exc})") \
-            from None
-    cloner = _Cloner(model, venv, cfg)
-    t0 = time.monotonic()
-    log_rows = cloner.fit(x_train, y_train, x_val, y_val, cfg.epochs, round_=0)
-    rounds: list[dict[str, Any]] = []
-    if expert_name is not None:
-        first = 0 if cfg.noise_episodes else 1
-        for r in range(first, cfg.dagger_rounds + 1):
-            n_ep = cfg.noise_episodes if r == 0 else cfg.dagger_episodes
-            x_new, y_new, success = _labelled_rollouts(cloner, demos.env_id, env_kwargs,
-                                                       expert_name, cfg, r, n_ep,
-                                                       cfg.noise_std)
-            x_train = np.concatenate([x_train, x_new])
-            y_train = np.concatenate([y_train, in_bounds(y_new)])
-            rounds.append({"round": r,
-                           "driver": "noisy expert" if r == 0 else
-                           f"clone, expert share {cfg.dagger_beta ** r:.3f}",
-                           "episodes": n_ep,
-                           "driver_success": round(float(success.mean()), 4),
-                           "transitions": len(x_train),
-                           "wall_clock_s": round(time.monotonic() - t0, 1)})
-            who = f"the expert with noise {cfg.noise_std}" if r == 0 else "the cloned policy"
-            print(f"round {r}: {who} succeeded in "
-                  f"{100 * success.mean():.1f} % of {len(success)} episodes; "
-                  f"{len(x_train)} labelled transitions", flush=True)
-            log_rows += cloner.fit(x_train, y_train, x_val, y_val,
-                                   cfg.epochs if r == 0 else cfg.dagger_epochs, round_=r)
-    wall = time.monotonic() - t0
-    # every labelled transition the final fit used (raw observations, clipped actions):
-    # what --bc-weight in python -m train regularises toward
-    np.savez_compressed(run_dir / TRAINING_DATA, observations=x_train, actions=y_train)
-    save_model_atomic(model, run_dir / "final_model.zip")
-    if isinstance(venv, VecNormalize):
-        save_vecnormalize_atomic(venv, run_dir / "vecnormalize.pkl")
-    venv.close()
-    with open(run_dir / LOG_FILE, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=["round", "epoch", "train_mse", "val_mse"])
-        writer.writeheader()
-        writer.writerows(log_rows)
-    if rounds:
-        with open(run_dir / DAGGER_LOG, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rounds[0]))
+    with RunFolderLock(run_dir, "--run-dir"):  # one writer, as python -m train
+        try:
+            model = PPO(env=venv, seed=cfg.seed, device="cpu", verbose=0, **hp.ppo_kwargs)
+        except (ValueError, TypeError, RuntimeError, AssertionError) as exc:
+            raise UsageError(f"PPO rejected the hyperparameters of {demos.env_id!r} ({exc})") \
+                from None
+        cloner = _Cloner(model, venv, cfg)
+        t0 = time.monotonic()
+        log_rows = cloner.fit(x_train, y_train, x_val, y_val, cfg.epochs, round_=0)
+        rounds: list[dict[str, Any]] = []
+        if expert_name is not None:
+            first = 0 if cfg.noise_episodes else 1
+            for r in range(first, cfg.dagger_rounds + 1):
+                n_ep = cfg.noise_episodes if r == 0 else cfg.dagger_episodes
+                x_new, y_new, success = _labelled_rollouts(cloner, demos.env_id, env_kwargs,
+                                                           expert_name, cfg, r, n_ep,
+                                                           cfg.noise_std)
+                x_train = np.concatenate([x_train, x_new])
+                y_train = np.concatenate([y_train, in_bounds(y_new)])
+                rounds.append({"round": r,
+                               "driver": "noisy expert" if r == 0 else
+                               f"clone, expert share {cfg.dagger_beta ** r:.3f}",
+                               "episodes": n_ep,
+                               "driver_success": round(float(success.mean()), 4),
+                               "transitions": len(x_train),
+                               "wall_clock_s": round(time.monotonic() - t0, 1)})
+                who = f"the expert with noise {cfg.noise_std}" if r == 0 else "the cloned policy"
+                print(f"round {r}: {who} succeeded in "
+                      f"{100 * success.mean():.1f} % of {len(success)} episodes; "
+                      f"{len(x_train)} labelled transitions", flush=True)
+                log_rows += cloner.fit(x_train, y_train, x_val, y_val,
+                                       cfg.epochs if r == 0 else cfg.dagger_epochs, round_=r)
+        wall = time.monotonic() - t0
+        # every labelled transition the final fit used (raw observations, clipped actions):
+        # what --bc-weight in python -m train regularises toward
+        np.savez_compressed(run_dir / TRAINING_DATA, observations=x_train, actions=y_train)
+        save_model_atomic(model, run_dir / "final_model.zip")
+        if isinstance(venv, VecNormalize):
+            save_vecnormalize_atomic(venv, run_dir / "vecnormalize.pkl")
+        venv.close()
+        with open(run_dir / LOG_FILE, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=["round", "epoch", "train_mse", "val_mse"])
             writer.writeheader()
-            writer.writerows(rounds)
-    best = cloner.best
-    summary = {
-        "dataset": cfg.dataset, "env_id": demos.env_id, "env_kwargs": env_kwargs,
-        "episodes": len(demos.actions), "successful_episodes": int(demos.successes.sum()),
-        "train_episodes": len(train_ep), "val_episodes": len(val_ep),
-        "train_transitions": len(x_train), "val_transitions": len(x_val),
-        "best_epoch": best[1], "best_val_mse": best[0], "wall_clock_s": round(wall, 2),
-        "dagger_rounds": rounds,
-    }
-    atomic_write_text(run_dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
-    atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(
-        {"bc_config": dataclasses.asdict(cfg),
-         "resolved": {"env_id": demos.env_id, "env_kwargs": env_kwargs, "seed": cfg.seed,
-                      "normalize": hp.normalize},
-         "hyperparameters": raw}, sort_keys=False))
-    atomic_write_text(run_dir / "command.txt", "python -m train.bc " + shlex.join(argv) + "\n")
-    atomic_write_text(run_dir / "versions.json", json.dumps(collect_versions(), indent=2) + "\n")
-    print(f"behaviour cloning: {len(train_ep)} training / {len(val_ep)} validation episodes "
-          f"of {cfg.dataset}, {len(rounds)} DAgger rounds, {len(x_train)} labelled "
-          f"transitions; last fit's best epoch {best[1]}, validation MSE {best[0]:.5f}, "
-          f"{wall:.1f} s")
-    print(f"run folder: {run_dir}")
+            writer.writerows(log_rows)
+        if rounds:
+            with open(run_dir / DAGGER_LOG, "w", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=list(rounds[0]))
+                writer.writeheader()
+                writer.writerows(rounds)
+        best = cloner.best
+        summary = {
+            "dataset": cfg.dataset, "env_id": demos.env_id, "env_kwargs": env_kwargs,
+            "episodes": len(demos.actions), "successful_episodes": int(demos.successes.sum()),
+            "train_episodes": len(train_ep), "val_episodes": len(val_ep),
+            "train_transitions": len(x_train), "val_transitions": len(x_val),
+            "best_epoch": best[1], "best_val_mse": best[0], "wall_clock_s": round(wall, 2),
+            "dagger_rounds": rounds,
+        }
+        atomic_write_text(run_dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(
+            {"bc_config": dataclasses.asdict(cfg),
+             "resolved": {"env_id": demos.env_id, "env_kwargs": env_kwargs, "seed": cfg.seed,
+                          "normalize": hp.normalize},
+             "hyperparameters": raw}, sort_keys=False))
+        atomic_write_text(run_dir / "command.txt", "python -m train.bc " + shlex.join(argv) + "\n")
+        atomic_write_text(run_dir / "versions.json",
+                          json.dumps(collect_versions(), indent=2) + "\n")
+        print(f"behaviour cloning: {len(train_ep)} training / {len(val_ep)} validation episodes "
+              f"of {cfg.dataset}, {len(rounds)} DAgger rounds, {len(x_train)} labelled "
+              f"transitions; last fit's best epoch {best[1]}, validation MSE {best[0]:.5f}, "
+              f"{wall:.1f} s")
+        print(f"run folder: {run_dir}")
     return run_dir
 
 
