@@ -9,7 +9,9 @@ All seeds are non-negative integers; the blocks never overlap:
   evaluation with ``1e10 + seed * 100_000`` (a fixed validation set, so "best model" compares
   like with like);
 * ``python -m eval`` resets episode ``i`` with ``2e10 + seed * 1_000_000 + i``: held out from
-  both of the above by construction.
+  both of the above by construction;
+* demonstrations (``DEMO_SEED_BASE``, 2e11) and the reference episodes whose states start a
+  reset-state curriculum (``REFERENCE_STATE_SEED_BASE``, 2e12) lie above all of them.
 """
 
 from __future__ import annotations
@@ -80,6 +82,24 @@ def dagger_episode_seed(seed: int, round_: int, episode: int) -> int:
         raise UsageError(f"imitation round {round_} / episode {episode} outside the seed "
                          "block (rounds 0-99, episodes < 50000)")
     return DEMO_SEED_BASE + seed * 10_000_000 + round_ * 100_000 + 50_000 + episode
+
+
+#: Reference-state banks of reset-state curricula (``agents.reference_states``), above every
+#: block before (demonstrations end below 2e11 + 99,999 x 1e7 + 1e7 < 1.2e12): scripted
+#: reference episode ``i`` (< 1,000,000) of bank seed ``s`` is reset with
+#: ``REFERENCE_STATE_SEED_BASE + s * 1_000_000 + i`` (< 2.1e12).
+REFERENCE_STATE_SEED_BASE = 2 * 10**12
+MAX_REFERENCE_EPISODES = 1_000_000
+
+
+def reference_state_seed(seed: int, episode: int) -> int:
+    """Reset seed of scripted reference episode ``episode`` of a state bank of ``seed``."""
+    check_seed(seed)
+    if isinstance(episode, bool) or not isinstance(episode, int) or not (
+            0 <= episode < MAX_REFERENCE_EPISODES):
+        raise UsageError(f"reference episode {episode!r} outside the seed block "
+                         f"(0 <= episode < {MAX_REFERENCE_EPISODES})")
+    return REFERENCE_STATE_SEED_BASE + seed * MAX_REFERENCE_EPISODES + episode
 
 
 def set_global_seed(seed: int) -> None:
