@@ -17,7 +17,8 @@ from collections.abc import Mapping
 import numpy as np
 
 __all__ = ["APPROACH_SCALE", "EPSILON_SCALE", "GRASP_TERMS", "MARGIN_SCALE", "RESIDUAL_CAP",
-           "grasp_terms", "margin_term", "scale_terms", "term_table"]
+           "closure_term", "equilibrium_term", "force_closure_term", "grasp_terms",
+           "margin_term", "scale_terms", "term_table"]
 
 #: Fingertip distance (m) beyond which ``approach`` is at its floor of -1.
 APPROACH_SCALE = 0.05
@@ -66,13 +67,29 @@ def grasp_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: int
     return {
         "approach": -dist,
         "contact": int(fingers_in_contact) / n_fingers,
-        "closure": min(epsilon / EPSILON_SCALE, 1.0),
-        "force_closure": 1.0 if force_closure else 0.0,
-        "equilibrium": -min(residual, RESIDUAL_CAP) if loaded else 0.0,
+        "closure": closure_term(epsilon),
+        "force_closure": force_closure_term(force_closure),
+        "equilibrium": equilibrium_term(residual) if loaded else 0.0,
         "hold": 1.0 if (loaded and held_now and not failed) else 0.0,
         "effort": -min(excess, 1.0),
         "drop": -1.0 if failed else 0.0,
     }
+
+
+def closure_term(epsilon: float) -> float:
+    """``min(epsilon / EPSILON_SCALE, 1)``: the Ferrari-Canny epsilon, saturating at 1."""
+    return min(epsilon / EPSILON_SCALE, 1.0)
+
+
+def force_closure_term(force_closure: bool) -> float:
+    """1 if the contacts are force closure, else 0."""
+    return 1.0 if force_closure else 0.0
+
+
+def equilibrium_term(residual: float) -> float:
+    """``-min(residual, RESIDUAL_CAP)``: the wrench residual, capped (the tasks apply it only
+    once the weight is on the hand)."""
+    return -min(residual, RESIDUAL_CAP)
 
 
 def margin_term(load_margin: float) -> float:

@@ -1,10 +1,10 @@
 """``GraspQualityReward``: our analytic shaping terms added to any MuJoCo hand env's reward.
 
-The terms are those of our tasks (``grasp_env.tasks.rewards``), on the readings of
-:class:`~grasp_env.wrappers.grasp_quality.GraspQuality`: ``closure`` = min(epsilon /
-EPSILON_SCALE, 1), ``force_closure`` = 1 if force closure, ``equilibrium`` =
--min(wrench residual, RESIDUAL_CAP) (every step: a foreign env does not say when the weight is
-on the hand) and ``margin`` = ``tasks.rewards.margin_term(load_margin)``. Each weighted term is
+The terms are our tasks' own functions (``grasp_env.tasks.rewards``), on the readings of
+:class:`~grasp_env.wrappers.grasp_quality.GraspQuality`: ``closure`` =
+``closure_term(epsilon)``, ``force_closure`` = ``force_closure_term(force_closure)``,
+``equilibrium`` = ``equilibrium_term(wrench_residual)`` (every step: a foreign env does not say
+when the weight is on the hand) and ``margin`` = ``margin_term(load_margin)``. Each weighted term is
 reported as ``info["reward_<term>"]`` (``envs.info.REWARD_PREFIX``) and added to the reward.
 """
 
@@ -17,7 +17,12 @@ import gymnasium as gym
 
 from grasp_env.envs.grasp_mechanics import CONE_EDGES
 from grasp_env.envs.info import REWARD_PREFIX
-from grasp_env.tasks.rewards import EPSILON_SCALE, RESIDUAL_CAP, margin_term
+from grasp_env.tasks.rewards import (
+    closure_term,
+    equilibrium_term,
+    force_closure_term,
+    margin_term,
+)
 from grasp_env.wrappers.contact_quality import QualityReading
 from grasp_env.wrappers.grasp_quality import DEFAULT_PREFIX, GraspQuality, TorqueScale
 
@@ -25,9 +30,9 @@ __all__ = ["QUALITY_TERMS", "GraspQualityReward"]
 
 #: The analytic terms: name -> its unweighted value on one reading.
 QUALITY_TERMS: dict[str, Callable[[QualityReading], float]] = {
-    "closure": lambda r: min(r.epsilon / EPSILON_SCALE, 1.0),
-    "force_closure": lambda r: 1.0 if r.force_closure else 0.0,
-    "equilibrium": lambda r: -min(r.wrench_residual, RESIDUAL_CAP),
+    "closure": lambda r: closure_term(r.epsilon),
+    "force_closure": lambda r: force_closure_term(r.force_closure),
+    "equilibrium": lambda r: equilibrium_term(r.wrench_residual),
     "margin": lambda r: margin_term(r.load_margin),
 }
 
