@@ -16,7 +16,7 @@ Results: ``docs/grasp_quality_wrapper.md``.
 out of view), captioned with the wrapper's epsilon (MUJOCO_GL=egl).
 
 Needs the ``foreign`` extra (gymnasium-robotics 1.4.2); its joint-type comparisons are fixed
-for this process by ``benchmarks.bench_training.load_gymnasium_robotics``.
+for this process by ``benchmarks.robotics_joint_fix.load_gymnasium_robotics``.
 
     .venv/bin/python -m benchmarks.bench_grasp_quality --frame docs/img/shadow_grasp_quality.png
 """
@@ -34,7 +34,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from benchmarks.bench_training import GR_ID, load_gymnasium_robotics
+from benchmarks.bench_training import GR_ID
+from benchmarks.robotics_joint_fix import load_gymnasium_robotics
 from grasp_env.envs.grasp_mechanics import CONE_EDGES
 from grasp_env.wrappers import GraspQuality
 

@@ -35,7 +35,6 @@ import argparse
 import os
 import sys
 import time
-import types
 
 import gymnasium as gym
 import mujoco
@@ -44,38 +43,13 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from benchmarks.bench_setup import registered_env_ids
+from benchmarks.robotics_joint_fix import load_gymnasium_robotics
 from run_tools.runtime import set_torch_threads
 
 GR_ID = "HandManipulateBlock-v1"
 PPO_CONFIG = {"n_steps": 512, "batch_size": 256, "n_epochs": 10,
               "policy_kwargs": {"net_arch": [256, 256]}}
 N_WORKERS = 4
-
-
-class _IntJointMujoco(types.ModuleType):
-    """``mujoco`` as Gymnasium-Robotics' ``mujoco_utils`` needs it on mujoco >= 3.12:
-    ``mjtJoint.<name>`` is an int, so ``model.jnt_type[i] == ...`` and ``in (...)`` work."""
-
-    def __init__(self) -> None:
-        super().__init__("mujoco")
-        self.mjtJoint = types.SimpleNamespace(
-            **{n: int(getattr(mujoco.mjtJoint, n)) for n in dir(mujoco.mjtJoint)
-               if n.startswith("mjJNT_")})
-
-    def __getattr__(self, name: str):
-        return getattr(mujoco, name)
-
-
-def load_gymnasium_robotics() -> bool:
-    """Import and register Gymnasium-Robotics with the joint-type fix; False if absent."""
-    try:
-        import gymnasium_robotics
-        from gymnasium_robotics.utils import mujoco_utils
-    except ImportError:
-        return False
-    mujoco_utils.mujoco = _IntJointMujoco()
-    gym.register_envs(gymnasium_robotics)
-    return True
 
 
 def make_env(env_id: str) -> gym.Env:

@@ -24,6 +24,7 @@ import pytest
 
 import grasp_env  # noqa: F401  (registers the envs)
 from benchmarks.bench_grasp_quality import CLOSE_STEPS, shadow_close_action
+from benchmarks.robotics_joint_fix import joint_types_fixed
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.tasks.rewards import EPSILON_SCALE
 from grasp_env.wrappers import DEFAULT_PREFIX, QUALITY_TERMS, GraspQuality, GraspQualityReward
@@ -262,56 +263,44 @@ def test_pyramidal_contacts_equal_mj_contact_force_on_our_hand():
 
 
 # ---------------------------------------------------------------- hands nobody here built
-def _fixed_joint_span(model, name: str, velocity: bool) -> slice:
-    """qpos (or qvel) slice of joint ``name``, its width from ``mujoco.mjtJoint`` of an int."""
-    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-    assert joint != -1, f"Joint with name '{name}' is not part of the model!"
-    kind = mujoco.mjtJoint(int(model.jnt_type[joint]))
-    widths = {mujoco.mjtJoint.mjJNT_FREE: (7, 6), mujoco.mjtJoint.mjJNT_BALL: (4, 3)}
-    width = widths.get(kind, (1, 1))[1 if velocity else 0]
-    start = int(model.jnt_dofadr[joint] if velocity else model.jnt_qposadr[joint])
-    return slice(start, start + width)
-
-
-def _get_joint_qpos(model, data, name):
-    return data.qpos[_fixed_joint_span(model, name, False)].copy()
-
-
-def _get_joint_qvel(model, data, name):
-    return data.qvel[_fixed_joint_span(model, name, True)].copy()
-
-
-def _set_joint_qpos(model, data, name, value):
-    data.qpos[_fixed_joint_span(model, name, False)] = value
-
-
-def _set_joint_qvel(model, data, name, value):
-    data.qvel[_fixed_joint_span(model, name, True)] = value
-
-
 @pytest.fixture(scope="module")
 def robotics():
-    """Gymnasium-Robotics with its envs registered, and its joint-type fix.
+    """Gymnasium-Robotics with its envs registered, and its joint-type fix for this module.
 
     Why the fix: gymnasium-robotics 1.4.2's ``utils.mujoco_utils`` get/set_joint_qpos/qvel
     test ``model.jnt_type[i] in (mujoco.mjtJoint.mjJNT_HINGE, ...)``; on MuJoCo 4 a numpy int
     never equals those enum members inside ``in`` (``enum == np.int32`` is False), so every
-    Shadow-hand env fails on reset. The four functions are replaced, for this module only, by
-    ones that read the type as ``mujoco.mjtJoint(int(...))``; nothing is forked or installed.
+    Shadow-hand env fails on reset. ``benchmarks.robotics_joint_fix.joint_types_fixed`` (the
+    benchmarks' fix too) gives that module a ``mujoco`` whose joint types are ints, undone
+    after this module's tests; nothing is forked or installed.
     """
     robotics = pytest.importorskip(
         "gymnasium_robotics", reason="gymnasium-robotics is not installed (the foreign extra: "
                                      "pip install -e '.[foreign]')")
+    gym.register_envs(robotics)
+    with joint_types_fixed():
+        yield robotics
+
+
+def test_the_joint_type_fix_is_needed_and_undone(robotics):
+    """Unfixed, Gymnasium-Robotics 1.4.2 cannot read a hinge's qpos on MuJoCo 4; fixed, it
+    can; and the fix is undone when its block ends."""
     from gymnasium_robotics.utils import mujoco_utils
 
-    gym.register_envs(robotics)
-    with pytest.MonkeyPatch.context() as patch:
-        for name, fixed in (("get_joint_qpos", _get_joint_qpos),
-                            ("get_joint_qvel", _get_joint_qvel),
-                            ("set_joint_qpos", _set_joint_qpos),
-                            ("set_joint_qvel", _set_joint_qvel)):
-            patch.setattr(mujoco_utils, name, fixed)
-        yield robotics
+    env = gym.make("HandManipulateBlock-v1")  # inside the fixture: its reset reads the joints
+    model, data = env.unwrapped.model, env.unwrapped.data
+    fixed = mujoco_utils.mujoco
+    mujoco_utils.mujoco = mujoco
+    try:
+        with pytest.raises(AssertionError):
+            mujoco_utils.get_joint_qpos(model, data, "robot0:FFJ1")
+        with joint_types_fixed():
+            assert mujoco_utils.get_joint_qpos(model, data, "robot0:FFJ1").shape == (1,)
+            assert mujoco_utils.get_joint_qvel(model, data, "object:joint").shape == (6,)
+        assert mujoco_utils.mujoco is mujoco
+    finally:
+        mujoco_utils.mujoco = fixed
+        env.close()
 
 
 def _shadow(prefix: str = DEFAULT_PREFIX) -> GraspQuality:
@@ -355,8 +344,8 @@ def test_shadow_hand_open_away_from_the_block_reports_no_contact(robotics):
     try:
         env.reset(seed=0)
         model, data = env.unwrapped.model, env.unwrapped.data
-        joint = _fixed_joint_span(model, "object:joint", False)
-        data.qpos[joint.start + 2] += 0.2  # 20 cm above the palm: falls 1 cm in a step
+        block = model.jnt_qposadr[model.joint("object:joint").id]
+        data.qpos[block + 2] += 0.2  # 20 cm above the palm: falls 1 cm in a step
         mujoco.mj_forward(model, data)
         open_hand = -np.ones(model.nu, dtype=np.float32)
         _, _, _, _, info = env.step(open_hand)
