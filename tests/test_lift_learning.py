@@ -1,0 +1,171 @@
+"""benchmarks/lift_learning.py on a tiny synthetic archive: steps and wall-clock to a level,
+resumed sessions, seed-level means, the Welch difference, the trust-region flag, archiving
+and the ``report`` command."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks import lift_learning
+from benchmarks.learning_curves import validation_timeline
+from eval.stats import success_summary
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = "grasp_env/LiftCylinder-v0"
+COLUMNS = ("time/total_timesteps", "time/time_elapsed", "eval/success_rate",
+           "train/approx_kl", "train/clip_fraction")
+
+
+def write_session(run: Path, session: int, rollouts: list[tuple[int, float]],
+                  evals: list[tuple[int, float]], kl: float = 0.02, clip: float = 0.1) -> None:
+    """One session's progress.csv: rollout rows (steps, elapsed s) with PPO statistics, and
+    validation rows (steps, success) without an elapsed time, as SB3 logs them."""
+    rows = [{"time/total_timesteps": s, "time/time_elapsed": e, "train/approx_kl": kl,
+             "train/clip_fraction": clip} for s, e in rollouts]
+    rows += [{"time/total_timesteps": s, "eval/success_rate": r} for s, r in evals]
+    rows.sort(key=lambda r: r["time/total_timesteps"])
+    path = run / "logs" / f"session_{session:03d}" / "progress.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def make_run(folder: Path, seed: int, evals: list[tuple[int, float]], kl: float = 0.02,
+             clip: float = 0.1, held_out: float | None = None, episodes: int = 200) -> Path:
+    """A one-session run folder (or archive folder): a rollout row every 50 k steps at
+    100 s per 50 k, validation at ``evals``; held-out results if ``held_out`` is given."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "config.yaml").write_text(
+        f"train_config: {{env: {ENV}}}\nresolved: {{env_id: {ENV}, seed: {seed}, "
+        "env_kwargs: {timestep: 0.004, frame_skip: 10}}\n")
+    (folder / "seed.txt").write_text(f"{seed}\n")
+    last = max(s for s, _ in evals)
+    (folder / "state.json").write_text(json.dumps(
+        {"num_timesteps": last, "best_timesteps": last,
+         "sessions": [{"session": 0, "start_timesteps": 0}]}))
+    write_session(folder, 0, [(s, s / 500) for s in range(50_000, last + 1, 50_000)], evals,
+                  kl, clip)
+    if held_out is not None:
+        k = round(held_out * episodes)
+        out = folder / f"heldout_{episodes}" / "results.json"
+        out.parent.mkdir(parents=True)
+        out.write_text(json.dumps({
+            "summary": {"episodes": episodes,
+                        "success": success_summary([True] * k + [False] * (episodes - k))},
+            "training": {"model_timesteps": last}}))
+    return folder
+
+
+def test_steps_and_wall_clock_to_a_level_and_the_best_point_otherwise(tmp_path):
+    run = make_run(tmp_path / "a", 0, [(100_000, 0.2), (200_000, 0.6), (300_000, 0.9)])
+    summary = lift_learning.summarise_run(run)
+    # the validation rows carry no elapsed time: it is read between the rollout rows
+    assert summary.level(0.5) == (200_000, pytest.approx(400.0))
+    assert summary.level(0.8) == (300_000, pytest.approx(600.0))
+    assert summary.level(0.95) is None
+    assert lift_learning.fmt_level(summary, 0.95) == "not reached, best 90 % at 300 k"
+    # trapezoids from (0, 0): 10 k + 40 k + 75 k over 300 k steps
+    assert summary.mean_validation() == pytest.approx(125 / 300)
+    early = lift_learning.summarise_run(run, budget=200_000)
+    assert early.level(0.8) is None and early.mean_validation() == pytest.approx(50 / 200)
+    assert lift_learning.summarise_run(run, budget=400_000).mean_validation() is None
+
+
+def test_a_resumed_session_replaces_the_points_it_trained_again(tmp_path):
+    """Session 0 validated up to 300 k but was killed after its 200 k checkpoint; session 1
+    resumed from 200 k: its own 300 k point counts, and its clock starts where session 0's
+    stopped (the lost compute is still wall-clock)."""
+    run = make_run(tmp_path / "r", 0, [(100_000, 0.1), (200_000, 0.3), (300_000, 0.9)])
+    (run / "state.json").write_text(json.dumps(
+        {"sessions": [{"session": 0, "start_timesteps": 0},
+                      {"session": 1, "start_timesteps": 200_000}]}))
+    write_session(run, 1, [(250_000, 100.0), (300_000, 200.0), (350_000, 300.0),
+                           (400_000, 400.0)], [(300_000, 0.4), (400_000, 0.7)])
+    t = validation_timeline(run)
+    assert list(t.steps) == [100_000, 200_000, 300_000, 400_000]
+    assert list(t.rates) == [0.1, 0.3, 0.4, 0.7]
+    assert t.wall_s == pytest.approx([200.0, 400.0, 600.0 + 200.0, 600.0 + 400.0])
+
+
+def test_seed_means_welch_difference_and_trust_flag_in_the_report(tmp_path):
+    root = tmp_path / "archive"
+    for seed, rate in enumerate((0.80, 0.85, 0.90)):
+        make_run(lift_learning.archive_folder(root, ENV, "shaped", seed), seed,
+                 [(100_000, 0.5), (200_000, rate)], held_out=rate)
+    for seed in range(3):
+        make_run(lift_learning.archive_folder(root, ENV, "no_analytic", seed), seed,
+                 [(100_000, 0.2), (200_000, 0.7)], held_out=0.70,
+                 kl=0.1 if seed == 2 else 0.02)
+    runs = lift_learning.archived_runs(root)
+    assert [(r.arm, r.seed) for r in runs] == [("no_analytic", 0), ("no_analytic", 1),
+                                               ("no_analytic", 2), ("shaped", 0),
+                                               ("shaped", 1), ("shaped", 2)]
+    assert [r.trust_outside() for r in runs] == [False, False, True, False, False, False]
+    assert runs[2].trust.kl_median == pytest.approx(0.1)
+    text = lift_learning.report_markdown(runs)
+    shaped = next(ln for ln in text.splitlines() if ln.startswith("| shaped | 3 |"))
+    # mean 85, sd 5: half width t(0.975, 2) * 5 / sqrt(3) = 12.42; the reference has no spread
+    half = 4.302652729911275 * 5 / np.sqrt(3)
+    assert f"85.0 % [{85 - half:.1f}, {85 + half:.1f}] (3 seeds)" in shaped
+    assert f"+15.0 [{15 - half:+.1f}, {15 + half:+.1f}]" in shaped
+    assert "| 3/3, median 100 k | 3/3, median 200 k |" in shaped
+    reference = next(ln for ln in text.splitlines() if ln.startswith("| no_analytic | 3 |"))
+    assert reference.endswith("| 2/3 |") and "0/3" in reference  # never reached 80 %
+    assert "0.100 / 0.10 **outside**" in text
+    assert text.count("**outside**") == 1
+
+
+def test_archive_keeps_no_model_and_replaces_what_grew(tmp_path):
+    run = make_run(tmp_path / "runs" / "x_s4", 4, [(100_000, 0.0)])
+    for big in ("best_model.zip", "best_vecnormalize.pkl", "checkpoints/model_100000_steps.zip"):
+        (run / big).parent.mkdir(parents=True, exist_ok=True)
+        (run / big).write_bytes(b"model")
+    root = tmp_path / "archive"
+    dest = lift_learning.archive_run(run, "curriculum", root)
+    assert dest == root / "LiftCylinder-v0" / "curriculum" / "s4"
+    kept = {p.relative_to(dest).as_posix() for p in dest.rglob("*") if p.is_file()}
+    assert kept == {"config.yaml", "seed.txt", "state.json", "logs/session_000/progress.csv"}
+    write_session(run, 0, [(50_000, 100.0), (100_000, 200.0), (150_000, 300.0)],
+                  [(100_000, 0.0), (150_000, 0.25)])
+    lift_learning.archive_run(run, "curriculum", root)
+    assert list(validation_timeline(dest).rates) == [0.0, 0.25]
+    with pytest.raises(lift_learning.UsageError, match="--arm"):
+        lift_learning.archive_run(run, "../up", root)
+
+
+def test_held_out_evaluates_the_best_model_on_the_run_env(tmp_path):
+    run = make_run(tmp_path / "run", 0, [(100_000, 0.0)])
+    cmd = lift_learning.held_out_command(run, tmp_path / "out", 200, 0)
+    assert cmd[cmd.index("--env") + 1] == ENV and cmd[cmd.index("--model") + 1] == "best"
+    kwargs = [cmd[i + 1] for i, c in enumerate(cmd) if c == "--env-kwargs"]
+    assert kwargs == ["timestep=0.004", "frame_skip=10"]
+
+
+def test_report_command_rebuilds_the_tables_from_the_archive(tmp_path):
+    root = tmp_path / "archive"
+    for seed in range(2):
+        make_run(lift_learning.archive_folder(root, ENV, "no_analytic", seed), seed,
+                 [(100_000, 0.1 * seed), (200_000, 0.6)], held_out=0.5 + 0.1 * seed)
+    out = tmp_path / "report.md"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
+                           "--root", str(root), "--out", str(out)], env=env, cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert out.read_text() == done.stdout
+    assert "| no_analytic | s1 | 200 k (0.1 h) |" in done.stdout
+    assert "55.0 % [" in done.stdout  # the two seeds' held-out mean
+    empty = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
+                            "--root", str(tmp_path / "none")], env=env, cwd=ROOT,
+                           capture_output=True, text=True, timeout=300)
+    assert empty.returncode == 2 and "no archived run" in empty.stderr
