@@ -209,7 +209,9 @@ def fmt_steps(n: float) -> str:
 
 
 def fmt_hours(seconds: float) -> str:
-    return f"{seconds / 3600:.1f} h"
+    """Wall-clock for a table: 0.25 h, 3.4 h."""
+    hours = seconds / 3600
+    return f"{hours:.1f} h" if hours >= 1 else f"{hours:.2f} h"
 
 
 def fmt_level(run: RunSummary, level: float) -> str:

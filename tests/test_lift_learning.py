@@ -163,7 +163,7 @@ def test_report_command_rebuilds_the_tables_from_the_archive(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     assert out.read_text() == done.stdout
-    assert "| no_analytic | s1 | 200 k (0.1 h) |" in done.stdout
+    assert "| no_analytic | s1 | 200 k (0.11 h) |" in done.stdout
     assert "55.0 % [" in done.stdout  # the two seeds' held-out mean
     empty = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
                             "--root", str(tmp_path / "none")], env=env, cwd=ROOT,
