@@ -46,7 +46,7 @@ _PPO_KEYS: dict[str, tuple[type, ...]] = {
     "learning_rate": (float, int, str),
     "policy_kwargs": (dict, str),  # a mapping, or the zoo's dict(...) string (parsed)
 }
-_OTHER_KEYS = {"n_envs", "n_timesteps", "normalize", "env_kwargs"}
+_OTHER_KEYS = {"n_envs", "n_timesteps", "normalize", "env_kwargs", "start_states"}
 _POLICIES = {"MlpPolicy"}
 _NORMALIZE_KEYS = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma"}
 _POLICY_KWARGS = {"net_arch", "activation_fn", "log_std_init", "ortho_init", "full_std",
@@ -68,6 +68,54 @@ class LinearSchedule:
         return f"LinearSchedule({self.initial})"
 
 
+@dataclasses.dataclass(frozen=True)
+class StartStates:
+    """The ``start_states`` key: a reset-state curriculum on the training envs
+    (docs/curriculum.md). ``episodes`` successful scripted reference episodes, every
+    ``every``-th state of each, make the bank; ``schedule`` drives
+    ``grasp_env.wrappers.StartStateCurriculum``."""
+
+    episodes: int
+    every: int
+    schedule: Any  # grasp_env.wrappers.CurriculumSchedule
+
+    def wrapper_kwargs(self) -> dict[str, Any]:
+        """The schedule as ``StartStateCurriculum`` keyword arguments."""
+        return dataclasses.asdict(self.schedule)
+
+
+#: The bank's keys of ``start_states`` and their defaults (the rest is the schedule).
+START_STATE_BANK_DEFAULTS = {"episodes": 32, "every": 5}
+
+
+def resolve_start_states(value: Any) -> StartStates | None:
+    """The ``start_states`` hyperparameter (None or null: no curriculum) checked, every
+    error naming the key."""
+    if value is None:
+        return None
+    from grasp_env.wrappers.start_states import CurriculumSchedule, StartStateError
+
+    if not isinstance(value, dict):
+        raise UsageError(f"hyperparameter start_states must be a mapping or null, got "
+                         f"{value!r}")
+    fields = {f.name for f in dataclasses.fields(CurriculumSchedule)}
+    unknown = set(value) - fields - set(START_STATE_BANK_DEFAULTS)
+    if unknown:
+        allowed = sorted(fields | set(START_STATE_BANK_DEFAULTS))
+        raise UsageError(f"start_states: unknown keys {sorted(unknown)} "
+                         f"(allowed: {', '.join(allowed)})")
+    bank = {**START_STATE_BANK_DEFAULTS,
+            **{k: v for k, v in value.items() if k in START_STATE_BANK_DEFAULTS}}
+    for key, number in bank.items():
+        if isinstance(number, bool) or not isinstance(number, int) or number < 1:
+            raise UsageError(f"start_states.{key} must be a positive integer, got {number!r}")
+    try:
+        schedule = CurriculumSchedule(**{k: v for k, v in value.items() if k in fields})
+    except StartStateError as exc:
+        raise UsageError(f"start_states: {exc}") from None
+    return StartStates(bank["episodes"], bank["every"], schedule)
+
+
 @dataclasses.dataclass
 class ResolvedHyperparams:
     """Hyperparameters turned into SB3 constructor arguments."""
@@ -78,6 +126,7 @@ class ResolvedHyperparams:
     n_envs: int | None
     n_timesteps: int | None
     env_kwargs: dict[str, Any]
+    start_states: StartStates | None = None  # a reset-state curriculum, if any
 
 
 def read_hyperparams_file(path: str | Path) -> tuple[Path, Any]:
@@ -323,4 +372,5 @@ def resolve_hyperparams(raw: dict[str, Any]) -> ResolvedHyperparams:
         n_envs=_positive_int(raw, "n_envs"),
         n_timesteps=_positive_int(raw, "n_timesteps"),
         env_kwargs=dict(env_kwargs),
+        start_states=resolve_start_states(raw.get("start_states")),
     )

@@ -8,6 +8,12 @@
 #    region (median approx_kl <= 0.05, clip fraction <= 0.3 by python -m eval.trust_region);
 #  - a constant learning rate: runs are resumed towards a budget of up to 1e7 steps, and a
 #    linear decay would tie the schedule to one budget.
+#  - start_states: a reset-state curriculum on the training envs only (docs/curriculum.md):
+#    each worker starts 75 % of its episodes from states of 32 successful scripted reference
+#    episodes (every 5th step; no reference action is used), first at their last states
+#    (object lifted), its frontier moving back 5 steps once 50 % of its last 20 episodes from
+#    the frontier window [frontier, frontier + 10] succeeded; validation and evaluation stay
+#    the plain registered id. --hp start_states=null trains without it.
 grasp_env/LiftCylinder-v0: &lift_scratch
   n_envs: 4
   n_timesteps: !!float 1e7
@@ -33,5 +39,13 @@ grasp_env/LiftCylinder-v0: &lift_scratch
   env_kwargs:
     timestep: 0.004
     frame_skip: 10
+  start_states:
+    episodes: 32
+    every: 5
+    plain_fraction: 0.25
+    threshold: 0.5
+    window: 20
+    step: 5
+    span: 10
 grasp_env/LiftPyramid-v0:
   <<: *lift_scratch

@@ -123,7 +123,10 @@ class StartStateCurriculum(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.frontier = self.last_step
         self._results: deque[bool] = deque(maxlen=self.schedule.window)
         if initial_frontier is not None:
-            self.set_frontier(initial_frontier)
+            if initial_frontier > self.last_step:
+                raise StartStateError(f"initial_frontier {initial_frontier} lies after the "
+                                      f"last recorded state (step {self.last_step})")
+            self.frontier = int(initial_frontier)
         for trajectory in self.trajectories:  # StateMismatchError now, not mid-training
             base.set_state(trajectory[0])
         self._rng = np.random.default_rng()

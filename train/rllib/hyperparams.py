@@ -128,6 +128,10 @@ def _count(raw: dict[str, Any], key: str, minimum: int) -> int | None:
 def resolve_rllib_hyperparams(raw: dict[str, Any]) -> RllibHyperparams:
     """Validate one ``rllib`` entry; every error names the key and the bad value."""
     for key, value in raw.items():
+        if key == "start_states":
+            raise UsageError("rllib hyperparameter start_states: the reset-state curriculum "
+                             "runs on the SB3 backend only (python -m train without "
+                             "--backend rllib; docs/curriculum.md)")
         if key not in _KEYS:
             raise UsageError(f"unknown rllib hyperparameter {key!r} "
                              f"(allowed: {', '.join(sorted(_KEYS))})")

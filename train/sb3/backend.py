@@ -12,6 +12,8 @@ Run folder layout::
     checkpoints/model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
     logs/session_<k>/    progress.csv, TensorBoard events, evaluations.npz
     logs/mujoco_warnings.log   MuJoCo's warnings of every process (if any)
+    start_states.pkl     with the start_states hyperparameter: the bank of reference states
+    start_states.jsonl   ... and each training worker's curriculum frontier per rollout
     monitor/             per-worker Monitor CSVs (episode return/length/time)
     .lock                pid and host of the training writing the folder (one at a time)
 
@@ -112,10 +114,23 @@ class Sb3Backend(Backend):
                                               plan.start)
         make_env(cfg.env, plan.env_kwargs).close()  # bad env kwargs fail here
         route_mujoco_warnings(plan.run_dir / MUJOCO_LOG)
+        bank = None
+        if hp.start_states is not None:
+            from train.sb3.curriculum import prepare_bank
+
+            bank = prepare_bank(plan.run_dir, cfg.env, plan.env_kwargs, hp.start_states,
+                                cfg.seed, cfg.verbose)
         set_torch_threads(cfg.torch_threads)
         set_global_seed(cfg.seed + plan.session)
         venv, eval_env, model = _build(cfg, hp, plan.run_dir, plan.state, plan.session,
-                                       _n_envs(plan), plan.env_kwargs, model, stats)
+                                       _n_envs(plan), plan.env_kwargs, model, stats, bank)
+        if bank is not None and plan.resuming:
+            from train.sb3.curriculum import restore_frontiers
+
+            frontiers = restore_frontiers(venv, plan.run_dir, plan.start)
+            if cfg.verbose:
+                print(f"start_states: frontiers {frontiers or 'from the start'} "
+                      f"(resumed at {plan.start} timesteps)", flush=True)
         return Sb3Learner(model, venv, eval_env)
 
     def write_run_files(self, plan: RunPlan, learner: Sb3Learner, argv: list[str]) -> None:
@@ -127,7 +142,8 @@ class Sb3Backend(Backend):
                          "seed": cfg.seed, "env_kwargs": plan.env_kwargs,
                          "normalize": hp.normalize,
                          "train_env_seed": train_env_seed(cfg.seed, 0),
-                         "validation_seed": validation_seed(cfg.seed)},
+                         "validation_seed": validation_seed(cfg.seed),
+                         "start_states": _start_states_record(hp.start_states)},
             "hyperparameters": plan.raw,
         }
         versions = collect_versions()
@@ -136,7 +152,8 @@ class Sb3Backend(Backend):
 
     def learn(self, plan: RunPlan, learner: Sb3Learner) -> InterruptFlag | None:
         return _learn(plan.cfg, learner.model, learner.venv, learner.eval_env, plan.run_dir,
-                      plan.state, plan.session, plan.target, plan.start, plan.resuming)
+                      plan.state, plan.session, plan.target, plan.start, plan.resuming,
+                      plan.hp.start_states is not None)
 
     def close(self, learner: Sb3Learner) -> None:
         _close_quietly(learner.venv)
@@ -152,6 +169,16 @@ class Sb3Backend(Backend):
 
 def _n_envs(plan: RunPlan) -> int:
     return plan.cfg.n_envs or plan.hp.n_envs or 1
+
+
+def _start_states_record(start_states: Any) -> dict[str, Any] | None:
+    """What config.yaml says of the curriculum (None: none; the training envs are plain)."""
+    if start_states is None:
+        return None
+    from train.sb3.curriculum import BANK_FILE
+
+    return {"bank": BANK_FILE, "episodes": start_states.episodes, "every": start_states.every,
+            "schedule": start_states.wrapper_kwargs(), "wraps": "training envs only"}
 
 
 def _prepare_new_run(cfg: TrainConfig) -> tuple[Path, dict[str, Any], dict[str, Any]]:
@@ -213,19 +240,28 @@ def _load_resume_point(run_dir: Path, state: dict[str, Any], hp: Any, device: st
 
 
 def _build(cfg: TrainConfig, hp: Any, run_dir: Path, state: dict[str, Any], session: int,
-           n_envs: int, env_kwargs: dict[str, Any], model: Any, stats: Any
-           ) -> tuple[Any, Any, Any]:
-    """Training env (normalised as configured), validation env and the PPO model; on
-    failure both envs are closed again."""
+           n_envs: int, env_kwargs: dict[str, Any], model: Any, stats: Any,
+           bank: Path | None = None) -> tuple[Any, Any, Any]:
+    """Training env (normalised as configured; with ``bank``, each worker in the
+    reset-state curriculum), validation env (always plain) and the PPO model; on failure
+    both envs are closed again."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from run_tools.envs import make_vec_env
 
     mujoco_log = run_dir / MUJOCO_LOG
-    venv = make_vec_env(cfg.env, n_envs, env_kwargs, cfg.vec_env,
-                        monitor_dir=run_dir / "monitor", monitor_prefix=f"session_{session:03d}",
-                        mujoco_log=mujoco_log)
+    monitor_prefix = f"session_{session:03d}"
+    if bank is not None:
+        from train.sb3.curriculum import make_curriculum_vec_env
+
+        venv = make_curriculum_vec_env(cfg.env, n_envs, env_kwargs, bank, hp.start_states,
+                                       cfg.vec_env, run_dir / "monitor", monitor_prefix,
+                                       mujoco_log)
+    else:
+        venv = make_vec_env(cfg.env, n_envs, env_kwargs, cfg.vec_env,
+                            monitor_dir=run_dir / "monitor", monitor_prefix=monitor_prefix,
+                            mujoco_log=mujoco_log)
     eval_env = None
     try:
         if hp.normalize is not None:
@@ -313,7 +349,7 @@ def start_from_policy(model: Any, venv: Any, path: str, env_id: str, device: str
 
 def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path,
            state: dict[str, Any], session: int, target: int, start: int,
-           resuming: bool) -> InterruptFlag | None:
+           resuming: bool, curriculum: bool = False) -> InterruptFlag | None:
     """Train up to ``target`` timesteps; return the interrupt (after saving) if one came."""
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
@@ -340,6 +376,10 @@ def _learn(cfg: TrainConfig, model: Any, venv: Any, eval_env: Any, run_dir: Path
         AtomicCheckpointCallback(recorder, cfg.checkpoint_freq, verbose=cfg.verbose),
         InfoMetricsCallback(),
     ]
+    if curriculum:
+        from train.sb3.curriculum import FRONTIER_LOG, CurriculumLogCallback
+
+        callbacks.append(CurriculumLogCallback(run_dir / FRONTIER_LOG))
     if cfg.freeze_actor_steps > 0:
         callbacks.append(FreezeActorCallback(cfg.freeze_actor_steps))
     if cfg.bc_weight > 0:
