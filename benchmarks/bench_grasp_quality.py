@@ -2,14 +2,21 @@
 
 Gymnasium-Robotics' ``HandManipulateBlock-v1`` (Shadow hand, block in the palm, 20 substeps of
 2 ms) with and without the wrapper, in one process, in lockstep (:func:`run`): the same seeded
-resets and actions for both (uniform random, then the scripted close-and-hold; see
-:data:`POLICIES`), every step timed on both arms back to back, for each ``--num-edges`` (the
-wrapper's friction-cone edges: our envs' 8, and 4). The table gives each arm's median and mean
-``env.step`` time, wall clock and the thread's CPU time, and the overhead: wrapped / plain - 1
-of the CPU-time medians (the goal: <= 15 %). CPU time because on a shared machine the wall
-clock of a 2 ms step mostly measures who else ran (MuJoCo's step and our kernels are
-single-threaded, so the thread's CPU time is the step's).
-Results: ``docs/grasp_quality_wrapper.md``.
+resets and actions for every arm (uniform random, then the scripted close-and-hold; see
+:data:`POLICIES`), every step timed on all arms back to back, for each ``--num-edges`` (the
+wrapper's friction-cone edges: our envs' 8, and 4). The arms: the plain env, the wrapper's
+default (exact figures on every step) and the opt-in ``epsilon_every=N`` for each
+``--epsilon-every`` N. The table gives each arm's median and mean ``env.step`` time, wall
+clock and the thread's CPU time; the overhead of each wrapped arm is wrapped / plain - 1 of
+the CPU-time medians (the goal: <= 15 %), with how its mechanics answered on the steps with
+contact (recomputed, mechanics-cache hit, reused between evaluations). CPU time because on a
+shared machine the wall clock of a 2 ms step mostly measures who else ran (MuJoCo's step and
+our kernels are single-threaded, so the thread's CPU time is the step's).
+
+``--parts`` also times the parts of the default wrapper's step in the grasp (:func:`parts`):
+the unwrapped step, the contact read, the residual, the mechanics (recomputed or answered by
+its cache), the load margin and the info, and beside them epsilon and the least grip alone.
+Results: ``docs/grasp_quality_wrapper.md``, logs in ``benchmarks/results/``.
 
 ``--frame PATH`` also renders the picture of that page: the Shadow hand closed on the block by
 :func:`shadow_close_action` (``CLOSE_STEPS`` steps from ``reset(seed=0)``; the goal block moved
@@ -18,6 +25,7 @@ out of view), captioned with the wrapper's epsilon (MUJOCO_GL=egl).
 Needs the ``foreign`` extra (gymnasium-robotics 1.4.2); its joint-type comparisons are fixed
 for this process by ``benchmarks.robotics_joint_fix.load_gymnasium_robotics``.
 
+    .venv/bin/python -m benchmarks.bench_grasp_quality --parts
     .venv/bin/python -m benchmarks.bench_grasp_quality --frame docs/img/shadow_grasp_quality.png
 """
 
@@ -28,6 +36,7 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import gymnasium as gym
@@ -37,7 +46,10 @@ import numpy as np
 from benchmarks.bench_training import GR_ID
 from benchmarks.robotics_joint_fix import load_gymnasium_robotics
 from grasp_env.envs.grasp_mechanics import CONE_EDGES
+from grasp_env.mechanics import ferrari_canny, min_grip_forces
+from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.wrappers import GraspQuality
+from grasp_env.wrappers.contact_quality import QualityReading
 
 #: The goal: the wrapper adds at most this share to the env's step.
 OVERHEAD_GOAL = 0.15
@@ -66,19 +78,33 @@ def shadow_close_action(model: mujoco.MjModel) -> np.ndarray:
 POLICIES = ("random", "close")
 
 
+def _wrapped_arms(num_edges: int, epsilon_every: Sequence[int]) -> dict[str, GraspQuality]:
+    """The wrapped arms: the default (exact figures every step) and one per opt-in N."""
+    arms = {"wrapped": GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)}
+    for n in epsilon_every:
+        arms[f"wrapped, epsilon_every={n}"] = GraspQuality(
+            gym.make(GR_ID), "object", num_edges=num_edges, epsilon_every=n)
+    return arms
+
+
 def run(rounds: int, steps: int, seed: int = 0, policy: str = "random",
-        num_edges: int = CONE_EDGES) -> dict[str, object]:
-    """Both arms over ``rounds`` rounds of ``steps`` steps, in lockstep: each round resets
-    both with the same seed (not timed), then every step times both arms on the same action
-    (``policy``: one of :data:`POLICIES`), the order alternating (A B, B A, ...), so that load
-    and the physics of the moment hit both alike; ``num_edges``: the wrapper's argument."""
-    arms = {"plain": gym.make(GR_ID),
-            "wrapped": GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)}
+        num_edges: int = CONE_EDGES, epsilon_every: Sequence[int] = ()) -> dict[str, object]:
+    """All arms over ``rounds`` rounds of ``steps`` steps, in lockstep: each round resets
+    them with the same seed (not timed), then every step times every arm on the same action
+    (``policy``: one of :data:`POLICIES`), the order reversing from step to step, so that
+    load and the physics of the moment hit all alike; ``num_edges``: the wrappers' argument;
+    ``epsilon_every``: an opt-in arm for each N. Per wrapped arm it also counts, over the
+    timed steps with hand-object contact, how the mechanics answered
+    (``ContactQuality.tally``): recomputed, from the mechanics cache, or reused."""
+    wrapped = _wrapped_arms(num_edges, epsilon_every)
+    arms: dict[str, gym.Env] = {"plain": gym.make(GR_ID), **wrapped}
     rng = np.random.default_rng(seed)
     shape = arms["plain"].action_space.shape
     close = shadow_close_action(arms["plain"].unwrapped.model)
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in arms}
-    touching = 0
+    answers = {name: {"contact steps": 0, "recomputed": 0, "cache hits": 0, "reused": 0}
+               for name in wrapped}
+    order = tuple(arms)
     for r in range(-1, rounds):  # round -1 warms up (numba, caches) and is not kept
         for env in arms.values():
             env.reset(seed=seed + max(r, 0))
@@ -86,12 +112,20 @@ def run(rounds: int, steps: int, seed: int = 0, policy: str = "random",
                    if policy == "random" else np.tile(close, (steps, 1)))
         this = {name: [] for name in arms}
         for t, action in enumerate(actions):
-            for name in (("plain", "wrapped") if t % 2 == 0 else ("wrapped", "plain")):
+            for name in (order if t % 2 == 0 else order[::-1]):
+                tally = wrapped[name].contact_quality.tally if name in wrapped else None
+                before = None if tally is None else (tally.evaluated, tally.recomputed)
                 start, cpu = time.perf_counter(), time.thread_time()
                 _, _, terminated, truncated, info = arms[name].step(action)
                 this[name].append((time.perf_counter() - start, time.thread_time() - cpu))
-                if name == "wrapped":
-                    touching += (r >= 0) and info["grasp_contact_count"] > 0
+                if tally is not None and r >= 0 and info["grasp_contact_count"] > 0:
+                    count = answers[name]
+                    evaluated = tally.evaluated - before[0]
+                    recomputed = tally.recomputed - before[1]
+                    count["contact steps"] += 1
+                    count["recomputed"] += recomputed
+                    count["cache hits"] += evaluated - recomputed
+                    count["reused"] += 1 - evaluated
                 if terminated or truncated:
                     arms[name].reset()
         if r >= 0:
@@ -99,12 +133,13 @@ def run(rounds: int, steps: int, seed: int = 0, policy: str = "random",
                 times[name] += this[name]
     for env in arms.values():
         env.close()
-    return {"policy": policy, "num_edges": num_edges, "times": times, "touching": touching,
+    return {"policy": policy, "num_edges": num_edges, "times": times, "answers": answers,
             "steps": rounds * steps}
 
 
 def report(result: dict[str, object]) -> str:
-    """The result table (markdown) and the overhead line (from the CPU-time medians)."""
+    """The result table (markdown), an overhead line per wrapped arm (from the CPU-time
+    medians) and how its mechanics answered on the steps with contact."""
     times = result["times"]
     clocks = ("wall", "cpu")
     med = {(arm, c): statistics.median(t[i] for t in times[arm])
@@ -114,18 +149,99 @@ def report(result: dict[str, object]) -> str:
     lines = [f"{result['policy']} actions, num_edges={result['num_edges']}:", "",
              "| arm | median wall (ms) | mean wall (ms) | median CPU (ms) | mean CPU (ms) |",
              "|---|---|---|---|---|"]
-    for arm in ("plain", "wrapped"):
+    for arm in times:
         lines.append(f"| {arm} | {med[arm, 'wall'] * 1e3:.3f} | {mean[arm, 'wall'] * 1e3:.3f} | "
                      f"{med[arm, 'cpu'] * 1e3:.3f} | {mean[arm, 'cpu'] * 1e3:.3f} |")
-    over = {c: med["wrapped", c] / med["plain", c] - 1.0 for c in clocks}
-    over_mean = mean["wrapped", "cpu"] / mean["plain", "cpu"] - 1.0
-    verdict = "meets" if over["cpu"] <= OVERHEAD_GOAL else "misses"
     lines.append("")
-    lines.append(f"overhead: {over['cpu'] * 100:+.1f} % per step (CPU-time medians; {verdict} "
-                 f"the <= {OVERHEAD_GOAL * 100:.0f} % goal), {over_mean * 100:+.1f} % of the "
-                 f"CPU-time means, {over['wall'] * 100:+.1f} % of the wall-clock medians; "
-                 f"hand-object contact on {result['touching']} of {result['steps']} wrapped "
-                 "steps")
+    for arm, answers in result["answers"].items():
+        over = {c: med[arm, c] / med["plain", c] - 1.0 for c in clocks}
+        over_mean = mean[arm, "cpu"] / mean["plain", "cpu"] - 1.0
+        verdict = "meets" if over["cpu"] <= OVERHEAD_GOAL else "misses"
+        contact = answers["contact steps"]
+        lines.append(
+            f"{arm}: {over['cpu'] * 100:+.1f} % per step (CPU-time medians; {verdict} the "
+            f"<= {OVERHEAD_GOAL * 100:.0f} % goal), {over_mean * 100:+.1f} % of the CPU-time "
+            f"means, {over['wall'] * 100:+.1f} % of the wall-clock medians; hand-object contact "
+            f"on {contact} of {result['steps']} steps, on which the mechanics "
+            + ", ".join(f"{k} {answers[k]}" for k in ("recomputed", "cache hits", "reused")))
+    return "\n".join(lines)
+
+
+#: The parts of a wrapped step that :func:`parts` times, in the order they run.
+PARTS = ("env step (unwrapped)", "contacts", "residual", "mechanics, recomputed",
+         "mechanics, cache hit", "load margin", "reading and info")
+#: Timed beside the step on every recomputed step with enough contacts for force closure.
+ALONE = ("epsilon alone (mechanics.ferrari_canny, compiled)",
+         "least grip alone (mechanics.min_grip_forces, compiled)")
+
+
+def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
+          num_edges: int = CONE_EDGES) -> dict[str, list[float]]:
+    """CPU time of each part of the default wrapper's step (:data:`PARTS`): the stages of
+    ``ContactQuality.measure`` called one by one after the unwrapped env's step, with the
+    mechanics split by whether its cache answered; and, on the recomputed steps that can be
+    force closure, epsilon and the least grip alone on the same contacts (:data:`ALONE`)."""
+    env = GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)
+    quality = env.contact_quality
+    rng = np.random.default_rng(seed)
+    close = shadow_close_action(env.unwrapped.model)
+    found: dict[str, list[float]] = {name: [] for name in (*PARTS, *ALONE, "contacts per step")}
+    for r in range(-1, rounds):
+        env.reset(seed=seed + max(r, 0))
+        data = env.unwrapped.data
+        for _ in range(steps):
+            action = (rng.uniform(-1.0, 1.0, close.shape).astype(np.float32)
+                      if policy == "random" else close)
+            clock = [time.thread_time()]
+            info = env.env.step(action)[4]
+            clock.append(time.thread_time())
+            contacts = quality.contacts(data)
+            clock.append(time.thread_time())
+            residual, p_local, n_local = quality.residual(data, contacts)
+            clock.append(time.thread_time())
+            recomputed = quality.tally.recomputed
+            grasp = quality.grasp(data, contacts, p_local, n_local)
+            clock.append(time.thread_time())
+            load_margin = quality.load_margin(data, contacts)
+            clock.append(time.thread_time())
+            reading = QualityReading(grasp.epsilon, grasp.force_closure, grasp.min_grip_force,
+                                     residual, load_margin, contacts.count)
+            info = {**info, **reading.as_info(env.prefix)}
+            clock.append(time.thread_time())
+            if r < 0:
+                continue
+            fresh = quality.tally.recomputed > recomputed
+            lap = [b - a for a, b in zip(clock, clock[1:], strict=False)]
+            mechanics = PARTS[3] if fresh else PARTS[4]
+            for name, seconds in zip((*PARTS[:3], mechanics, *PARTS[5:]), lap, strict=True):
+                found[name].append(seconds)
+            found["contacts per step"].append(contacts.count)
+            if fresh and contacts.count >= MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]:
+                grasp_now = contacts.as_grasp(data.xipos[env.object_body], quality.torque_scale)
+                load = np.zeros(6)
+                load[:3] = quality.weight_force
+                start = time.thread_time()
+                ferrari_canny(grasp_now, num_edges=num_edges)
+                middle = time.thread_time()
+                min_grip_forces(grasp_now, load, num_edges=num_edges, backend="compiled")
+                found[ALONE[0]].append(middle - start)
+                found[ALONE[1]].append(time.thread_time() - middle)
+    env.close()
+    return found
+
+
+def parts_report(found: dict[str, list[float]], policy: str, num_edges: int) -> str:
+    """The :func:`parts` table: CPU-time median and mean (us) and count of each part."""
+    lines = [f"parts of the wrapped step, {policy} actions, num_edges={num_edges} (CPU time):",
+             "", "| part | median (us) | mean (us) | steps |", "|---|---|---|---|"]
+    for name in (*PARTS, *ALONE):
+        values = found[name]
+        if values:
+            lines.append(f"| {name} | {statistics.median(values) * 1e6:.0f} | "
+                         f"{statistics.fmean(values) * 1e6:.0f} | {len(values)} |")
+    counts = found["contacts per step"]
+    lines += ["", f"hand-object contacts per step: median {statistics.median(counts):g}, "
+                  f"max {max(counts)}"]
     return "\n".join(lines)
 
 
@@ -170,6 +286,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--num-edges", type=int, nargs="+", default=[CONE_EDGES, 4],
                         help="the wrapper's num_edges, one table each (default: 8 4)")
+    parser.add_argument("--epsilon-every", type=int, nargs="*", default=[2, 4],
+                        help="an opt-in arm GraspQuality(epsilon_every=N) for each N "
+                             "(default: 2 4; none: the default arm only)")
+    parser.add_argument("--parts", action="store_true",
+                        help="also time the parts of the wrapped step (close actions)")
     parser.add_argument("--frame", type=Path, default=None,
                         help="also render the scripted grasp with its epsilon to this PNG")
     args = parser.parse_args(argv)
@@ -182,7 +303,13 @@ def main(argv: list[str] | None = None) -> int:
     for policy in POLICIES:
         for num_edges in args.num_edges:
             print()
-            print(report(run(args.rounds, args.steps, args.seed, policy, num_edges)))
+            print(report(run(args.rounds, args.steps, args.seed, policy, num_edges,
+                             args.epsilon_every)))
+    if args.parts:
+        for num_edges in args.num_edges:
+            print()
+            print(parts_report(parts(args.rounds, args.steps, args.seed, "close", num_edges),
+                               "close", num_edges))
     if args.frame is not None:
         print(f"{args.frame}: {render_grasp(args.frame)}")
     return 0

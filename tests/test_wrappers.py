@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401  (registers the envs)
-from benchmarks.bench_grasp_quality import CLOSE_STEPS, shadow_close_action
+from benchmarks.bench_grasp_quality import CLOSE_STEPS, report, run, shadow_close_action
 from benchmarks.robotics_joint_fix import joint_types_fixed
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.tasks.rewards import EPSILON_SCALE
@@ -427,3 +427,66 @@ def test_fewer_cone_edges_give_a_smaller_epsilon_on_the_shadow_grasp(robotics):
     finally:
         eight.close()
         four.close()
+
+
+def test_epsilon_every_reuses_the_mechanics_only_within_a_lasting_grasp(robotics):
+    """``epsilon_every=3`` against the default on the same Shadow close: the residual, load
+    margin and contact count are the default's on every step; epsilon, closure and the
+    least grip are either this step's evaluation (equal to the default's where both
+    recomputed) or the last one, reused only while the grasp has enough contacts, and a
+    hand opened away from the block reads no contact at once."""
+    every, exact = (GraspQuality(gym.make("HandManipulateBlock-v1"), object_body="object",
+                                 epsilon_every=n) for n in (3, 1))
+    mechanics = ("epsilon", "force_closure", "min_grip_force")
+    try:
+        for env in (every, exact):
+            env.reset(seed=0)
+        action = shadow_close_action(every.unwrapped.model)
+        previous, reused, both_recomputed = None, 0, 0
+        for _ in range(4 * CLOSE_STEPS):
+            tallies = [(env.contact_quality.tally.evaluated, env.contact_quality.tally.recomputed)
+                       for env in (every, exact)]
+            q = _quality(every.step(action)[4])
+            q_exact = _quality(exact.step(action)[4])
+            assert {k: q[k] for k in KEYS if k not in mechanics} == \
+                   {k: q_exact[k] for k in KEYS if k not in mechanics}
+            tally = every.contact_quality.tally
+            if tally.evaluated == tallies[0][0]:  # reused: the last step's figures
+                assert previous["contact_count"] >= 2 and q["contact_count"] >= 2
+                assert {k: q[k] for k in mechanics} == {k: previous[k] for k in mechanics}
+                reused += 1
+            elif tally.recomputed > tallies[0][1] \
+                    and exact.contact_quality.tally.recomputed > tallies[1][1]:
+                assert {k: q[k] for k in mechanics} == {k: q_exact[k] for k in mechanics}
+                both_recomputed += 1
+            previous = q
+        assert reused >= CLOSE_STEPS and both_recomputed >= CLOSE_STEPS
+        assert tally.measured == tally.evaluated + reused  # the reset's reading: evaluated
+        _assert_grasped(q)
+        model, data = every.unwrapped.model, every.unwrapped.data
+        data.qpos[model.jnt_qposadr[model.joint("object:joint").id] + 2] += 0.2
+        mujoco.mj_forward(model, data)
+        _assert_no_contact(_quality(every.step(-np.ones(model.nu, dtype=np.float32))[4]))
+    finally:
+        every.close()
+        exact.close()
+
+
+@pytest.mark.parametrize("bad", [0, -2, 1.5, True, "2"])
+def test_epsilon_every_must_be_a_positive_int(bad):
+    with pytest.raises(ValueError, match="epsilon_every must be an int >= 1"):
+        GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), object_body="object",
+                     epsilon_every=bad)
+
+
+def test_the_benchmark_counts_how_the_mechanics_answered(robotics):
+    """Every wrapped arm's contact steps are recomputed, cache hits or reused; only the
+    opt-in arm reuses."""
+    result = run(1, 2 * CLOSE_STEPS, policy="close", epsilon_every=(2,))
+    answers = result["answers"]
+    assert set(result["times"]) == {"plain", "wrapped", "wrapped, epsilon_every=2"}
+    for arm, count in answers.items():
+        assert count["contact steps"] == sum(count[k] for k in ("recomputed", "cache hits",
+                                                                "reused")), arm
+    assert answers["wrapped"]["reused"] == 0 < answers["wrapped, epsilon_every=2"]["reused"]
+    assert "wrapped, epsilon_every=2: " in report(result)

@@ -7,29 +7,35 @@ object-frame contact key (``envs.contact_summary.contact_metrics``), epsilon, fo
 and the least grip for the object's weight (``envs.grasp_mechanics.GraspMechanics``, with its
 cache) and the applied forces' load margin (``GraspMechanics.applied``). Nothing here is a
 second copy of a formula: on our own envs the figures equal their ``info`` bit for bit.
+
+``epsilon_every`` > 1 (opt-in) evaluates the mechanics only on every N-th step of a lasting
+grasp: in a grasp of many soft contacts the certified epsilon is most of the wrapper's cost.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from grasp_env.envs.contact_summary import contact_metrics
-from grasp_env.envs.features import hand_object_contacts
-from grasp_env.envs.grasp_mechanics import CONE_EDGES, GraspMechanics
+from grasp_env.envs.features import ContactSet, hand_object_contacts
+from grasp_env.envs.grasp_mechanics import CONE_EDGES, GraspMechanics, GraspMetrics
+from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.mechanics.checks import check_num_edges
 
-__all__ = ["ContactQuality", "QualityReading"]
+__all__ = ["ContactQuality", "MechanicsTally", "QualityReading", "check_epsilon_every"]
 
 _NO_SITES = np.zeros(0, dtype=np.int64)
 _NO_SITES.flags.writeable = False
 
 
-@dataclass(frozen=True)
-class QualityReading:
-    """The analytic quality of one instant (the wrapper's ``info`` keys, unprefixed)."""
+class QualityReading(NamedTuple):
+    """The analytic quality of one instant (the wrapper's ``info`` keys, unprefixed).
+
+    A named tuple: built on every step, it costs a tenth of a frozen dataclass."""
 
     epsilon: float
     force_closure: bool
@@ -40,7 +46,28 @@ class QualityReading:
 
     def as_info(self, prefix: str) -> dict[str, float | bool | int]:
         """``{prefix + field: value}`` in field order."""
-        return {prefix + k: v for k, v in self.__dict__.items()}
+        return {prefix + k: v for k, v in zip(self._fields, self, strict=True)}
+
+
+@dataclass
+class MechanicsTally:
+    """How the mechanics answered :meth:`ContactQuality.measure` (counts since construction).
+
+    ``measured``: calls; ``evaluated``: calls that asked the mechanics (the others reused the
+    last figures, ``epsilon_every`` > 1); ``recomputed``: evaluations that the mechanics cache
+    (contacts unchanged within ``CACHE_POS_TOL``/``CACHE_NORMAL_TOL``) did not answer."""
+
+    measured: int = 0
+    evaluated: int = 0
+    recomputed: int = 0
+
+
+def check_epsilon_every(epsilon_every: object) -> int:
+    """``epsilon_every`` if it is an int >= 1, else a ValueError."""
+    if isinstance(epsilon_every, bool) or not isinstance(epsilon_every, int) \
+            or epsilon_every < 1:
+        raise ValueError(f"epsilon_every must be an int >= 1, got {epsilon_every!r}")
+    return epsilon_every
 
 
 class ContactQuality:
@@ -48,16 +75,29 @@ class ContactQuality:
     hand's geoms, -1 elsewhere) in ``model``, with ``num_edges`` friction-cone edges per
     contact (our envs': ``CONE_EDGES``).
 
+    ``epsilon_every``: 1 (the default, our envs' way) evaluates epsilon, force closure and
+    the least grip on every step. N > 1 evaluates them on every N-th step only; on the steps
+    between, the last evaluation's three figures stand, as long as both that evaluation and
+    this step have at least the contacts force closure needs (``MIN_CONTACTS_FOR_CLOSURE``:
+    2 soft, 3 point). A step with fewer contacts, and the first after one, is evaluated, so
+    a lost grasp reads epsilon 0 at once. The residual, load margin and contact count are of
+    every step.
+
     :meth:`start` reads the object's mass and gravity (call it whenever the model's object
     or physics may have changed, e.g. on reset) and forgets the mechanics cache."""
 
     def __init__(self, model: mujoco.MjModel, object_body: int, object_mask: np.ndarray,
-                 hand_geom: np.ndarray, num_edges: int = CONE_EDGES) -> None:
+                 hand_geom: np.ndarray, num_edges: int = CONE_EDGES,
+                 epsilon_every: int = 1) -> None:
         self._model = model
         self._body = int(object_body)
         self._object_mask = object_mask
         self._hand_geom = hand_geom
         self._mechanics = GraspMechanics.contacts_only(model, check_num_edges(num_edges))
+        self._every = check_epsilon_every(epsilon_every)
+        self._since = 0  # steps since the last evaluation
+        self._grasping = False  # the last evaluation had enough contacts for force closure
+        self.tally = MechanicsTally()
         self._mass = 0.0
         self._gravity = np.zeros(3)
         self._weight_force = np.zeros(3)
@@ -73,6 +113,16 @@ class ContactQuality:
         """(ngeom,) int64: 0 for the hand's geoms, -1 elsewhere."""
         return self._hand_geom
 
+    @property
+    def weight_force(self) -> np.ndarray:
+        """(3,) the object's weight (N) as :meth:`start` read it: the load of the least grip."""
+        return self._weight_force
+
+    @property
+    def torque_scale(self) -> float:
+        """The length (m) dividing torques in epsilon and the residual, this episode."""
+        return self._length
+
     def start(self, torque_scale: float) -> None:
         """A new episode: the object's current mass, the model's gravity, ``torque_scale``."""
         m = self._model
@@ -81,20 +131,52 @@ class ContactQuality:
         self._weight_force = self._mass * self._gravity
         self._length = float(torque_scale)
         self._mechanics.reset()
+        self._grasping = False
 
     def measure(self, data: mujoco.MjData) -> QualityReading:
-        """The quality of the contacts in ``data`` (after ``mj_step``/``mj_forward``)."""
-        m, d = self._model, data
-        contacts = hand_object_contacts(m, d, self._object_mask, self._hand_geom)
+        """The quality of the contacts in ``data`` (after ``mj_step``/``mj_forward``): the
+        four stages below, in order."""
+        contacts = self.contacts(data)
+        residual, p_local, n_local = self.residual(data, contacts)
+        grasp = self.grasp(data, contacts, p_local, n_local)
+        load_margin = self.load_margin(data, contacts)
+        return QualityReading(grasp.epsilon, grasp.force_closure, grasp.min_grip_force,
+                              residual, load_margin, contacts.count)
+
+    def contacts(self, data: mujoco.MjData) -> ContactSet:
+        """Stage 1: the hand-object contacts (``envs.features.hand_object_contacts``)."""
+        return hand_object_contacts(self._model, data, self._object_mask, self._hand_geom)
+
+    def residual(self, data: mujoco.MjData, contacts: ContactSet
+                 ) -> tuple[float, np.ndarray, np.ndarray]:
+        """Stage 2: the wrench residual of the contact forces and gravity, and the contacts'
+        points (about the com) and normals in the object frame (the mechanics cache key)."""
+        d = data
         residual, _, _, p_local, n_local = contact_metrics(
             contacts.positions, contacts.forces, contacts.normals, contacts.fingers, 1, d.xipos,
             d.xmat, d.xpos, self._body, self._mass, self._gravity, self._length, d.site_xpos,
             _NO_SITES, 0.0, 0.0)
-        com = d.xipos[self._body]
-        grasp = self._mechanics.evaluate(d, contacts, com, p_local, n_local,
-                                         self._weight_force, self._length)
-        forces = self._mechanics.applied(contacts, com, self._weight_force)
-        return QualityReading(
-            epsilon=grasp.epsilon, force_closure=grasp.force_closure,
-            min_grip_force=grasp.min_grip_force, wrench_residual=residual,
-            load_margin=forces.load_margin, contact_count=contacts.count)
+        return residual, p_local, n_local
+
+    def grasp(self, data: mujoco.MjData, contacts: ContactSet, p_local: np.ndarray,
+              n_local: np.ndarray) -> GraspMetrics:
+        """Stage 3: epsilon, force closure and the least grip, evaluated through the
+        mechanics cache, or (``epsilon_every`` > 1, between evaluations) the last ones."""
+        tally = self.tally
+        tally.measured += 1
+        grasping = contacts.count >= MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]
+        self._since += 1
+        if self._since < self._every and grasping and self._grasping:
+            return self._mechanics.metrics
+        self._since, self._grasping = 0, grasping
+        before = self._mechanics.metrics
+        grasp = self._mechanics.evaluate(data, contacts, data.xipos[self._body], p_local,
+                                         n_local, self._weight_force, self._length)
+        tally.evaluated += 1
+        tally.recomputed += grasp is not before  # a cache hit returns the same metrics
+        return grasp
+
+    def load_margin(self, data: mujoco.MjData, contacts: ContactSet) -> float:
+        """Stage 4: the load margin of the applied contact forces (``GraspMechanics.applied``)."""
+        return self._mechanics.applied(contacts, data.xipos[self._body],
+                                       self._weight_force).load_margin

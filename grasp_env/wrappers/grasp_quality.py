@@ -23,7 +23,11 @@ import gymnasium as gym
 import mujoco
 
 from grasp_env.envs.grasp_mechanics import CONE_EDGES
-from grasp_env.wrappers.contact_quality import ContactQuality, QualityReading
+from grasp_env.wrappers.contact_quality import (
+    ContactQuality,
+    QualityReading,
+    check_epsilon_every,
+)
 from grasp_env.wrappers.scene_bodies import (
     body_id,
     geom_masks,
@@ -55,11 +59,16 @@ class GraspQuality(gym.Wrapper):
         num_edges: friction-cone edges per contact in epsilon and the grip LP (our envs' 8;
             fewer cost less on many soft contacts and give a smaller, more conservative
             epsilon).
+        epsilon_every: 1 (the default: exact figures on every step, our envs' way) or N > 1:
+            epsilon, force closure and the least grip are evaluated on every N-th step of a
+            lasting grasp and stand in between (``ContactQuality``); fewer contacts than
+            force closure needs are always evaluated at once.
     """
 
     def __init__(self, env: gym.Env, object_body: str, hand_bodies: Sequence[str] | None = None,
                  *, torque_scale: TorqueScale | None = None,
-                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES) -> None:
+                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES,
+                 epsilon_every: int = 1) -> None:
         super().__init__(env)
         model = _mujoco_model(env.unwrapped)
         if not isinstance(prefix, str):
@@ -69,6 +78,7 @@ class GraspQuality(gym.Wrapper):
         self._hand_names = None if hand_bodies is None else tuple(hand_bodies)
         self._torque_scale = torque_scale
         self._num_edges = num_edges
+        self._epsilon_every = check_epsilon_every(epsilon_every)
         self._bind(model)
         self.last_reading: QualityReading | None = None
 
@@ -94,7 +104,7 @@ class GraspQuality(gym.Wrapper):
         self._hand = hand_body_ids(model, self._object, self._hand_names)
         object_mask, hand_geom = geom_masks(model, self._object, self._hand)
         self._quality = ContactQuality(model, self._object, object_mask, hand_geom,
-                                       self._num_edges)
+                                       self._num_edges, self._epsilon_every)
         if self._torque_scale is None or not callable(self._torque_scale):
             self._scale_now()  # a missing or bad torque scale fails here, not at reset
 

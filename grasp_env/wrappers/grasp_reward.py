@@ -47,7 +47,8 @@ class GraspQualityReward(GraspQuality):
 
     def __init__(self, env: gym.Env, object_body: str, hand_bodies: Sequence[str] | None = None,
                  *, terms: Mapping[str, float], torque_scale: TorqueScale | None = None,
-                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES) -> None:
+                 prefix: str = DEFAULT_PREFIX, num_edges: int = CONE_EDGES,
+                 epsilon_every: int = 1) -> None:
         unknown = sorted(set(terms) - set(QUALITY_TERMS))
         if unknown or not terms:
             raise ValueError(f"terms must name some of {', '.join(QUALITY_TERMS)}; "
@@ -58,7 +59,7 @@ class GraspQualityReward(GraspQuality):
                 raise ValueError(f"weight of term {name!r} must be a number, got {weight!r}")
             weights[name] = float(weight)
         super().__init__(env, object_body, hand_bodies, torque_scale=torque_scale,
-                         prefix=prefix, num_edges=num_edges)
+                         prefix=prefix, num_edges=num_edges, epsilon_every=epsilon_every)
         self.terms = weights
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
