@@ -10,16 +10,10 @@ with ``tests/`` on PYTHONPATH.
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import gymnasium as gym
-import pytest
-from test_train_cli import FAKE_HYPERPARAMS, REPO, TINY, run_module
+from test_train_cli import FAKE_HYPERPARAMS, TINY, run_module, sigkill_training_once
 
 RISING_ENV = "test_resume_after_kill:RisingReward-v0"
 
@@ -69,28 +63,19 @@ def test_a_run_killed_after_a_best_model_save_resumes_from_its_checkpoint(
     latest checkpoint: state.json still describes that checkpoint, and --resume continues
     from its timestep count with the best validation reward restored."""
     run = tmp_path / "run"
-    env = dict(os.environ, PYTHONPATH=str(REPO / "tests"))
+
+    def best_saved_after_checkpoint() -> bool:
+        state = read_state(run)
+        return bool(state and state.get("checkpoint")
+                    and state.get("best_timesteps", 0) > checkpoint_steps(state))
+
     # a checkpoint every 320 steps, a validation (and so a best-model save) every 32
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "train", "--env", RISING_ENV, "--timesteps", "1000000",
-         "--hyperparams", str(rising_hyperparams(tmp_path)), "--n-envs", "1",
-         "--checkpoint-freq", "320", "--eval-freq", "32", "--eval-episodes", "2",
-         "--run-dir", str(run), *TINY],
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            state = read_state(run)
-            if (state and state.get("checkpoint")
-                    and state.get("best_timesteps", 0) > checkpoint_steps(state)):
-                break
-            assert proc.poll() is None, proc.stderr.read().decode()
-            time.sleep(0.02)
-        else:
-            pytest.fail("no best-model save after a checkpoint within 120 s")
-    finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+    sigkill_training_once(
+        best_saved_after_checkpoint, 120, "no best-model save after a checkpoint",
+        "--env", RISING_ENV, "--timesteps", "1000000",
+        "--hyperparams", str(rising_hyperparams(tmp_path)), "--n-envs", "1",
+        "--checkpoint-freq", "320", "--eval-freq", "32", "--eval-episodes", "2",
+        "--run-dir", str(run), *TINY)
     state = read_state(run)
     start = state["num_timesteps"]
     assert start == checkpoint_steps(state) and start % 320 == 0

@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
@@ -69,6 +70,30 @@ def run_module(module: str, *args: str, timeout: float = 120) -> subprocess.Comp
     env = dict(os.environ, PYTHONPATH=str(REPO / "tests"), MUJOCO_GL="egl")
     return subprocess.run([sys.executable, "-m", module, *args], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=timeout)
+
+
+def sigkill_training_once(ready: Callable[[], bool], seconds: float, what: str,
+                          *args: str) -> None:
+    """Run ``python -m train args`` (tests/ importable) and SIGKILL it, so that no signal
+    handler runs, as soon as ``ready()`` holds; fail naming ``what`` after ``seconds``."""
+    import signal
+    import time
+
+    env = dict(os.environ, PYTHONPATH=str(REPO / "tests"))
+    proc = subprocess.Popen([sys.executable, "-m", "train", *args], cwd=REPO, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            if ready():
+                break
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.02)
+        else:
+            pytest.fail(f"{what} within {seconds} s")
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
 
 
 TINY = ["--hp", "n_steps=32", "--hp", "batch_size=32", "--hp", "n_epochs=2",
@@ -313,30 +338,14 @@ def test_help_documents_every_field() -> None:
 
 def test_killed_run_leaves_only_complete_files_and_resumes(tmp_path: Path) -> None:
     """SIGKILL a run mid-training: every model file left is complete, and resume works."""
-    import signal
-    import time
     import zipfile
 
     run = tmp_path / "run"
-    env = dict(os.environ, PYTHONPATH=str(REPO / "tests"))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "train", "--env", FAKE_ENV, "--timesteps", "1000000",
-         "--hyperparams", str(fake_hyperparams(tmp_path)), "--n-envs", "1",
-         "--checkpoint-freq", "64", "--eval-freq", "0", "--run-dir", str(run), *TINY],
-        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            ckpts = list((run / "checkpoints").glob("model_*_steps.zip"))
-            if len(ckpts) >= 3:
-                break
-            assert proc.poll() is None, proc.stderr.read().decode()
-            time.sleep(0.05)
-        else:
-            pytest.fail("no checkpoints within 60 s")
-    finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+    sigkill_training_once(
+        lambda: len(list((run / "checkpoints").glob("model_*_steps.zip"))) >= 3,
+        60, "no checkpoints", "--env", FAKE_ENV, "--timesteps", "1000000",
+        "--hyperparams", str(fake_hyperparams(tmp_path)), "--n-envs", "1",
+        "--checkpoint-freq", "64", "--eval-freq", "0", "--run-dir", str(run), *TINY)
     for path in run.rglob("*.zip"):
         assert zipfile.is_zipfile(path) and zipfile.ZipFile(path).testzip() is None, path
     state = json.loads((run / "state.json").read_text())
