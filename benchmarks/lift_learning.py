@@ -7,7 +7,8 @@ outside git; this command keeps their small files in the repository and rebuilds
 and curve from there:
 
 * ``archive RUN_DIR... --arm NAME``: copy each run's config, command, versions, state,
-  progress and validation logs (no model, statistics or checkpoint) into
+  progress and validation logs, curriculum log (no model, statistics, checkpoint or
+  start-state bank) into
   ``benchmarks/results/lift_learning/<env>/<arm>/s<seed>/``; archiving a run again after it
   trained on replaces its files.
 * ``held-out RUN_DIR --arm NAME --episodes 200``: archive the run, then evaluate its best
@@ -65,9 +66,10 @@ from run_tools.errors import UsageError, run_cli  # noqa: E402
 
 #: The committed archive of the study's runs.
 ARCHIVE = Path("benchmarks/results/lift_learning")
-#: What the archive keeps of a run: the reward ablation's files plus the validation
-#: episodes' own log (SB3's evaluations.npz: every validation episode's return and outcome).
-LIFT_ARCHIVED = (*ARCHIVED, "logs/session_*/evaluations.npz")
+#: What the archive keeps of a run: the reward ablation's files, the validation episodes'
+#: own log (SB3's evaluations.npz: every validation episode's return and outcome) and a
+#: reset-state curriculum's frontier log (``start_states.jsonl``; its bank, a pickle, stays).
+LIFT_ARCHIVED = (*ARCHIVED, "logs/session_*/evaluations.npz", "start_states.jsonl")
 #: The arm every other arm is compared with: the reward without analytic terms (reach,
 #: contact, lift, hold and drop only).
 REFERENCE_ARM = "no_analytic"

@@ -211,8 +211,8 @@ def plot_holds(holds: Sequence[EpisodeHold], fits: dict[str, WeightFit | None],
             xs = np.linspace(w.min(), w.max(), 20)
             ax.plot(xs, fit.slope * xs + fit.intercept, color=colour, lw=1,
                     label=f"fit: {fit.slope:.0f}·W + {fit.intercept:.0f} N (r {fit.r:.2f})")
-    ax.set(xlabel="object weight W (N)", ylabel="tendon tension, sum (N)", ylim=(0, None),
-           title=title)
+    ax.set(xlabel="object weight W (N)", ylabel="tendon tension, sum (N)", ylim=(0, None))
+    ax.set_title(title.replace(" on ", "\non ", 1), fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()

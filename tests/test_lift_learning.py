@@ -127,14 +127,17 @@ def test_seed_means_welch_difference_and_trust_flag_in_the_report(tmp_path):
 
 def test_archive_keeps_no_model_and_replaces_what_grew(tmp_path):
     run = make_run(tmp_path / "runs" / "x_s4", 4, [(100_000, 0.0)])
-    for big in ("best_model.zip", "best_vecnormalize.pkl", "checkpoints/model_100000_steps.zip"):
+    for big in ("best_model.zip", "best_vecnormalize.pkl", "checkpoints/model_100000_steps.zip",
+                "start_states.pkl"):
         (run / big).parent.mkdir(parents=True, exist_ok=True)
         (run / big).write_bytes(b"model")
+    (run / "start_states.jsonl").write_text('{"frontier": [40, 40, 40, 40]}\n')
     root = tmp_path / "archive"
     dest = lift_learning.archive_run(run, "curriculum", root)
     assert dest == root / "LiftCylinder-v0" / "curriculum" / "s4"
     kept = {p.relative_to(dest).as_posix() for p in dest.rglob("*") if p.is_file()}
-    assert kept == {"config.yaml", "seed.txt", "state.json", "logs/session_000/progress.csv"}
+    assert kept == {"config.yaml", "seed.txt", "state.json", "logs/session_000/progress.csv",
+                    "start_states.jsonl"}
     write_session(run, 0, [(50_000, 100.0), (100_000, 200.0), (150_000, 300.0)],
                   [(100_000, 0.0), (150_000, 0.25)])
     lift_learning.archive_run(run, "curriculum", root)
