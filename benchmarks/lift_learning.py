@@ -130,6 +130,7 @@ class RunSummary:
     seed: int
     timeline: ValidationTimeline
     budget: int | None  # the steps the figures are read up to (None: the whole run)
+    env_kwargs: dict[str, Any]  # the gym.make arguments it trained with (its physics)
     held_out: HeldOut | None
     best_timesteps: int | None  # step count of the run's best (validation-picked) model
     trust: TrustRegion | None
@@ -186,8 +187,10 @@ def summarise_run(folder: Path, budget: int | None = None) -> RunSummary:
     except UsageError:  # no PPO update logged yet
         trust = None
     env_id, seed = run_identity(folder)
+    trained = trained_env(folder) or {}
     return RunSummary(env_id.split("/")[-1], folder.parent.name, seed, timeline, budget,
-                      read_held_out(folder), state.get("best_timesteps"), trust)
+                      dict(trained.get("env_kwargs") or {}), read_held_out(folder),
+                      state.get("best_timesteps"), trust)
 
 
 def archived_runs(root: Path, envs: list[str] | None = None,
@@ -282,6 +285,13 @@ def fmt_reached(runs: list[RunSummary], level: float) -> str:
     return f"{len(hits)}/{len(runs)}, median {fmt_steps(float(np.median(hits)))}"
 
 
+def fmt_env_kwargs(runs: list[RunSummary]) -> str:
+    """The env kwargs of an arm's runs (each distinct set once; "-" for the defaults)."""
+    sets = sorted({", ".join(f"{k}={v}" for k, v in r.env_kwargs.items()) or "-"
+                   for r in runs})
+    return "; ".join(sets)
+
+
 def arm_values(runs: list[RunSummary]) -> dict[str, list[float]]:
     """Per-seed held-out success and mean validation success of one arm's runs."""
     means = [r.mean_validation() for r in runs]
@@ -308,10 +318,10 @@ def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> s
         lines += ["", f"Per arm: seed-level mean, 95 % t-interval; difference to "
                       f"`{reference}` with its 95 % Welch interval (points)"
                   + ("" if ref else f" (`{reference}` not archived)") + ".", "",
-                  "| arm | runs | reached 50 % | reached 80 % | held-out success | minus "
-                  f"{reference} | mean validation over training | minus {reference} | "
-                  "trust region kept |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| arm | runs | env kwargs | reached 50 % | reached 80 % | held-out "
+                  f"success | minus {reference} | mean validation over training | minus "
+                  f"{reference} | trust region kept |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for arm in arms:
             arm_runs = [r for r in env_runs if r.arm == arm]
             v = values[arm]
@@ -319,7 +329,8 @@ def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> s
             kept = [r for r in arm_runs if r.trust is not None and not r.trust_outside()]
             with_trust = [r for r in arm_runs if r.trust is not None]
             lines.append(
-                f"| {arm} | {len(arm_runs)} | {fmt_reached(arm_runs, LEVELS[0])} | "
+                f"| {arm} | {len(arm_runs)} | {fmt_env_kwargs(arm_runs)} | "
+                f"{fmt_reached(arm_runs, LEVELS[0])} | "
                 f"{fmt_reached(arm_runs, LEVELS[1])} | {fmt_seed_mean(v['held_out'])} | "
                 + ("-" if is_ref else fmt_welch(v["held_out"], ref and ref["held_out"]))
                 + f" | {fmt_seed_mean(v['mean_validation'])} | "

@@ -114,6 +114,7 @@ def test_seed_means_welch_difference_and_trust_flag_in_the_report(tmp_path):
     assert runs[2].trust.kl_median == pytest.approx(0.1)
     text = lift_learning.report_markdown(runs)
     shaped = next(ln for ln in text.splitlines() if ln.startswith("| shaped | 3 |"))
+    assert "| timestep=0.004, frame_skip=10 |" in shaped
     # mean 85, sd 5: half width t(0.975, 2) * 5 / sqrt(3) = 12.42; the reference has no spread
     half = 4.302652729911275 * 5 / np.sqrt(3)
     assert f"85.0 % [{85 - half:.1f}, {85 + half:.1f}] (3 seeds)" in shaped
