@@ -338,6 +338,9 @@ def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> s
                                                 ref and ref["mean_validation"]))
                 + f" | {len(kept)}/{len(with_trust)} |")
         lines.append("")
+    if runs and runs[0].budget is None:
+        lines += ["Each run is read over its own steps: runs of different lengths compare "
+                  "fairly only with --budget (the same steps for every run).", ""]
     lines.append(f"Trust region: median approx_kl <= {KL_BOUND:g} and median clip fraction "
                  f"<= {CLIP_BOUND:g} over a run's PPO updates (python -m eval.trust_region).")
     return "\n".join(lines) + "\n"
