@@ -15,7 +15,9 @@ our kernels are single-threaded, so the thread's CPU time is the step's).
 
 ``--parts`` also times the parts of the default wrapper's step in the grasp (:func:`parts`):
 the unwrapped step, the contact read, the residual, the mechanics (recomputed or answered by
-its cache), the load margin and the info, and beside them epsilon and the least grip alone.
+its cache), the load margin and the info, and beside them epsilon and the least grip alone;
+and how often a looser mechanics cache would answer in the grasp, at what epsilon error
+(:func:`cache_reach`).
 Results: ``docs/grasp_quality_wrapper.md``, logs in ``benchmarks/results/``.
 
 ``--frame PATH`` also renders the picture of that page: the Shadow hand closed on the block by
@@ -32,6 +34,7 @@ for this process by ``benchmarks.robotics_joint_fix.load_gymnasium_robotics``.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -45,7 +48,7 @@ import numpy as np
 
 from benchmarks.bench_training import GR_ID
 from benchmarks.robotics_joint_fix import load_gymnasium_robotics
-from grasp_env.envs.grasp_mechanics import CONE_EDGES
+from grasp_env.envs.grasp_mechanics import CACHE_NORMAL_TOL, CACHE_POS_TOL, CONE_EDGES, within
 from grasp_env.mechanics import ferrari_canny, min_grip_forces
 from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.wrappers import GraspQuality
@@ -245,6 +248,76 @@ def parts_report(found: dict[str, list[float]], policy: str, num_edges: int) -> 
     return "\n".join(lines)
 
 
+#: (position tolerance in m, normal tolerance) of the caches :func:`cache_reach` tries: the
+#: mechanics cache's own, looser ones, and one that ignores movement (only the contact set).
+CACHE_TOLERANCES = ((CACHE_POS_TOL, CACHE_NORMAL_TOL), (2e-3, 0.04), (5e-3, 0.1), (1e-2, 0.2),
+                    (math.inf, math.inf))
+
+
+def cache_reach(rounds: int, steps: int, seed: int = 0,
+                num_edges: int = CONE_EDGES) -> list[dict[str, float]]:
+    """How often a mechanics cache of each of :data:`CACHE_TOLERANCES` would answer in the
+    scripted grasp, and how far its epsilon would be off there.
+
+    The default wrapper's readings over ``rounds`` rounds of ``steps`` close steps; a cache
+    keeps the last contact set it evaluated (touching hand geoms, count, object-frame points
+    and normals, as ``GraspMechanics.evaluate``) and answers a step whose set is the same and
+    within its tolerances of that one, with that one's epsilon. Per tolerance: the share of
+    steps answered, the share of steps whose contact set (geoms or count) changed since the
+    last evaluation, and the largest and median epsilon error on the answered steps (against
+    the default's epsilon of the step)."""
+    env = GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)
+    quality = env.contact_quality
+    close = shadow_close_action(env.unwrapped.model)
+    episodes = []
+    for r in range(rounds):
+        env.reset(seed=seed + r)
+        data = env.unwrapped.data
+        readings = []
+        for _ in range(steps):
+            env.env.step(close)
+            contacts = quality.contacts(data)
+            _, p_local, n_local = quality.residual(data, contacts)
+            epsilon = quality.grasp(data, contacts, p_local, n_local).epsilon
+            readings.append((contacts.signature() + (contacts.count,), p_local, n_local,
+                             epsilon))
+        episodes.append(readings)
+    env.close()
+    rows = []
+    for pos_tol, normal_tol in CACHE_TOLERANCES:
+        answered, changed, errors = 0, 0, []
+        for readings in episodes:
+            kept = None
+            for key, p_local, n_local, epsilon in readings:
+                if kept is not None and key == kept[0] and within(
+                        p_local, kept[1], pos_tol, n_local, kept[2], normal_tol):
+                    answered += 1
+                    errors.append(abs(kept[3] - epsilon))
+                    continue
+                changed += kept is None or key != kept[0]
+                kept = (key, p_local, n_local, epsilon)
+        total = sum(len(readings) for readings in episodes)
+        rows.append({"pos_tol": pos_tol, "normal_tol": normal_tol, "steps": total,
+                     "answered": answered / total, "set changed": changed / total,
+                     "max error": max(errors, default=0.0),
+                     "median error": statistics.median(errors) if errors else 0.0})
+    return rows
+
+
+def cache_reach_report(rows: list[dict[str, float]], num_edges: int) -> str:
+    """The :func:`cache_reach` table."""
+    lines = [f"mechanics-cache reach in the grasp, close actions, num_edges={num_edges} "
+             f"({rows[0]['steps']} steps):", "",
+             "| tolerance (mm, normal) | steps answered | contact set changed | max epsilon "
+             "error | median epsilon error |", "|---|---|---|---|---|"]
+    for row in rows:
+        tol = ("any movement" if math.isinf(row["pos_tol"])
+               else f"{row['pos_tol'] * 1e3:g}, {row['normal_tol']:g}")
+        lines.append(f"| {tol} | {row['answered'] * 100:.0f} % | {row['set changed'] * 100:.0f} %"
+                     f" | {row['max error']:.4f} | {row['median error']:.4f} |")
+    return "\n".join(lines)
+
+
 def render_grasp(path: Path, size: int = 320) -> str:
     """Render the scripted Shadow-hand grasp to ``path`` (PNG) with its epsilon as caption;
     returns the caption."""
@@ -290,7 +363,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="an opt-in arm GraspQuality(epsilon_every=N) for each N "
                              "(default: 2 4; none: the default arm only)")
     parser.add_argument("--parts", action="store_true",
-                        help="also time the parts of the wrapped step (close actions)")
+                        help="also time the parts of the wrapped step (close actions) and "
+                             "measure how often looser mechanics caches would answer")
     parser.add_argument("--frame", type=Path, default=None,
                         help="also render the scripted grasp with its epsilon to this PNG")
     args = parser.parse_args(argv)
@@ -310,6 +384,8 @@ def main(argv: list[str] | None = None) -> int:
             print()
             print(parts_report(parts(args.rounds, args.steps, args.seed, "close", num_edges),
                                "close", num_edges))
+        print()
+        print(cache_reach_report(cache_reach(args.rounds, args.steps, args.seed), CONE_EDGES))
     if args.frame is not None:
         print(f"{args.frame}: {render_grasp(args.frame)}")
     return 0

@@ -23,7 +23,13 @@ import numpy as np
 import pytest
 
 import grasp_env  # noqa: F401  (registers the envs)
-from benchmarks.bench_grasp_quality import CLOSE_STEPS, report, run, shadow_close_action
+from benchmarks.bench_grasp_quality import (
+    CLOSE_STEPS,
+    cache_reach,
+    report,
+    run,
+    shadow_close_action,
+)
 from benchmarks.robotics_joint_fix import joint_types_fixed
 from grasp_env.envs.info import REWARD_PREFIX
 from grasp_env.tasks.rewards import EPSILON_SCALE
@@ -490,3 +496,15 @@ def test_the_benchmark_counts_how_the_mechanics_answered(robotics):
                                                                 "reused")), arm
     assert answers["wrapped"]["reused"] == 0 < answers["wrapped, epsilon_every=2"]["reused"]
     assert "wrapped, epsilon_every=2: " in report(result)
+
+
+def test_looser_mechanics_caches_answer_more_steps_at_a_larger_epsilon_error(robotics):
+    """The benchmark's cache probe: at the mechanics cache's own tolerances it answers
+    what the default wrapper's cache answered (no error against the default's figures);
+    looser tolerances answer at least as many steps; the contact-set changes are the same."""
+    rows = cache_reach(2, 2 * CLOSE_STEPS)
+    assert rows[0]["max error"] == 0.0 and math.isinf(rows[-1]["pos_tol"])
+    answered = [row["answered"] for row in rows]
+    assert answered == sorted(answered) and answered[-1] > 0.0
+    assert len({row["set changed"] for row in rows}) == 1
+    assert all(row["answered"] + row["set changed"] <= 1.0 for row in rows)
