@@ -12,11 +12,13 @@ evaluation and demonstrations.
 
 A bank is one gzip-compressed pickle: a header (format, env id and kwargs, seeds, versions)
 and the trajectories. Loading checks the header against the env it is meant for.
-Pickles: load only banks you trust. CLI::
+Pickles: load only banks you trust. :func:`start_success` measures which starts a trivial
+policy already holds (where a curriculum's frontier has work to do). CLI::
 
     python -m agents.reference_states --env grasp_env/LiftCylinder-v0 \\
         --env-kwargs '{"timestep": 0.004, "frame_skip": 10}' --episodes 32 --every 5 \\
         --out runs/states.pkl
+    python -m agents.reference_states --probe runs/states.pkl --starts 120,100,80
 """
 
 from __future__ import annotations
@@ -32,19 +34,25 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from grasp_env.envs.state import EnvState
 from run_tools.errors import UsageError, run_cli
 from run_tools.seeds import reference_state_seed
 
-__all__ = ["BANK_FORMAT", "StateBank", "StateBankError", "load_bank", "main", "record_bank",
-           "record_trajectory", "save_bank"]
+__all__ = ["BANK_FORMAT", "PROBE_POLICIES", "StateBank", "StateBankError", "load_bank", "main",
+           "probe_action", "record_bank", "record_trajectory", "save_bank", "start_success"]
 
 #: Written in every bank's header; a loader refuses any other.
 BANK_FORMAT = "grasp_env.reference_states/1"
 #: Episodes tried per trajectory wanted before a bank gives up (the scripted lift succeeds
 #: on 75-97 % of episodes, docs/v1_physics.md).
 TRIES_PER_TRAJECTORY = 4
+#: Trivial policies of the start probe: the zero action (wrist still, tendons at half), every
+#: tendon at -0.2 or +0.5 with the wrist still, the initial policy of a PPO run with
+#: ``log_std_init: -1`` (Gaussian noise of standard deviation e^-1 around zero, clipped) and
+#: uniform random actions.
+PROBE_POLICIES = ("zero", "tendons-0.2", "tendons+0.5", "ppo_start", "random")
 
 
 class StateBankError(UsageError):
@@ -170,24 +178,94 @@ def load_bank(path: str | Path, env_id: str | None = None,
                      dict(header["versions"]), trajectories)
 
 
+def probe_action(name: str, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
+    """One action of the probe policy ``name`` (:data:`PROBE_POLICIES`)."""
+    from grasp_env.envs.lift import WRIST_COMMANDS
+
+    action = np.zeros(shape, dtype=np.float32)
+    if name.startswith("tendons"):
+        action[WRIST_COMMANDS:] = float(name[len("tendons"):])
+    elif name == "ppo_start":
+        action[:] = np.clip(rng.normal(0.0, np.exp(-1.0), shape), -1.0, 1.0)
+    elif name == "random":
+        action[:] = rng.uniform(-1.0, 1.0, shape)
+    elif name != "zero":
+        raise UsageError(f"unknown probe policy {name!r} (one of {', '.join(PROBE_POLICIES)})")
+    return action
+
+
+def start_success(env: gym.Env, trajectories: Sequence[Sequence[EnvState]], step: int,
+                  policy: str, seed: int = 0) -> tuple[int, int]:
+    """Episodes of ``policy`` restored at recorded step ``step`` of each trajectory that has
+    one and run to the env's horizon: (successes, episodes). A success ends in
+    ``is_success`` without being terminated (dropped or crushed)."""
+    base = env.unwrapped
+    rng = np.random.default_rng(seed)
+    successes = episodes = 0
+    for trajectory in trajectories:
+        state = next((s for s in trajectory if s.step == step), None)
+        if state is None:
+            continue
+        env.reset(options={"state": state})
+        episodes += 1
+        terminated, info = False, {}
+        while base.step_count < base.time_horizon and not terminated:
+            _, _, terminated, _, info = env.step(probe_action(policy, env.action_space.shape,
+                                                              rng))
+        successes += bool(info.get("is_success", False)) and not terminated
+    return successes, episodes
+
+
+def _probe(bank_file: str, starts: str, n_trajectories: int, policies: str) -> None:
+    from run_tools.envs import make_env
+
+    bank = load_bank(bank_file)
+    env = make_env(bank.env_id, bank.env_kwargs)
+    names = policies.split(",")
+    trajectories = bank.trajectories[:n_trajectories]
+    print(f"{bank.env_id} {bank.env_kwargs}: success from recorded step, "
+          f"{len(trajectories)} trajectories")
+    print("| start step | " + " | ".join(names) + " |")
+    print("|---" * (len(names) + 1) + "|")
+    for step in (int(x) for x in starts.split(",")):
+        cells = ["{}/{}".format(*start_success(env, trajectories, step, name))
+                 for name in names]
+        print(f"| {step} | " + " | ".join(cells) + " |", flush=True)
+    env.close()
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m agents.reference_states",
         description="Record the scripted lift reference's successful episodes as a bank of "
                     "states for a reset-state curriculum (docs/curriculum.md).")
-    parser.add_argument("--env", required=True, help="lift env id, as in training")
+    parser.add_argument("--env", help="lift env id, as in training (to record a bank)")
     parser.add_argument("--env-kwargs", default="{}",
                         help="gymnasium.make kwargs as JSON, exactly the training env's")
     parser.add_argument("--episodes", type=int, default=32,
                         help="successful trajectories to keep")
     parser.add_argument("--every", type=int, default=5, help="keep every this-th step")
     parser.add_argument("--seed", type=int, default=0, help="bank seed (seed block)")
-    parser.add_argument("--out", required=True, help="bank file to write")
+    parser.add_argument("--out", help="bank file to write")
+    parser.add_argument("--probe", metavar="BANK",
+                        help="instead of recording: success of trivial policies started from "
+                             "this bank's states (a markdown table)")
+    parser.add_argument("--starts", default="120,110,100,90,80,70",
+                        help="--probe: recorded steps to start from, comma-separated")
+    parser.add_argument("--trajectories", type=int, default=16,
+                        help="--probe: first this many trajectories of the bank")
+    parser.add_argument("--policies", default=",".join(PROBE_POLICIES),
+                        help="--probe: comma-separated, of " + ", ".join(PROBE_POLICIES))
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.probe is not None:
+        _probe(args.probe, args.starts, args.trajectories, args.policies)
+        return 0
+    if args.env is None or args.out is None:
+        raise UsageError("give --env and --out to record a bank (or --probe BANK)")
     try:
         kwargs = json.loads(args.env_kwargs)
     except json.JSONDecodeError as exc:

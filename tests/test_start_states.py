@@ -22,8 +22,10 @@ from agents.reference_states import (
     BANK_FORMAT,
     StateBankError,
     load_bank,
+    probe_action,
     record_bank,
     save_bank,
+    start_success,
 )
 from grasp_env.envs.state import StateMismatchError
 from grasp_env.wrappers import CurriculumSchedule, StartStateCurriculum, StartStateError
@@ -98,6 +100,19 @@ def test_bank_records_successful_reference_states_and_round_trips(bank, tmp_path
     (tmp_path / "other.pkl").write_bytes(b"not a bank")
     with pytest.raises(StateBankError, match="not a state bank"):
         load_bank(tmp_path / "other.pkl")
+
+
+def test_start_probe_counts_held_starts(bank):
+    """A still wrist with the grip at half holds the lifted object from step 100 (the
+    probe table of docs/curriculum.md); no trajectory has a state at step 99."""
+    env = make()
+    assert start_success(env, bank.trajectories, 100, "zero") == (2, 2)
+    assert start_success(env, bank.trajectories, 99, "zero") == (0, 0)
+    rng = np.random.default_rng(0)
+    assert np.all(probe_action("tendons+0.5", (22,), rng)[6:] == 0.5)
+    assert np.all(probe_action("tendons+0.5", (22,), rng)[:6] == 0.0)
+    with pytest.raises(UsageError, match="unknown probe policy"):
+        probe_action("wiggle", (22,), rng)
 
 
 def test_reference_seed_block_lies_above_every_other_block():
