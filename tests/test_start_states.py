@@ -244,7 +244,9 @@ def test_gymnasium_check_env_passes_on_the_wrapped_env(bank):
 
     env = StartStateCurriculum(make(), bank.trajectories, plain_fraction=0.5)
     check_env(env.unwrapped, skip_render_check=True)
-    check_env(env, skip_render_check=True)
+    # gymnasium notes that a wrapper is checked; any other warning still shows
+    with pytest.warns(UserWarning, match="different from the unwrapped version"):
+        check_env(env, skip_render_check=True)
 
 
 # ---------------------------------------------------------------------- training
