@@ -164,11 +164,12 @@ class ContactQuality:
         mechanics cache, or (``epsilon_every`` > 1, between evaluations) the last ones."""
         tally = self.tally
         tally.measured += 1
-        grasping = contacts.count >= MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]
-        self._since += 1
-        if self._since < self._every and grasping and self._grasping:
-            return self._mechanics.metrics
-        self._since, self._grasping = 0, grasping
+        if self._every > 1:
+            grasping = contacts.count >= MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]
+            self._since += 1
+            if self._since < self._every and grasping and self._grasping:
+                return self._mechanics.metrics
+            self._since, self._grasping = 0, grasping
         before = self._mechanics.metrics
         grasp = self._mechanics.evaluate(data, contacts, data.xipos[self._body], p_local,
                                          n_local, self._weight_force, self._length)
