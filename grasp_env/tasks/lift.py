@@ -7,7 +7,9 @@ and yaw. Everything the task adds to the engine is here, once: its arguments
 can be lifted are drawn, ``envs.liftability``), its scene (table, wrist, the wrist commands
 at the front of the action), its observation blocks (:data:`OBSERVATION_EXTRAS`: wrist
 state, the object on the table), its reward table (:data:`TERMS`: the shared grasp terms on
-the hand-object contacts only, plus ``reach`` and ``lift``), its outcome
+the hand-object contacts only, plus ``reach``, ``lift`` and the sparse ``success``; with
+``lift_gate``, ``lift`` and ``hold`` count only while the grasp carries the object,
+``tasks.rewards.RewardGate``), its outcome
 (``tasks.lift_outcome``) and its info keys (:data:`STEP_INFO`). The table's contacts are
 never hand contacts, so the table's support never enters epsilon, the grip LP, the statics
 or the wrench residual. The docstring spec is rendered by ``tasks.lift_doc``.
@@ -45,13 +47,22 @@ from grasp_env.hand.wrist import (
 from grasp_env.shapes import ObjectShape, SceneObject
 from grasp_env.tasks.base import StepReadings, Task
 from grasp_env.tasks.lift_outcome import LiftOutcome, LiftTracker
-from grasp_env.tasks.rewards import GRASP_TERMS, RESIDUAL_CAP, grasp_terms, term_table
+from grasp_env.tasks.rewards import (
+    GATE_KINDS,
+    GRASP_TERMS,
+    RESIDUAL_CAP,
+    RewardGate,
+    finger_normal_forces,
+    grasp_terms,
+    success_term,
+    term_table,
+)
 
-__all__ = ["ARGUMENTS", "DEFAULT_WEIGHTS", "DEFINITIONS", "LIFT_ARGUMENTS",
-           "LIFT_DEFAULT_RANGES", "LiftConfig", "LiftRanges", "LiftTask", "OBSERVATION_DOC",
-           "OBSERVATION_EXTRAS", "REACH_SCALE", "RESET_INFO", "REWARD_TERMS", "STEP_INFO",
-           "STEP_INFO_KEYS", "TERMS", "WRIST_COMMANDS", "WristIds", "fill_lift_extra",
-           "lift_reward_terms"]
+__all__ = ["ARGUMENTS", "DEFAULT_WEIGHTS", "DEFINITIONS", "GATED_TERMS", "LIFT_ARGUMENTS",
+           "LIFT_DEFAULT_RANGES", "LiftConfig", "LiftRanges", "LiftTask", "MAX_GATE_FORCE",
+           "MAX_GATE_MARGIN", "OBSERVATION_DOC", "OBSERVATION_EXTRAS", "REACH_SCALE", "RESET_INFO", "REWARD_TERMS", "STEP_INFO",
+           "STEP_INFO_KEYS", "TERMS", "THUMB", "WRIST_COMMANDS", "WristIds", "fill_lift_extra",
+           "lift_reward_terms", "reward_gate"]
 
 #: Number of wrist commands at the front of the action.
 WRIST_COMMANDS = len(WRIST_JOINTS)
@@ -68,6 +79,13 @@ MIN_ACCEPTANCE = 0.05
 #: Largest object position range and hand start jitter (m).
 MAX_POSITION_RANGE = 0.1
 MAX_HAND_JITTER = 0.05
+#: Largest thresholds of the reward gate: load margin (weights) and finger force (N). Above
+#: them the gate would almost never open (the scripted reference's grasp has a few weights
+#: of margin and a few N to tens of N per finger).
+MAX_GATE_MARGIN = 100.0
+MAX_GATE_FORCE = 1000.0
+#: Finger index of the thumb in the contacts' finger indices (``constants.FINGERS`` order).
+THUMB = constants.FINGERS.index("thumb")
 
 #: Default object ranges (m, kg; default 190 mm hand, sizes scale with ``hand_length /
 #: 0.19``): the hold tasks' (``config.DEFAULT_RANGES``), except that the pyramid is at least
@@ -101,6 +119,18 @@ LIFT_ARGUMENTS: tuple[Argument, ...] = (
     Argument("drop_distance", 0.05,
              "m the object may move in the palm frame after lift-off before it counts as "
              "dropped"),
+    Argument("lift_gate", "none",
+             f"one of {', '.join(map(repr, GATE_KINDS))}: on which steps ``lift`` and "
+             "``hold`` count (see Rewards): every step; only where ``info['load_margin']`` "
+             ">= ``lift_gate_margin``; only where the thumb and at least one other finger "
+             "each press on the object with more than ``lift_gate_force``"),
+    Argument("lift_gate_margin", 0.0,
+             f"with ``lift_gate='load_margin'``: the least load margin, in weights, that "
+             f"opens the gate, in (-1, {MAX_GATE_MARGIN:g}] (0: the applied forces' friction "
+             "along the weight just carries it; -1 is no contact)"),
+    Argument("lift_gate_force", 1.0,
+             f"with ``lift_gate='contacts'``: N of summed contact normal force each of the "
+             f"thumb and another finger must exceed, in [0, {MAX_GATE_FORCE:g}]"),
 )
 #: Every argument but the size range and the reward weights, in documented order.
 ARGUMENTS: tuple[Argument, ...] = config.engine_arguments(LIFT_ARGUMENTS, LIFT_EPISODE_STEPS)
@@ -116,16 +146,22 @@ TERMS: dict[str, tuple[float, str]] = {
     "reach": (0.5, f"-min(|grasp-region centre - object centre| / {REACH_SCALE:g} m, 1)"),
     **{k: GRASP_TERMS[k] for k in ("approach", "contact", "closure", "force_closure")},
     "lift": (2.0, "min(max(rise, 0) / lift_height, 1): rise of the object above its resting "
-                  "pose"),
+                  "pose; 0 on the steps the gate (``lift_gate``) keeps closed"),
     "hold": (GRASP_TERMS["hold"][0], "1 while the object is at least lift_height above its "
-                                     "resting pose (and not dropped)"),
+                                     "resting pose (and not dropped); 0 on the steps the gate "
+                                     "keeps closed"),
     "equilibrium": (GRASP_TERMS["equilibrium"][0],
                     f"after lift-off: -min(wrench residual, {RESIDUAL_CAP:g}); 0 before"),
     "effort": GRASP_TERMS["effort"],
     "drop": (GRASP_TERMS["drop"][0], "-1 on the step the object is dropped after lift-off "
                                      "or crushed (terminates)"),
+    # last, so that its 0 (default weight) adds nothing to the sum of the terms before it
+    "success": (0.0, "1 on the episode's last step (the time horizon) if it succeeded, else 0: "
+                     "the sparse reward (off by default)"),
 }
 REWARD_TERMS, DEFAULT_WEIGHTS, DEFINITIONS = term_table(TERMS)
+#: The terms a closed reward gate sets to 0.
+GATED_TERMS: tuple[str, ...] = ("lift", "hold")
 
 #: Keys of ``info`` on every step (the unstable-step path included).
 STEP_INFO: dict[str, str] = {
@@ -169,11 +205,14 @@ def lift_reward_terms(*, reach_distance: float, rise: float, lift_height: float,
                       fingers_in_contact: int, n_fingers: int, epsilon: float,
                       force_closure: bool, residual: float, failed: bool,
                       applied_tension: float, tension_needed: float,
-                      max_tension: float) -> dict[str, float]:
+                      max_tension: float, success: bool = False, last_step: bool = False,
+                      gate_open: bool = True) -> dict[str, float]:
     """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
     ``lifted``: the object has lifted off (rise >= lift_off_height) this episode;
-    ``at_height``: rise >= lift_height now; ``failed``: dropped or crushed on this step.
+    ``at_height``: rise >= lift_height now; ``failed``: dropped or crushed on this step;
+    ``success``: the episode's success flag now; ``last_step``: the episode's time horizon
+    is reached; ``gate_open``: the reward gate lets :data:`GATED_TERMS` count on this step.
     """
     terms = grasp_terms(
         tip_gaps=tip_gaps, fingers_in_contact=fingers_in_contact, n_fingers=n_fingers,
@@ -182,7 +221,26 @@ def lift_reward_terms(*, reach_distance: float, rise: float, lift_height: float,
         tension_needed=tension_needed, max_tension=max_tension)
     terms["reach"] = -min(reach_distance / REACH_SCALE, 1.0)
     terms["lift"] = min(max(rise, 0.0) / lift_height, 1.0)
+    terms["success"] = success_term(success, last_step)
+    if not gate_open:
+        for name in GATED_TERMS:
+            terms[name] = 0.0
     return terms
+
+
+def reward_gate(kwargs: Mapping[str, Any], args: Mapping[str, Any]) -> RewardGate:
+    """The gate of ``lift_gate`` and its threshold (``args``: the completed arguments;
+    ``kwargs``: those given, so that a threshold given for another gate raises)."""
+    kind = arguments.choice(args["lift_gate"], "lift_gate", GATE_KINDS)
+    for name, needs in (("lift_gate_margin", "load_margin"), ("lift_gate_force", "contacts")):
+        if name in kwargs and kind != needs:
+            raise ValueError(f"{name} applies only with lift_gate={needs!r}, got "
+                             f"lift_gate={kind!r}")
+    margin = arguments.real(args["lift_gate_margin"], "lift_gate_margin", -1.0,
+                            MAX_GATE_MARGIN, low_open=True,
+                            why=" (-1 is the margin without contact)")
+    force = arguments.real(args["lift_gate_force"], "lift_gate_force", 0.0, MAX_GATE_FORCE)
+    return RewardGate(str(kind), margin, force)
 
 
 @dataclass(frozen=True)
@@ -222,6 +280,15 @@ class LiftConfig(EngineConfig):
     hold_time: float
     lift_off_height: float
     drop_distance: float
+    reward_gate: RewardGate = RewardGate()
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickle, completing a config pickled before a field or reward term existed (env
+        states and state banks recorded then) with its default: what it was recorded under."""
+        weights = state.get("weights")
+        if weights is not None and any(t not in weights for t in REWARD_TERMS):
+            state = {**state, "weights": {**DEFAULT_WEIGHTS, **weights}}
+        self.__dict__.update({"reward_gate": RewardGate(), **state})
 
     @classmethod
     def from_kwargs(cls, shape: ObjectShape, kwargs: Mapping[str, Any]) -> LiftConfig:
@@ -256,6 +323,7 @@ class LiftConfig(EngineConfig):
             lift_off_height=_lift_off(args["lift_off_height"], lift_height),
             drop_distance=real(args["drop_distance"], "drop_distance", 0.0, 1.0,
                                low_open=True),
+            reward_gate=reward_gate(kwargs, args),
         )
 
 
@@ -321,6 +389,8 @@ class LiftTask(Task):
         self.target = np.zeros(WRIST_COMMANDS)
         self.lift = _NO_LIFT
         self._rest_pose = np.zeros(7)
+        #: whether the reward gate let ``lift`` and ``hold`` count on the last step
+        self.gate_open = True
 
     def action_size(self) -> int:
         return WRIST_COMMANDS + len(self.scene.ids.actuators)
@@ -399,6 +469,9 @@ class LiftTask(Task):
 
     def reward_terms(self, readings: StepReadings, outcome: LiftOutcome) -> dict[str, float]:
         r, summary, grasp, gap = readings, readings.contacts, readings.grasp, self._gap
+        gate = self.config.reward_gate
+        self.gate_open = gate.kind == "none" or gate.is_open(
+            r.forces.load_margin, self.finger_forces() if gate.reads_contacts else None, THUMB)
         return lift_reward_terms(
             reach_distance=float(np.sqrt(gap @ gap)), rise=outcome.rise,
             lift_height=self.config.lift_height, lifted=outcome.lifted,
@@ -406,7 +479,18 @@ class LiftTask(Task):
             fingers_in_contact=summary.fingers_in_contact, n_fingers=r.n_fingers,
             epsilon=grasp.epsilon, force_closure=grasp.force_closure,
             residual=summary.residual, failed=r.failed, applied_tension=r.applied_tension,
-            tension_needed=grasp.tension_needed, max_tension=r.max_tension)
+            tension_needed=grasp.tension_needed, max_tension=r.max_tension,
+            success=outcome.success, last_step=r.step >= r.horizon, gate_open=self.gate_open)
+
+    def finger_forces(self) -> np.ndarray:
+        """(n_fingers,) summed normal force (N) of each finger's contacts on the object now:
+        the hand-object contacts the mechanics read (``features.hand_object_contacts``),
+        gathered again (the contacts gate's one extra pass per step)."""
+        scene = self.scene
+        ids = scene.ids
+        contacts = features.hand_object_contacts(scene.model, scene.data,
+                                                 ids.object_geom_mask, ids.geom_finger)
+        return finger_normal_forces(contacts.fingers, contacts.normal_forces, ids.n_fingers)
 
     def add_step_info(self, info: dict[str, Any], outcome: LiftOutcome, stable: bool) -> None:
         info["object_rise"] = outcome.rise

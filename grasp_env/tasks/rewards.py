@@ -7,18 +7,26 @@ hand-object grasp the hold and lift tasks share: ``approach`` (fingertips to the
 the task says the object's weight is on the hand, and while it is held), ``effort`` and
 ``drop``. The engine multiplies every term by its weight (kwarg ``<term>_weight``), reports
 it in ``info`` as ``reward_<term>`` and returns their sum, in the task's term order.
+
+A :class:`RewardGate` makes some of a task's terms count only on the steps where the grasp
+carries the object, by one of two readings of the step's contacts: the applied forces'
+``load_margin`` (the analytic quality that best predicts a lift, docs/metric_validity.md) or
+Isaac Lab Dexsuite's contact heuristic (the thumb and another finger each pressing on the
+object). The reward ablation of the lift tasks compares them (docs/rewards.md).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["APPROACH_SCALE", "EPSILON_SCALE", "GRASP_TERMS", "MARGIN_SCALE", "RESIDUAL_CAP",
-           "closure_term", "equilibrium_term", "force_closure_term", "grasp_terms",
-           "margin_term", "scale_terms", "term_table"]
+__all__ = ["APPROACH_SCALE", "EPSILON_SCALE", "GATE_KINDS", "GRASP_TERMS", "MARGIN_SCALE",
+           "RESIDUAL_CAP", "RewardGate", "closure_term", "contact_gate", "equilibrium_term",
+           "finger_normal_forces", "force_closure_term", "grasp_terms", "load_margin_gate",
+           "margin_term", "scale_terms", "success_term", "term_table"]
 
 #: Fingertip distance (m) beyond which ``approach`` is at its floor of -1.
 APPROACH_SCALE = 0.05
@@ -102,3 +110,66 @@ def scale_terms(terms: Mapping[str, float], weights: Mapping[str, float],
                 names: tuple[str, ...]) -> dict[str, float]:
     """``{term: weight * value}`` over ``names`` (a missing key is a KeyError)."""
     return {k: weights[k] * float(terms[k]) for k in names}
+
+
+def success_term(success: bool, last_step: bool) -> float:
+    """1 on the episode's last step (its time horizon) if it succeeded, else 0: the sparse
+    reward, paid once per successful episode."""
+    return 1.0 if (success and last_step) else 0.0
+
+
+#: What a :class:`RewardGate` reads: ``none`` (always open), ``load_margin`` (the applied
+#: forces' spare friction along the weight), ``contacts`` (per-finger pressing forces).
+GATE_KINDS: tuple[str, ...] = ("none", "load_margin", "contacts")
+
+
+def load_margin_gate(load_margin: float, threshold: float) -> bool:
+    """True when the applied forces' ``load_margin`` (weights) is at least ``threshold``; a
+    non-finite margin never opens it."""
+    return math.isfinite(load_margin) and load_margin >= threshold
+
+
+def finger_normal_forces(fingers: np.ndarray, normal_forces: np.ndarray,
+                         n_fingers: int) -> np.ndarray:
+    """(n_fingers,) sum of the contacts' normal forces (N) per finger index; contacts of the
+    palm (index ``n_fingers``) or of no finger (-1) are left out."""
+    own = (fingers >= 0) & (fingers < n_fingers)
+    return np.bincount(fingers[own], weights=normal_forces[own], minlength=n_fingers)
+
+
+def contact_gate(finger_forces: np.ndarray, thumb: int, threshold: float) -> bool:
+    """Isaac Lab Dexsuite's grasp heuristic: the thumb (index ``thumb``) and at least one
+    other finger each press on the object with more than ``threshold`` N (summed over the
+    finger's contacts)."""
+    pressing = finger_forces > threshold
+    return bool(pressing[thumb]) and int(pressing.sum()) >= 2
+
+
+@dataclass(frozen=True)
+class RewardGate:
+    """When a task's gated terms count: on every step (``kind="none"``), on the steps whose
+    ``load_margin`` is at least ``margin`` weights, or on those where the thumb and another
+    finger each press with more than ``force`` N (``kind="contacts"``). The task zeroes its
+    gated terms on the other steps."""
+
+    kind: str = "none"
+    margin: float = 0.0
+    force: float = 1.0
+
+    @property
+    def reads_contacts(self) -> bool:
+        """True when :meth:`is_open` needs the per-finger forces."""
+        return self.kind == "contacts"
+
+    def is_open(self, load_margin: float, finger_forces: np.ndarray | None,
+                thumb: int = 0) -> bool:
+        """Whether the gated terms count on a step with this ``load_margin`` and these
+        per-finger normal forces (:func:`finger_normal_forces`; only ``contacts`` reads
+        them)."""
+        if self.kind == "none":
+            return True
+        if self.kind == "load_margin":
+            return load_margin_gate(load_margin, self.margin)
+        if finger_forces is None:
+            raise ValueError("the contacts gate needs the per-finger normal forces")
+        return contact_gate(finger_forces, thumb, self.force)
