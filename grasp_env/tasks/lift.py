@@ -60,9 +60,9 @@ from grasp_env.tasks.rewards import (
 
 __all__ = ["ARGUMENTS", "DEFAULT_WEIGHTS", "DEFINITIONS", "GATED_TERMS", "LIFT_ARGUMENTS",
            "LIFT_DEFAULT_RANGES", "LiftConfig", "LiftRanges", "LiftTask", "MAX_GATE_FORCE",
-           "MAX_GATE_MARGIN", "OBSERVATION_DOC", "OBSERVATION_EXTRAS", "REACH_SCALE", "RESET_INFO", "REWARD_TERMS", "STEP_INFO",
-           "STEP_INFO_KEYS", "TERMS", "THUMB", "WRIST_COMMANDS", "WristIds", "fill_lift_extra",
-           "lift_reward_terms", "reward_gate"]
+           "MAX_GATE_MARGIN", "OBSERVATION_DOC", "OBSERVATION_EXTRAS", "REACH_SCALE",
+           "RESET_INFO", "REWARD_TERMS", "STEP_INFO", "STEP_INFO_KEYS", "TERMS", "THUMB",
+           "WRIST_COMMANDS", "WristIds", "fill_lift_extra", "lift_reward_terms", "reward_gate"]
 
 #: Number of wrist commands at the front of the action.
 WRIST_COMMANDS = len(WRIST_JOINTS)
@@ -123,7 +123,7 @@ LIFT_ARGUMENTS: tuple[Argument, ...] = (
              f"one of {', '.join(map(repr, GATE_KINDS))}: on which steps ``lift`` and "
              "``hold`` count (see Rewards): every step; only where ``info['load_margin']`` "
              ">= ``lift_gate_margin``; only where the thumb and at least one other finger "
-             "each press on the object with more than ``lift_gate_force``"),
+             "each press on the object with more than ``lift_gate_force`` N"),
     Argument("lift_gate_margin", 0.0,
              f"with ``lift_gate='load_margin'``: the least load margin, in weights, that "
              f"opens the gate, in (-1, {MAX_GATE_MARGIN:g}] (0: the applied forces' friction "

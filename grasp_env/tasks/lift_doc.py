@@ -106,6 +106,16 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
     weight) and the grip LP and tendon statics are those of the weight on the hand's
     contacts. The wrist's effort is not in ``effort`` (tendon tensions only).
 
+    ``lift_gate`` (default ``'none'``) makes ``lift`` and ``hold`` count only on the steps
+    where the grasp carries the object, all other terms unchanged: ``'load_margin'``, where
+    ``info["load_margin"] >= lift_gate_margin`` (default 0: the applied contact forces'
+    friction along the weight at least carries it, ``grasp_env.mechanics.applied``; no
+    contact is -1); ``'contacts'``, where the thumb and at least one other finger each press
+    on the object with more than ``lift_gate_force`` N (default 1, Isaac Lab Dexsuite's
+    heuristic: each finger's contact normal forces summed over the hand-object contacts the
+    mechanics read). ``env.unwrapped.task.gate_open`` says whether the last step's gate was
+    open. ``success`` (weight 0 by default) is the sparse reward.
+
     ## Starting State
     Object drawn per reset (seeded by ``reset(seed=...)``): {ranges}, material uniformly
     from ``materials`` (mu uniform in its range: plastic 0.3-0.4, metal 0.2-0.3, rubber
