@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +76,9 @@ class EnvFactory:
     factory is pickled, and it re-runs the registration (``import grasp_env``) in the worker.
     In a worker it also leaves SIGINT/SIGTERM to the main process (which saves a checkpoint)
     and sends MuJoCo's warnings to the ``mujoco`` logger (and ``mujoco_log``, if given).
+    ``wrap``, if given, wraps the env inside the Monitor (``Monitor(wrap(gym.make(...)))``,
+    so the Monitor records the episodes as the wrapper ran them); it is pickled with the
+    factory, so it must be picklable too (a module-level function or a class instance).
     """
 
     def __init__(
@@ -83,11 +87,13 @@ class EnvFactory:
         env_kwargs: dict[str, Any] | None = None,
         monitor_file: str | None = None,
         mujoco_log: str | None = None,
+        wrap: Callable[[gym.Env], gym.Env] | None = None,
     ) -> None:
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs or {})
         self.monitor_file = monitor_file
         self.mujoco_log = mujoco_log
+        self.wrap = wrap
 
     def __call__(self) -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
@@ -95,6 +101,12 @@ class EnvFactory:
         ignore_interrupts_in_worker()
         route_mujoco_warnings(self.mujoco_log)
         env = make_env(self.env_id, self.env_kwargs)
+        if self.wrap is not None:
+            try:
+                env = self.wrap(env)
+            except BaseException:
+                env.close()
+                raise
         return Monitor(env, filename=self.monitor_file)
 
 
@@ -106,12 +118,14 @@ def make_vec_env(
     monitor_dir: Path | None = None,
     monitor_prefix: str = "env",
     mujoco_log: Path | None = None,
+    wrap: Callable[[gym.Env], gym.Env] | None = None,
 ) -> Any:
     """Build a Monitor-wrapped ``DummyVecEnv``/``SubprocVecEnv`` (not yet seeded or normalised).
 
     ``vec_env="auto"`` uses ``SubprocVecEnv`` when ``n_envs > 1``: on the 2-core target
     machine stepping the MuJoCo envs in parallel is where PPO spends its time. MuJoCo's
-    warnings of every worker go to ``mujoco_log`` when it is given.
+    warnings of every worker go to ``mujoco_log`` when it is given. ``wrap`` (picklable)
+    wraps every worker's env inside its Monitor (see :class:`EnvFactory`).
     """
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -127,11 +141,12 @@ def make_vec_env(
             env_kwargs,
             None if monitor_dir is None else str(monitor_dir / f"{monitor_prefix}_{rank:02d}"),
             None if mujoco_log is None else str(mujoco_log),
+            wrap,
         )
         for rank in range(n_envs)
     ]
-    # Build one env in this process first: constructor errors then surface as a clear
-    # ValueError here instead of an EOFError from a dead worker.
+    # Build one env in this process first: constructor (and ``wrap``) errors then surface
+    # as a clear error here instead of an EOFError from a dead worker.
     fns[0]().close()
     use_subproc = vec_env == "subproc" or (vec_env == "auto" and n_envs > 1)
     return SubprocVecEnv(fns) if use_subproc else DummyVecEnv(fns)

@@ -188,6 +188,30 @@ def test_make_vec_env_reports_constructor_errors() -> None:
         envs.make_vec_env("Pendulum-v1", 1, {"no_such_kwarg": 1})
 
 
+def test_make_vec_env_wraps_each_worker_inside_its_monitor() -> None:
+    from stable_baselines3.common.monitor import Monitor
+
+    venv = envs.make_vec_env("Pendulum-v1", 2, vec_env="dummy", wrap=gym.wrappers.ClipAction)
+    try:
+        for worker in venv.envs:
+            assert isinstance(worker, Monitor)
+            assert isinstance(worker.env, gym.wrappers.ClipAction)
+    finally:
+        venv.close()
+
+    class FailingWrap:
+        closed = False
+
+        def __call__(self, env: gym.Env) -> gym.Env:
+            env.close = lambda: setattr(self, "closed", True)
+            raise RuntimeError("bad wrapper")
+
+    failing = FailingWrap()
+    with pytest.raises(RuntimeError, match="bad wrapper"):
+        envs.make_vec_env("Pendulum-v1", 1, vec_env="dummy", wrap=failing)
+    assert failing.closed  # the env built before the failing wrapper is closed again
+
+
 # --------------------------------------------------------------------------- hyperparameters
 def test_shipped_hyperparameters_resolve() -> None:
     import torch.nn as nn

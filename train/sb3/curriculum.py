@@ -21,13 +21,11 @@ from typing import Any
 import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback
 
-from run_tools.envs import EnvFactory, ensure_env_registered, make_env
+from run_tools.envs import make_vec_env
 from run_tools.errors import UsageError
-from run_tools.runtime import ignore_interrupts_in_worker, route_mujoco_warnings
-from run_tools.seeds import check_n_envs
 from train.hyperparams import StartStates
 
-__all__ = ["BANK_FILE", "FRONTIER_LOG", "CurriculumEnvFactory", "CurriculumLogCallback",
+__all__ = ["BANK_FILE", "FRONTIER_LOG", "CurriculumLogCallback", "WrapInCurriculum",
            "make_curriculum_vec_env", "prepare_bank", "restore_frontiers"]
 
 #: The run folder's bank of reference states, and the log of the workers' frontiers.
@@ -60,50 +58,35 @@ def prepare_bank(run_dir: Path, env_id: str, env_kwargs: dict[str, Any],
     return path
 
 
-class CurriculumEnvFactory(EnvFactory):
-    """A training worker with the curriculum between the env and its Monitor (the Monitor
-    then records the curriculum's episodes as they ran). Picklable: workers load the bank
-    from its file."""
+class WrapInCurriculum:
+    """The ``wrap`` hook of ``run_tools.envs.make_vec_env`` for a training worker: the
+    curriculum between the env and its Monitor (the Monitor then records the curriculum's
+    episodes as they ran). Picklable: each worker loads the bank from its file."""
 
-    def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None, bank_file: str,
-                 schedule: dict[str, Any], monitor_file: str | None = None,
-                 mujoco_log: str | None = None) -> None:
-        super().__init__(env_id, env_kwargs, monitor_file, mujoco_log)
+    def __init__(self, bank_file: str, schedule: dict[str, Any], env_id: str,
+                 env_kwargs: dict[str, Any] | None) -> None:
         self.bank_file = bank_file
         self.schedule = dict(schedule)
+        self.env_id = env_id
+        self.env_kwargs = dict(env_kwargs or {})
 
-    def __call__(self) -> gym.Env:
-        from stable_baselines3.common.monitor import Monitor
-
+    def __call__(self, env: gym.Env) -> gym.Env:
         from agents.reference_states import load_bank
         from grasp_env.wrappers.start_states import StartStateCurriculum
 
-        ignore_interrupts_in_worker()
-        route_mujoco_warnings(self.mujoco_log)
         bank = load_bank(self.bank_file, self.env_id, self.env_kwargs)
-        env = StartStateCurriculum(make_env(self.env_id, self.env_kwargs), bank.trajectories,
-                                   **self.schedule)
-        return Monitor(env, filename=self.monitor_file)
+        return StartStateCurriculum(env, bank.trajectories, **self.schedule)
 
 
 def make_curriculum_vec_env(env_id: str, n_envs: int, env_kwargs: dict[str, Any],
                             bank_file: Path, start_states: StartStates, vec_env: str,
                             monitor_dir: Path, monitor_prefix: str,
                             mujoco_log: Path | None) -> Any:
-    """``run_tools.envs.make_vec_env`` with :class:`CurriculumEnvFactory` workers."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-
-    check_n_envs(n_envs)
-    ensure_env_registered(env_id)
-    monitor_dir.mkdir(parents=True, exist_ok=True)
-    fns = [CurriculumEnvFactory(env_id, env_kwargs, str(bank_file),
-                                start_states.wrapper_kwargs(),
-                                str(monitor_dir / f"{monitor_prefix}_{rank:02d}"),
-                                None if mujoco_log is None else str(mujoco_log))
-           for rank in range(n_envs)]
-    fns[0]().close()  # a bad bank or env fails here, not in a dead worker
-    use_subproc = vec_env == "subproc" or (vec_env == "auto" and n_envs > 1)
-    return SubprocVecEnv(fns) if use_subproc else DummyVecEnv(fns)
+    """``run_tools.envs.make_vec_env`` with every worker in the curriculum
+    (:class:`WrapInCurriculum`); a bad bank fails on the first env, built in this process."""
+    wrap = WrapInCurriculum(str(bank_file), start_states.wrapper_kwargs(), env_id, env_kwargs)
+    return make_vec_env(env_id, n_envs, env_kwargs, vec_env, monitor_dir=monitor_dir,
+                        monitor_prefix=monitor_prefix, mujoco_log=mujoco_log, wrap=wrap)
 
 
 def restore_frontiers(venv: Any, run_dir: Path, timesteps: int) -> list[int] | None:
