@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -20,8 +21,10 @@ from run_tools import argparse_bridge, checkpoints, envs, errors, provenance, se
 from run_tools.argparse_bridge import parse_key_values
 from run_tools.atomic import (
     atomic_write,
+    atomic_write_all,
     atomic_write_text,
     save_model_atomic,
+    save_model_pair_atomic,
     save_vecnormalize_atomic,
 )
 from run_tools.checkpoints import check_spaces
@@ -48,6 +51,39 @@ def test_atomic_write_failure_mid_write_keeps_old_file(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]  # temp file removed
     atomic_write_text(target, "new")
     assert target.read_text() == "new"
+
+
+def test_a_pair_whose_second_write_fails_keeps_both_old_files(tmp_path: Path) -> None:
+    model, stats = tmp_path / "best_model.zip", tmp_path / "best_vecnormalize.pkl"
+    model.write_bytes(b"old model")
+    stats.write_bytes(b"old stats")
+
+    def crash(fh) -> None:
+        fh.write(b"new but trunc")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        atomic_write_all([(model, lambda fh: fh.write(b"new model")), (stats, crash)])
+    assert (model.read_bytes(), stats.read_bytes()) == (b"old model", b"old stats")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [model.name, stats.name]
+
+    class Model:
+        def save(self, fh) -> None:
+            fh.write(b"new model")
+
+    class Unpicklable:
+        def __reduce__(self):
+            raise RuntimeError("killed while pickling")
+
+    with pytest.raises(RuntimeError, match="killed while pickling"):
+        save_model_pair_atomic(Model(), model, Unpicklable(), stats)
+    assert (model.read_bytes(), stats.read_bytes()) == (b"old model", b"old stats")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [model.name, stats.name]
+    assert save_model_pair_atomic(Model(), model, {"count": 1}, stats) == stats
+    assert model.read_bytes() == b"new model"
+    assert pickle.loads(stats.read_bytes()) == {"count": 1}
+    assert save_model_pair_atomic(Model(), tmp_path / "alone.zip", None, tmp_path / "x") is None
+    assert not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])

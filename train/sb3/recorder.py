@@ -6,15 +6,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from run_tools.atomic import save_model_atomic, save_vecnormalize_atomic
+from run_tools.atomic import save_model_pair_atomic
 from train.run_folder import SessionState
 
 
 class RunRecorder:
     """Owns the run folder's model files and ``state.json`` (the resume bookkeeping).
 
-    Every save writes model and VecNormalize files atomically and updates ``state.json`` last,
-    so ``state.json`` always names a complete (model, statistics) pair, even after a kill.
+    Every save writes model and VecNormalize files as one atomic pair (both complete before
+    either is renamed into place) and updates ``state.json`` last, so ``state.json`` always
+    names a complete (model, statistics) pair, even after a kill.
     Only a checkpoint moves its resume point (``num_timesteps``, ``checkpoint``,
     ``vecnormalize``); a best-model save records ``best_mean_reward`` and
     ``best_timesteps`` beside it, so a run killed after one resumes from its checkpoint.
@@ -30,12 +31,8 @@ class RunRecorder:
         self.session_state.write(model.num_timesteps)
 
     def _save_pair(self, model: Any, model_path: Path, vecnorm_path: Path) -> Path | None:
-        save_model_atomic(model, model_path)
-        vecnorm = model.get_vec_normalize_env()
-        if vecnorm is None:
-            return None
-        save_vecnormalize_atomic(vecnorm, vecnorm_path)
-        return vecnorm_path
+        return save_model_pair_atomic(model, model_path, model.get_vec_normalize_env(),
+                                      vecnorm_path)
 
     def save_checkpoint(self, model: Any) -> Path:
         n = int(model.num_timesteps)
