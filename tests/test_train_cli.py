@@ -285,6 +285,21 @@ def test_resume_refuses_conflicting_identity_and_corrupt_checkpoint(
     assert (run / "command.txt").read_text() == before  # a refused resume changes nothing
 
 
+def test_resume_from_an_explicit_file_needs_a_model_checkpoint_name(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(run_dir, run)
+    model = run / "checkpoints" / "model_128_steps.zip"
+    for name in ("algo_128_steps.zip", "model_128_steps", "model_x_steps.zip"):
+        other = model.with_name(name)
+        shutil.copyfile(model, other)
+        proc = run_module("train", "--resume", str(other), "--timesteps", "512", *TINY[-3:])
+        assert_clean_error(proc, "--resume", name, "model_<N>_steps.zip")
+
+
 def test_bad_input_gives_one_line_errors(tmp_path: Path) -> None:
     proc = run_module("train", "--env", "NoSuchEnv-v9", "--timesteps", "10")
     assert_clean_error(proc, "NoSuchEnv-v9", "--env")

@@ -24,7 +24,6 @@ docs/training.md). Model files are SB3 zips holding pickles: load only files you
 from __future__ import annotations
 
 import dataclasses
-import re
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +49,7 @@ from train.backend import Backend, RunPlan
 from train.hyperparams import load_hyperparams, resolve_hyperparams
 from train.run_folder import (
     MUJOCO_LOG,
+    checkpoint_timesteps,
     command_line,
     merge_resumed_config,
     new_run_dir,
@@ -208,13 +208,13 @@ def _prepare_resume(
                                        run_dir)
     state = read_resume_state(run_dir)
     if arg.is_file():  # an explicit checkpoint inside the run folder
+        steps = checkpoint_timesteps(arg)
+        if steps is None or not arg.name.startswith("model_") or arg.suffix != ".zip":
+            raise UsageError(f"--resume: {arg} is not a checkpoints/model_<N>_steps.zip file")
         state["checkpoint"] = str(arg.relative_to(run_dir))
         vn = arg.with_name(arg.name.replace("model_", "vecnormalize_").replace(".zip", ".pkl"))
         state["vecnormalize"] = str(vn.relative_to(run_dir)) if vn.is_file() else None
-        steps = re.fullmatch(r"model_(\d+)_steps\.zip", arg.name)
-        if steps is None:
-            raise UsageError(f"--resume: {arg} is not a checkpoints/model_<N>_steps.zip file")
-        state["num_timesteps"] = int(steps.group(1))
+        state["num_timesteps"] = steps
     return run_dir, merged, raw, state
 
 
