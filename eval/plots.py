@@ -17,6 +17,16 @@ import numpy as np  # noqa: E402
 from eval.report import agent_name  # noqa: E402
 
 
+def save_figure(fig: Any, out: Path, dpi: int = 110) -> Path:
+    """Lay out, write (creating the folder) and close a figure: every PNG of ``eval`` is
+    saved the same way, and a closed figure frees its memory in long evaluation suites."""
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
     """Concatenate the SB3 ``progress.csv`` of every session of a run, sorted by timesteps.
 
@@ -96,11 +106,7 @@ def plot_learning_curves(run_dirs: Sequence[Path], out: Path,
                 ax.plot(x, y, label=key)
         ax.set(xlabel="timesteps", ylabel="mean per step", title=f"Reward terms ({label})")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def plot_success_bins(results: dict[str, Any], name: str, out: Path) -> Path | None:
@@ -123,11 +129,7 @@ def plot_success_bins(results: dict[str, Any], name: str, out: Path) -> Path | N
         ax.text(i, 2, f"n={b['n']}", ha="center", fontsize=8, color="white")
     ax.set(ylim=(0, 105), ylabel="success (%)", xlabel=f"object {block['key']}{unit}",
            title=f"{agent_name(results)} on {results.get('env')}: success by {name}")
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def _fit_line(ax: Any, x: np.ndarray, y: np.ndarray, style: str, color: str, name: str) -> None:
@@ -185,8 +187,4 @@ def plot_tension_vs_weight(results: dict[str, Any], out: Path) -> Path | None:
     ax.set(xlabel="object weight W (N)", ylabel="episode mean force (N)",
            title=f"{agent_name(results)} on {results.get('env')}: tension vs weight")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

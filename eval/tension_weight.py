@@ -195,8 +195,9 @@ def write_episodes_csv(holds: Sequence[EpisodeHold], path: Path) -> None:
 def plot_holds(holds: Sequence[EpisodeHold], fits: dict[str, WeightFit | None],
                title: str, out: Path) -> Path:
     """Applied and needed tension against weight, one point per held episode, with fits."""
-    os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib.pyplot as plt
+
+    from eval.plots import save_figure  # sets the Agg backend
 
     held = [h for h in holds if h.held_steps]
     w = np.array([h.weight for h in held])
@@ -215,11 +216,7 @@ def plot_holds(holds: Sequence[EpisodeHold], fits: dict[str, WeightFit | None],
     ax.set_title(title.replace(" on ", "\non ", 1), fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def run_folder_of(checkpoint: str | None) -> Path | None:

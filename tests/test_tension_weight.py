@@ -61,6 +61,27 @@ def test_summary_names_the_held_episodes_bins_and_slopes():
     assert "| needed | 30.0 | 20.0 | 1.000 |" in text
 
 
+def test_the_plot_is_a_png_with_both_fits_in_its_legend(tmp_path):
+    import matplotlib.figure
+
+    holds = _holds([1.0, 2.0, 3.0], [140.0, 180.0, 220.0], [50.0, 80.0, 110.0])
+    holds.append(tension_weight.hold_of_steps(3, 3, 2.5, False, [], []))  # never held: out
+    saved = []
+    original = matplotlib.figure.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        saved.append([t.get_text() for t in fig.axes[0].get_legend().get_texts()])
+        return original(fig, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(matplotlib.figure.Figure, "savefig", keep)
+        out = tension_weight.plot_holds(holds, tension_weight.fits_of(holds), "t on x",
+                                        tmp_path / "plots" / "tension_vs_weight.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert saved == [["applied tension", "fit: 40·W + 100 N (r 1.00)",
+                      "tension_needed (analytic)", "fit: 30·W + 20 N (r 1.00)"]]
+
+
 def test_a_scripted_lift_reports_its_tendon_tension_while_held():
     env = gym.make("grasp_env/LiftCylinder-v0")
     try:
