@@ -50,8 +50,9 @@ _ENVS: dict[str, tuple[str, int, dict[str, float | int]]] = {
     "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS, {}),
 }
 #: v1: v0's rules on :data:`V1_PHYSICS`, for the tasks whose fidelity it keeps (the hold
-#: tasks). The lift tasks are not registered as -v1: on 5 ms x 8 the scripted lift of the
-#: cylinder loses 25.5 points (docs/v1_physics.md), so their cheaper physics is still open.
+#: tasks). The lift tasks are not registered as -v1: their scripted lifts of the cylinder
+#: move by -25.5 points on 5 ms x 8 and +5.0 on 4 ms x 10 (docs/v1_physics.md), so their
+#: cheaper physics is still open.
 V1_TASKS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 _ENVS.update({env_id.replace("-v0", "-v1"): (_ENVS[env_id][0], _ENVS[env_id][1],
                                              dict(V1_PHYSICS)) for env_id in V1_TASKS})

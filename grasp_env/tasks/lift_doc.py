@@ -162,8 +162,12 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
       benchmarks.lift_reference_agents --version v0 v1 --only scripted_lift``) the scripted
       reference lifts 65.5 % vs 91.0 % of the cylinders (paired -25.5 points [-31.5, -19.5])
       and 85.0 % vs 89.0 % of the pyramids (-4.0 [-9.3, +1.3], drops 11.5 % vs 3.0 %); no
-      trivial policy lifts (0 % of 100 each). Measured with ``--kwargs`` on v0
-      (docs/v1_physics.md).
+      trivial policy lifts (0 % of 100 each). ``timestep=0.004, frame_skip=10`` misses the
+      bar the other way: on 400 paired held-out seeds (``--candidate``) the scripted
+      reference lifts 5.0 points more of the cylinders (94.8 % against 89.8 %, paired [+2.0,
+      +8.0]: it grips more at lift-off) and as many pyramids (89.5 % each) but drops more of
+      them in the air (6.0 % against 3.5 %). Measured with ``--kwargs`` / ``--candidate`` on
+      v0 (docs/v1_physics.md).
     """
 
 
