@@ -33,6 +33,18 @@ Columns, per env step (frame_skip MuJoCo steps), means over all steps:
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --episodes 5 --physics v1
     MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --warm   # our part alone
 
+``--phases`` profiles the lift ids under the scripted lift alone, per phase of the episode
+(:data:`PHASES`: reach, grasp on the table, lifting, held at height; read from each step's
+``info``): median and p90 per env step of the physics, the contact read, the contact pass
+(residual and cache key), the mechanics (with its cache), the observation and the rest; on
+the steps the mechanics recomputed, epsilon, the grip LP and the tendon statics timed alone on
+the same contacts (:func:`mechanics_alone`); contacts per step; the cache's hit rate over the
+steps with contacts. ``--kwargs`` (JSON) is passed to ``gymnasium.make`` (another physics,
+or the mechanics shortcuts of ``envs.grasp_mechanics.MechanicsShortcuts``):
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/profile_step.py --phases --episodes 10 \
+        --kwargs '{"timestep": 0.004, "frame_skip": 10}'
+
 ``--warm`` times ``env.step`` with ``mj_step`` stubbed out after 12 steps of tendon command
 0.2 (hold ids: a held grasp; lift ids: the wrist still, so the hand is still away from the
 object), with the mechanics cached or recomputed, after 0/1/8/20 MuJoCo steps of another
@@ -47,6 +59,7 @@ substep; MuJoCo's own timers are unaffected by that.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -58,6 +71,8 @@ import mujoco
 import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
 
 import grasp_env  # noqa: F401
 from agents.scripted import ConstantTensionAgent
@@ -71,6 +86,8 @@ from benchmarks.bench_setup import (
     scripted_agent,
 )
 from grasp_env.envs import engine, features
+from grasp_env.mechanics import ferrari_canny, min_grip_forces
+from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 
 ENV_IDS = registered_env_ids()
 POLICIES = ("random", "scripted", "max_squeeze")
@@ -244,6 +261,131 @@ def profile(env_id: str, policy: str, episodes: int, physics: str = "v0") -> dic
     return out
 
 
+#: Phases of a scripted lift, told from each step's ``info`` (:func:`lift_phase`).
+PHASES = ("reach", "grasp on table", "lifting", "held at height")
+#: Columns of the ``--phases`` table: parts of :data:`PARTS` and the step's rest.
+PHASE_COLUMNS = ("phys", "cont", "summ", "mech", "obs", "rest", "step")
+#: Timed alone on the same contacts on every recomputed step that can be force closure.
+ALONE = ("epsilon", "grip LP", "statics")
+#: MuJoCo's stage timers per env step in the ``--phases`` table (of ``phys``: collision and
+#: constraint assembly, the constraint solver), then solver iterations per MuJoCo step.
+PHASE_TIMERS = ("pos", "solve")
+
+
+def lift_phase(info: dict[str, Any], lift_height: float) -> str:
+    """The :data:`PHASES` entry of a lift step: reach (no hand-object contact, not lifted),
+    grasp on table (contact, not lifted off), lifting (lifted off, below ``lift_height``),
+    held at height."""
+    if not info["lifted"]:
+        return PHASES[0] if info["contact_count"] == 0 else PHASES[1]
+    return PHASES[3] if info["object_rise"] >= lift_height else PHASES[2]
+
+
+def mechanics_alone(env, contacts: features.ContactSet) -> dict[str, float]:
+    """CPU time (us) of epsilon (``mechanics.ferrari_canny``), the grip LP
+    (``mechanics.min_grip_forces``) and the tendon statics (``TendonStatics.tensions``), each
+    alone, compiled, on ``contacts`` with the env's cone edges and the object's weight: how
+    the mechanics' one compiled pass divides."""
+    mech = env.mechanics
+    com = features.object_com(env.data, env.ids)
+    grasp = contacts.as_grasp(com, env.obj.shape.half_extent)
+    load = np.zeros(6)
+    load[:3] = env.obj.mass * env.model.opt.gravity
+    bodies = env.model.geom_bodyid.astype(np.int64)[contacts.hand_geoms]
+    clock = [time.thread_time_ns()]
+    ferrari_canny(grasp, num_edges=mech.num_edges)
+    clock.append(time.thread_time_ns())
+    grip = min_grip_forces(grasp, load, num_edges=mech.num_edges, backend="compiled")
+    clock.append(time.thread_time_ns())
+    forces = grip.forces if grip.feasible else np.zeros((contacts.count, 3))
+    mech.statics.tensions(env.data, bodies, grasp.positions, forces)
+    clock.append(time.thread_time_ns())
+    return {name: (b - a) * 1e-3 for name, a, b in zip(ALONE, clock[:-1], clock[1:], strict=True)}
+
+
+def make_profiled_env(env_id: str, physics: str, kwargs: dict[str, Any]):
+    """The unwrapped env of ``env_id``: ``make_env`` with ``physics``, or with ``kwargs``
+    given to ``gymnasium.make`` (then ``physics`` must be v0: the kwargs name the physics)."""
+    if not kwargs:
+        return make_env(env_id, physics)
+    if physics != "v0":
+        raise ValueError("give --physics or physics in --kwargs, not both")
+    return gym.make(env_id, **kwargs).unwrapped
+
+
+def profile_phases(env_id: str, episodes: int, kwargs: dict[str, Any] | None = None
+                   ) -> dict[str, dict[str, list[float]]]:
+    """Per phase (:data:`PHASES`) of ``episodes`` scripted lifts (seeds ``SEED_BASE`` + i):
+    each step's :data:`PHASE_COLUMNS` (us, wall clock), ``contacts`` (hand-object),
+    ``hit`` (1: the mechanics cache answered a step with contacts, 0: it recomputed), and
+    :data:`ALONE` on the recomputed steps that can be force closure."""
+    env = make_profiled_env(env_id, "v0", kwargs or {})
+    lift_height = env.config.lift_height
+    found = {ph: {k: [] for k in (*PHASE_COLUMNS, *PHASE_TIMERS, "iter", *ALONE, "contacts",
+                                  "hit")} for ph in PHASES}
+    for ep in range(episodes):
+        obs, info = env.reset(seed=SEED_BASE + ep)
+        agent = scripted_agent(env)
+        agent.reset(obs, info)
+        for _ in range(episode_limit(env_id)):
+            prof = StepProfile()
+            before = {k: env.data.timer[int(TIMERS[k])].duration for k in PHASE_TIMERS}
+            obs, _, term, trunc, info = profiled_step(env, agent.predict(obs), prof)
+            row = found[lift_phase(info, lift_height)]
+            for k in PHASE_TIMERS:
+                row[k].append(1e6 * (env.data.timer[int(TIMERS[k])].duration - before[k]))
+            row["iter"].append(float(np.mean(prof.niter)))
+            parts = {k: v[0] for k, v in prof.parts.items()}
+            named = sum(parts[k] for k in PHASE_COLUMNS[:5])
+            for k in PHASE_COLUMNS[:5]:
+                row[k].append(parts[k])
+            row["rest"].append(prof.total[0] - named)
+            row["step"].append(prof.total[0])
+            count = int(info["contact_count"])
+            row["contacts"].append(count)
+            if count:
+                row["hit"].append(1.0 - prof.recomp[0])
+                contacts = features.hand_object_contacts(env.model, env.data,
+                                                         env.ids.object_geom_mask,
+                                                         env.ids.geom_finger)
+                if prof.recomp[0] and count >= MIN_CONTACTS_FOR_CLOSURE[
+                        contacts.contact_model]:
+                    for k, v in mechanics_alone(env, contacts).items():
+                        row[k].append(v)
+            if term or trunc:
+                break
+    env.close()
+    return found
+
+
+def phases_report(env_id: str, found: dict[str, dict[str, list[float]]]) -> str:
+    """The ``--phases`` table of one env: median / p90 (us) per column and phase."""
+    def cell(values: list[float]) -> str:
+        if not values:
+            return "-"
+        return f"{np.median(values):.0f} / {np.percentile(values, 90):.0f}"
+    lines = [f"{env_id}: us per env step, median / p90 (wall clock; epsilon, grip LP and "
+             "statics: CPU time alone on the recomputed steps)",
+             "| phase | steps | " + " | ".join(PHASE_COLUMNS) + " | "
+             + " | ".join("mj " + k for k in PHASE_TIMERS) + " | solver iter | "
+             + " | ".join(ALONE) + " | contacts (median/max) | cache hits |",
+             "|---" * (3 + len(PHASE_COLUMNS) + len(PHASE_TIMERS) + len(ALONE) + 2) + "|"]
+    for ph in PHASES:
+        row = found[ph]
+        n = len(row["step"])
+        if not n:
+            continue
+        contacts = row["contacts"]
+        hits = row["hit"]
+        lines.append(f"| {ph} | {n} | "
+                     + " | ".join(cell(row[k]) for k in (*PHASE_COLUMNS, *PHASE_TIMERS))
+                     + f" | {np.median(row['iter']):.1f} / {np.percentile(row['iter'], 90):.1f}"
+                     + " | " + " | ".join(cell(row[k]) + f" (n={len(row[k])})" for k in ALONE)
+                     + f" | {np.median(contacts):g}/{max(contacts)} | "
+                     + (f"{np.mean(hits) * 100:.0f} % of {len(hits)}" if hits else "-") + " |")
+    return "\n".join(lines)
+
+
 def warm_overhead(env_id: str, pollute: int, recompute: bool, physics: str = "v0",
                   n: int = 300) -> float:
     """Median wall time (us) of ``env.step`` with MuJoCo's step stubbed out: our part alone,
@@ -288,6 +430,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--policies", nargs="+", choices=POLICIES, default=list(POLICIES))
     parser.add_argument("--warm", action="store_true",
                         help="only env.step with mj_step stubbed (see warm_overhead)")
+    parser.add_argument("--phases", action="store_true",
+                        help="lift ids only, scripted lift: per-phase median / p90 of the "
+                        "step's parts (see profile_phases)")
+    parser.add_argument("--kwargs", type=json.loads, default={},
+                        help="JSON object of gymnasium.make kwargs (--phases)")
     add_physics_option(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -296,6 +443,15 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [e for e in env_ids if e not in ENV_IDS]
     if unknown:
         parser.error(f"--envs: not registered grasp_env ids: {unknown}")
+    if args.phases:
+        lift_ids = [e for e in env_ids if "Lift" in e] if args.envs is None else env_ids
+        print(f"scripted lift per phase, {args.episodes} episodes per env (seeds "
+              f"{SEED_BASE}...), gymnasium.make kwargs {args.kwargs}")
+        for env_id in lift_ids:
+            profile_phases(env_id, 1, args.kwargs)  # warm-up: numba kernels, not timed
+            print()
+            print(phases_report(env_id, profile_phases(env_id, args.episodes, args.kwargs)))
+        return 0
     if args.warm:
         print("env.step with mj_step stubbed, median us (hold ids: a held grasp; lift ids: "
               "the hand away from the object); pollute = MuJoCo steps of another MjData "

@@ -25,6 +25,7 @@ from grasp_env import V1_PHYSICS, constants
 from grasp_env.envs import arguments
 from grasp_env.envs.disturbance import DisturbanceSpec
 from grasp_env.envs.fragility import CRUSH_MULTIPLES, FragilitySpec
+from grasp_env.envs.grasp_mechanics import EXACT, MechanicsShortcuts
 from grasp_env.envs.hand_sizes import HandSizeRanges, hand_size_ranges
 from grasp_env.envs.objects import FRICTION_LIMITS, MASS_LIMITS, MATERIALS, ObjectRanges
 from grasp_env.hand.model import TIMESTEP
@@ -32,6 +33,8 @@ from grasp_env.hand.params import HandParams
 from grasp_env.shapes import ObjectShape
 
 __all__ = ["Argument", "DEFAULT_RANGES", "EngineConfig", "HAND_LENGTH_RANGE",
+           "MECHANICS_ARGUMENTS", "MAX_CACHE_NORMAL_TOL", "MAX_CACHE_POS_TOL",
+           "MAX_MECHANICS_EVERY",
            "HAND_BREADTH_RANGE", "OBJECT_LIMITS_HL", "RENDER_MODES", "V1_CANDIDATE_KWARGS",
            "V1_PHYSICS", "argument_names", "engine_arguments", "engine_fields",
            "object_ranges_for_hand", "parse_kwargs",
@@ -110,6 +113,12 @@ MAX_WEIGHT = 1e6
 #: beyond them the object starts outside the grasp region / the soft contacts blow up.
 MAX_JITTER_HL = 0.1
 MAX_TORSION_HL = 0.1
+#: Mechanics shortcut limits: a cache tolerance beyond them (contacts moved 5 cm, normals
+#: turned ~90 degrees) keeps figures of another grasp; a reuse beyond 100 steps, a whole
+#: hold episode or most of a lift.
+MAX_CACHE_POS_TOL = 0.05
+MAX_CACHE_NORMAL_TOL = 1.0
+MAX_MECHANICS_EVERY = 100
 #: Disturbance limits: pulses per episode, force (weights), torque (weight x L), pulse length.
 MAX_PULSES = 100
 MAX_PULSE_SCALE = 100.0
@@ -157,6 +166,23 @@ OBJECT_AND_HAND_ARGUMENTS: tuple[Argument, ...] = (
     Argument("cone", "elliptic", f"MuJoCo's friction cone, one of {CONES}"),
 )
 
+#: The mechanics' shortcuts (every task; the defaults are v0's exact mechanics; see
+#: ``envs.grasp_mechanics.MechanicsShortcuts`` and docs/performance.md for their costs).
+MECHANICS_ARGUMENTS: tuple[Argument, ...] = (
+    Argument("cone_edges", EXACT.cone_edges,
+             "friction-cone edges per contact of epsilon and the grip LP, 3-16 (fewer: "
+             "cheaper, a smaller epsilon)"),
+    Argument("cache_pos_tol", EXACT.cache_pos_tol,
+             f"m a contact may move in the object frame before the mechanics are "
+             f"recomputed, <= {MAX_CACHE_POS_TOL:g}"),
+    Argument("cache_normal_tol", EXACT.cache_normal_tol,
+             f"max-norm change of a contact normal before the mechanics are recomputed, "
+             f"<= {MAX_CACHE_NORMAL_TOL:g}"),
+    Argument("mechanics_every", EXACT.mechanics_every,
+             f"1-{MAX_MECHANICS_EVERY}: the mechanics' figures stand for this many steps "
+             "while the contact set (touching geoms, count) lasts"),
+)
+
 #: The crush limit (every task, after the task's own arguments).
 CRUSH_ARGUMENTS: tuple[Argument, ...] = (
     Argument("crush_scale", None,
@@ -178,13 +204,14 @@ RENDER_ARGUMENTS: tuple[Argument, ...] = (
 def engine_arguments(task_arguments: tuple[Argument, ...], horizon: int,
                      after_crush: tuple[Argument, ...] = ()) -> tuple[Argument, ...]:
     """Every argument of a task but its size range and reward weights, in documented order:
-    the engine's object, hand and physics rows, the task's ``task_arguments``, the crush
-    rows, ``after_crush``, the horizon hint (default ``horizon`` steps) and rendering."""
+    the engine's object, hand and physics rows, the mechanics' shortcuts, the task's
+    ``task_arguments``, the crush rows, ``after_crush``, the horizon hint (default
+    ``horizon`` steps) and rendering."""
     hint = Argument("max_episode_steps_hint", horizon,
                     "horizon of the ``time`` observation when no TimeLimit is known (see "
                     "Episode End)")
-    return (*OBJECT_AND_HAND_ARGUMENTS, *task_arguments, *CRUSH_ARGUMENTS, *after_crush, hint,
-            *RENDER_ARGUMENTS)
+    return (*OBJECT_AND_HAND_ARGUMENTS, *MECHANICS_ARGUMENTS, *task_arguments,
+            *CRUSH_ARGUMENTS, *after_crush, hint, *RENDER_ARGUMENTS)
 
 
 def argument_names(shape: ObjectShape, task_arguments: tuple[Argument, ...],
@@ -240,6 +267,7 @@ class EngineConfig:
     fragility: FragilitySpec = FragilitySpec()
     disturbance: DisturbanceSpec = DisturbanceSpec()
     hand_sizes: HandSizeRanges | None = None
+    mechanics: MechanicsShortcuts = EXACT
 
 
 def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
@@ -281,11 +309,25 @@ def engine_fields(shape: ObjectShape, args: Mapping[str, Any],
             scale=optional_real(args["crush_scale"], "crush_scale", 0.0, MAX_CRUSH_SCALE),
             window=arguments.integer(args["crush_window"], "crush_window", 1,
                                      MAX_CRUSH_WINDOW)),
+        mechanics=_mechanics_shortcuts(args),
         hand_sizes=hand_size_ranges(
             args["hand_length_range"], args["hand_breadth_range"], hand, HAND_LENGTH_RANGE,
             HAND_BREADTH_RANGE, arguments.boolean(args["allow_any_hand_size"],
                                                   "allow_any_hand_size")),
     )
+
+
+def _mechanics_shortcuts(args: Mapping[str, Any]) -> MechanicsShortcuts:
+    """The :data:`MECHANICS_ARGUMENTS` of ``args`` (as :func:`parse_kwargs` completes
+    them), checked."""
+    return MechanicsShortcuts(
+        cone_edges=arguments.integer(args["cone_edges"], "cone_edges", 3, 16),
+        cache_pos_tol=arguments.real(args["cache_pos_tol"], "cache_pos_tol", 0.0,
+                                     MAX_CACHE_POS_TOL),
+        cache_normal_tol=arguments.real(args["cache_normal_tol"], "cache_normal_tol", 0.0,
+                                        MAX_CACHE_NORMAL_TOL),
+        mechanics_every=arguments.integer(args["mechanics_every"], "mechanics_every", 1,
+                                          MAX_MECHANICS_EVERY))
 
 
 def object_ranges_for_hand(shape: ObjectShape, args: Mapping[str, Any], hand_length: float,

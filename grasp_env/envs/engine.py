@@ -142,7 +142,8 @@ class TaskEnv(RendersScene, gym.Env):
 
     def _new_mechanics(self, scene: HandScene) -> GraspMechanics:
         ids = scene.ids
-        return GraspMechanics(scene.model, ids.tendons, ids.hand_dof, ids.hand_qpos)
+        return GraspMechanics(scene.model, ids.tendons, ids.hand_dof, ids.hand_qpos,
+                              self.task.config.mechanics)
 
     def _use_hand(self, hand: HandParams) -> None:
         """Make ``hand`` this env's hand: its compiled scene from the cache, or built now

@@ -11,6 +11,11 @@ one compiled pass, the same figures bit for bit). Everything is recomputed only
 when the set of touching hand geoms (or the contact count) changes or a contact moved more
 than :data:`CACHE_POS_TOL` (normal more than :data:`CACHE_NORMAL_TOL`) in the object frame
 since the last evaluation; otherwise the cached values are returned.
+:class:`MechanicsShortcuts` (env arguments ``cone_edges``, ``cache_pos_tol``,
+``cache_normal_tol``, ``mechanics_every``; v0: none taken) trades exactness for speed: fewer
+cone edges, a looser cache, or the last figures kept for up to N steps while the contact set
+(touching geoms and count) lasts, however far the contacts move
+(docs/performance.md, "Mechanics shortcuts on the lift tasks", measures each).
 
 :meth:`GraspMechanics.applied` grades the contact forces the hand applies at this step
 (``mechanics.load_margin`` and ``mechanics.friction_margin``, compiled in one pass by
@@ -36,8 +41,9 @@ from grasp_env.mechanics import applied_compiled, applied_margins, assess
 from grasp_env.mechanics.assess import GraspQuality, assess_contacts
 from grasp_env.mechanics.statics import TendonStatics
 
-__all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "NO_CONTACT_FORCES", "AppliedMetrics",
-           "GraspMechanics", "GraspMetrics", "NoTendonStatics", "assess_hand_contacts", "within"]
+__all__ = ["CACHE_NORMAL_TOL", "CACHE_POS_TOL", "CONE_EDGES", "EXACT", "NO_CONTACT_FORCES",
+           "AppliedMetrics", "GraspMechanics", "GraspMetrics", "MechanicsShortcuts",
+           "NoTendonStatics", "assess_hand_contacts", "within"]
 
 #: Contact movement in the object frame (m) below which the cached result is reused.
 CACHE_POS_TOL = 1e-3
@@ -45,6 +51,28 @@ CACHE_POS_TOL = 1e-3
 CACHE_NORMAL_TOL = 0.02
 #: Friction-cone edges per contact for epsilon.
 CONE_EDGES = 8
+
+
+@dataclass(frozen=True)
+class MechanicsShortcuts:
+    """How exactly the env's step evaluates the mechanics; the defaults are v0's (exact up
+    to the cache of :data:`CACHE_POS_TOL` / :data:`CACHE_NORMAL_TOL`).
+
+    ``cone_edges``: friction-cone edges per contact for epsilon and the grip LP (fewer:
+    cheaper, a smaller epsilon); ``cache_pos_tol`` (m) / ``cache_normal_tol``: how far the
+    contacts may move in the object frame before the figures are recomputed;
+    ``mechanics_every`` N: the last evaluation's figures stand for the next N - 1 steps
+    while the contact set (touching hand geoms and contact count) is the same, however far
+    the contacts move; from the N-th step on, the tolerances decide again."""
+
+    cone_edges: int = CONE_EDGES
+    cache_pos_tol: float = CACHE_POS_TOL
+    cache_normal_tol: float = CACHE_NORMAL_TOL
+    mechanics_every: int = 1
+
+
+#: No shortcut: v0's mechanics.
+EXACT = MechanicsShortcuts()
 
 
 @dataclass(frozen=True)
@@ -135,13 +163,13 @@ class GraspMechanics:
     """Cached mechanics for one scene (tendon statics prepared once from the model)."""
 
     def __init__(self, model: mujoco.MjModel, tendons: np.ndarray, hand_dof: np.ndarray,
-                 hand_qpos: np.ndarray) -> None:
+                 hand_qpos: np.ndarray, shortcuts: MechanicsShortcuts = EXACT) -> None:
         statics = TendonStatics(model, tendons, hand_dof)
         if not np.array_equal(statics.qpos_ids, hand_qpos):
             raise ValueError(f"hand_qpos {hand_qpos} are not the qpos of hand_dof {hand_dof}")
         if statics.compiled_unsupported is not None:  # the env needs the fast route
             raise ValueError(statics.compiled_unsupported)
-        self._start(model, statics, CONE_EDGES)
+        self._start(model, statics, shortcuts.cone_edges, shortcuts)
 
     @classmethod
     def contacts_only(cls, model: mujoco.MjModel, num_edges: int = CONE_EDGES
@@ -151,13 +179,16 @@ class GraspMechanics:
         (:class:`NoTendonStatics`); ``num_edges`` friction-cone edges per contact (fewer:
         faster, a smaller epsilon)."""
         mechanics = cls.__new__(cls)
-        mechanics._start(model, NoTendonStatics(model), num_edges)
+        mechanics._start(model, NoTendonStatics(model), num_edges, EXACT)
         return mechanics
 
     def _start(self, model: mujoco.MjModel, statics: TendonStatics | NoTendonStatics,
-               num_edges: int) -> None:
+               num_edges: int, shortcuts: MechanicsShortcuts) -> None:
         self._statics = statics
         self._num_edges = num_edges
+        self._pos_tol = shortcuts.cache_pos_tol
+        self._normal_tol = shortcuts.cache_normal_tol
+        self._every = shortcuts.mechanics_every
         self._geom_body = model.geom_bodyid.astype(np.int64)  # the kernels' index type
         self.reset()
 
@@ -166,25 +197,33 @@ class GraspMechanics:
         """The hand's tendon statics, prepared once from the model."""
         return self._statics
 
+    @property
+    def num_edges(self) -> int:
+        """Friction-cone edges per contact of epsilon and the grip LP."""
+        return self._num_edges
+
     def reset(self) -> GraspMetrics:
         """Forget the cache (a new episode); returns the metrics of no contact."""
         self._key: tuple[int, ...] | None = None
         self._local: tuple[np.ndarray, np.ndarray] | None = None
+        self._age = 0  # steps since the last evaluation (``mechanics_every``)
         self.metrics = GraspMetrics()
         return self.metrics
 
     def cache_state(self) -> tuple[Any, ...]:
-        """The cache (key, object-frame contacts, metrics) as a value, for env snapshots
-        (``envs.state``): its reuse decides the next steps' figures."""
+        """The cache (key, object-frame contacts, metrics, steps since the evaluation) as a
+        value, for env snapshots (``envs.state``): its reuse decides the next steps' figures."""
         local = None if self._local is None else tuple(a.copy() for a in self._local)
-        return self._key, local, self.metrics
+        return self._key, local, self.metrics, self._age
 
     def restore_cache(self, cache: tuple[Any, ...]) -> None:
-        """Put back a :meth:`cache_state` value."""
-        key, local, metrics = cache
+        """Put back a :meth:`cache_state` value (one of three entries, from before
+        ``mechanics_every``, has age 0: what it was recorded under)."""
+        key, local, metrics, *age = cache
         self._key = key
         self._local = None if local is None else tuple(a.copy() for a in local)
         self.metrics = metrics
+        self._age = age[0] if age else 0
 
     def evaluate(self, data: mujoco.MjData, contacts: ContactSet,
                  com: np.ndarray, p_local: np.ndarray, n_local: np.ndarray,
@@ -197,11 +236,14 @@ class GraspMechanics:
         cs = contacts
         key = cs.signature() + (cs.count,)
         if key == self._key and self._local is not None:
-            p0, n0 = self._local
-            # max|p_local - p0| <= CACHE_POS_TOL and max|n_local - n0| <= CACHE_NORMAL_TOL
-            if within(p_local, p0, CACHE_POS_TOL, n_local, n0, CACHE_NORMAL_TOL):
+            self._age += 1
+            if self._age < self._every:  # mechanics_every: the contact set lasts
                 return self.metrics
-        self._key, self._local = key, (p_local, n_local)
+            p0, n0 = self._local
+            # max|p_local - p0| <= cache_pos_tol and max|n_local - n0| <= cache_normal_tol
+            if within(p_local, p0, self._pos_tol, n_local, n0, self._normal_tol):
+                return self.metrics
+        self._key, self._local, self._age = key, (p_local, n_local), 0
         quality = assess_hand_contacts(cs, com, weight_force, self._statics, data,
                                        self._geom_body, torque_scale=torque_scale,
                                        num_edges=self._num_edges)
