@@ -118,7 +118,9 @@ def test_bench_env_runs_hold_and_lift_ids_to_their_step_limits():
                                             ("GraspPyramid-v0", "scripted"),
                                             ("GraspPyramid-v0", "random")]
     assert int(rows[0][3]) == 125  # the scripted lift runs its whole episode
-    assert all(float(r[6]) >= 1.0 for r in rows)  # env.step costs at least its physics
+    # env.step / physics is a ratio of two separately timed loops: a positive finite number
+    # (its size is the benchmark's result, noisy on a shared machine, never a test bound)
+    assert all(0.0 < float(r[6]) < float("inf") for r in rows)
 
 
 def test_profile_step_script_prints_every_part():
