@@ -1,6 +1,6 @@
 """The mechanics shortcuts (env arguments ``cone_edges``, ``cache_pos_tol``,
 ``cache_normal_tol``, ``mechanics_every``): v0 by default, each doing what it says, and the
-lockstep benchmark and per-phase profile that measure them."""
+lockstep benchmark, per-phase profile and solver screen that measure them and the physics."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 
 import grasp_env  # noqa: F401
 from agents.scripted_lift import ScriptedLiftAgent
-from benchmarks import mechanics_shortcuts, profile_step
+from benchmarks import lift_solver_screen, mechanics_shortcuts, profile_step
 from grasp_env.envs.features import hand_object_contacts
 from grasp_env.envs.grasp_mechanics import EXACT, GraspMechanics, MechanicsShortcuts
 from grasp_env.mechanics import ferrari_canny
@@ -180,3 +180,13 @@ def test_profile_phases_fills_every_reached_phase():
     assert grasped["epsilon"] and len(grasped["hit"]) == len(grasped["step"])
     assert all(p > 0 for p in grasped["phys"])
     assert "| grasp on table |" in profile_step.phases_report(LIFT, found)
+
+
+def test_lift_solver_screen_runs_every_setting_on_the_same_seed():
+    found = lift_solver_screen.screen(LIFT, 1, PHYSICS, 3_000_000)
+    assert list(found) == [s.name for s in lift_solver_screen.SETTINGS]
+    base = found["base"][0]
+    assert base["grasp"] and base["iterations"] and min(base["iterations"]) >= 0
+    assert all(len(runs) == 1 for runs in found.values())
+    table = lift_solver_screen.report(LIFT, found)
+    assert "| base | " in table and "| pyramidal | " in table
