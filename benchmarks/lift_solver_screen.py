@@ -32,10 +32,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import grasp_env  # noqa: F401  (registers the ids)
 from benchmarks.bench_setup import episode_limit, scripted_agent
+from benchmarks.mechanics_shortcuts import ENV_IDS, SEED_BASE
 from benchmarks.physics_probes import PhysicsSetting, apply_physics, paired_difference
 from benchmarks.profile_step import lift_phase
 
-ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
 #: The settings screened; the first is the reference of the paired differences.
 SETTINGS = (
     PhysicsSetting("base"),
@@ -126,7 +126,7 @@ def report(env_id: str, found: dict[str, list[dict[str, Any]]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=30, help="seeds per env")
-    parser.add_argument("--seed-base", type=int, default=3_000_000)
+    parser.add_argument("--seed-base", type=int, default=SEED_BASE)
     parser.add_argument("--envs", nargs="+", choices=ENV_IDS, default=list(ENV_IDS))
     parser.add_argument("--kwargs", type=json.loads, default={},
                         help="JSON object of gymnasium.make kwargs (the base physics)")
