@@ -51,7 +51,8 @@ def _check_info(info, q, where):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("policy", ["random", "scripted"])
 def test_env_info_is_assess_of_the_contacts(env_id, policy, monkeypatch):
-    monkeypatch.setattr(env_module, "CACHE_POS_TOL", -1.0)  # refresh mechanics every step
+    # refresh mechanics every step: no contact set counts as unmoved
+    monkeypatch.setattr(env_module, "within", lambda *args: False)
     env = gym.make(env_id)
     u = env.unwrapped
     statics = TendonStatics(u.model, u.ids.tendons, u.ids.hand_dof)
@@ -81,7 +82,7 @@ def test_env_info_is_assess_of_the_contacts(env_id, policy, monkeypatch):
 
 
 def test_env_info_is_assess_of_soft_contacts(monkeypatch):
-    monkeypatch.setattr(env_module, "CACHE_POS_TOL", -1.0)
+    monkeypatch.setattr(env_module, "within", lambda *args: False)
     env = gym.make("grasp_env/GraspCylinder-v0", object_condim=4, torsion=0.004)
     u = env.unwrapped
     statics = TendonStatics(u.model, u.ids.tendons, u.ids.hand_dof)
