@@ -31,7 +31,14 @@ from grasp_env.hand.scene import release_support
 from grasp_env.shapes import ObjectShape, SceneObject
 from grasp_env.tasks.base import StepReadings, Task
 from grasp_env.tasks.hold_outcome import HoldTracker, Outcome
-from grasp_env.tasks.rewards import GRASP_TERMS, MARGIN_SCALE, grasp_terms, margin_term, term_table
+from grasp_env.tasks.rewards import (
+    GRASP_TERMS,
+    MARGIN_SCALE,
+    grasp_terms,
+    margin_term,
+    success_term,
+    term_table,
+)
 
 __all__ = ["ARGUMENTS", "DEFAULT_WEIGHTS", "DEFINITIONS", "HOLD_ARGUMENTS", "HoldConfig",
            "HoldTask", "OBJECT_PROPS", "RESET_INFO", "REWARD_TERMS", "SETTLE_DAMPING",
@@ -109,12 +116,13 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
                  epsilon: float, force_closure: bool, residual: float, released: bool,
                  held_now: bool, dropped: bool, applied_tension: float,
                  tension_needed: float, max_tension: float, load_margin: float,
-                 succeeded_at_end: bool = False) -> dict[str, float]:
+                 success: bool = False, last_step: bool = False) -> dict[str, float]:
     """The unscaled terms of one step (definitions in :data:`DEFINITIONS`).
 
     The shared grasp terms (``tasks.rewards.grasp_terms``, weight on the hand once
-    ``released``, ``dropped``: failed on this step) plus ``success`` (``succeeded_at_end``:
-    this is the episode's last step and it succeeded) and ``margin`` (``load_margin``: the
+    ``released``, ``dropped``: failed on this step) plus ``success``
+    (``tasks.rewards.success_term``: 1 on the ``last_step``, the episode's time horizon, if
+    ``success``, its success flag now, is set) and ``margin`` (``load_margin``: the
     applied forces' spare friction along the weight, ``mechanics.applied.load_margin``).
     """
     terms = grasp_terms(
@@ -122,7 +130,7 @@ def reward_terms(*, tip_gaps: np.ndarray, fingers_in_contact: int, n_fingers: in
         epsilon=epsilon, force_closure=force_closure, residual=residual, loaded=released,
         held_now=held_now, failed=dropped, applied_tension=applied_tension,
         tension_needed=tension_needed, max_tension=max_tension)
-    terms["success"] = 1.0 if succeeded_at_end else 0.0
+    terms["success"] = success_term(success, last_step)
     terms["margin"] = margin_term(load_margin)
     return terms
 
@@ -336,7 +344,7 @@ class HoldTask(Task):
             dropped=r.failed, applied_tension=r.applied_tension,
             tension_needed=grasp.tension_needed, max_tension=r.max_tension,
             load_margin=r.forces.load_margin,
-            succeeded_at_end=outcome.success and r.step >= r.horizon)
+            success=outcome.success, last_step=r.step >= r.horizon)
 
     def add_step_info(self, info: dict[str, Any], outcome: Outcome, stable: bool) -> None:
         push = self._push if stable else _NO_PUSH
