@@ -245,13 +245,13 @@ def test_a_cloning_holds_its_run_folder_while_it_writes(dataset, tmp_path, monke
     from run_tools.run_lock import LOCK_FILE, lock_holder
 
     holders = []
-    save = train.bc.save_model_atomic
+    save = train.bc.save_model_pair_atomic
 
-    def save_and_look(model, path):
-        holders.append(lock_holder(path.parent))
-        return save(model, path)
+    def save_and_look(model, model_path, vec_normalize, vecnorm_path):
+        holders.append(lock_holder(model_path.parent))
+        return save(model, model_path, vec_normalize, vecnorm_path)
 
-    monkeypatch.setattr(train.bc, "save_model_atomic", save_and_look)
+    monkeypatch.setattr(train.bc, "save_model_pair_atomic", save_and_look)
     run = tmp_path / "run"
     assert bc_cli(["--dataset", DATASET, "--datasets-path", str(dataset), "--run-dir",
                    str(run), "--epochs", "1", *SMALL]) == 0

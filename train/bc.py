@@ -42,7 +42,7 @@ import numpy as np
 import yaml
 
 from run_tools.argparse_bridge import field_help, parse_dataclass, parse_key_values
-from run_tools.atomic import atomic_write_text, save_model_atomic, save_vecnormalize_atomic
+from run_tools.atomic import atomic_write_text, save_model_pair_atomic
 from run_tools.envs import make_env
 from run_tools.errors import UsageError, run_cli
 from run_tools.provenance import collect_versions
@@ -413,9 +413,9 @@ def behaviour_clone(cfg: BCConfig, argv: list[str]) -> Path:
         # every labelled transition the final fit used (raw observations, clipped actions):
         # what --bc-weight in python -m train regularises toward
         np.savez_compressed(run_dir / TRAINING_DATA, observations=x_train, actions=y_train)
-        save_model_atomic(model, run_dir / "final_model.zip")
-        if isinstance(venv, VecNormalize):
-            save_vecnormalize_atomic(venv, run_dir / "vecnormalize.pkl")
+        save_model_pair_atomic(model, run_dir / "final_model.zip",
+                               venv if isinstance(venv, VecNormalize) else None,
+                               run_dir / "vecnormalize.pkl")
         venv.close()
         with open(run_dir / LOG_FILE, "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=["round", "epoch", "train_mse", "val_mse"])
