@@ -22,8 +22,8 @@ Gymnasium-Robotics is imported if it is importable, e.g. after ``pip install --n
 /tmp/gr gymnasium-robotics==1.4.2 pettingzoo`` with ``PYTHONPATH=/tmp/gr`` (its package imports
 pettingzoo; the workers inherit the variable). On mujoco >= 3.12 its ``mujoco_utils`` compares
 the numpy ``model.jnt_type[i]`` with ``mujoco.mjtJoint`` enums, which no longer compare equal;
-this benchmark (and only it, in its own process and workers) gives that module a ``mujoco``
-whose ``mjtJoint`` members are plain ints. Nothing in ``grasp_env`` is patched.
+``benchmarks/robotics_joint_fix.py`` (``load_gymnasium_robotics``) fixes that in this
+benchmark's process and its workers only. Nothing in ``grasp_env`` is patched.
 
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.bench_training --rounds 3
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.bench_training --version v1   # the -v1 ids
