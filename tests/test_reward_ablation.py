@@ -1,4 +1,5 @@
-"""benchmarks/reward_ablation.py: the arms' weights, the curve reading, and a tiny real run."""
+"""benchmarks/reward_ablation.py: the arms' weights, the compare command, and a tiny real
+run (train, resume, report, archive)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 from benchmarks import reward_ablation
+from benchmarks.learning_curves import validation_curve
 from grasp_env.tasks.hold import DEFAULT_WEIGHTS, REWARD_TERMS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,14 +42,6 @@ def test_arms_switch_off_exactly_what_they_say():
         reward_ablation.weights_of("nope")
 
 
-def test_steps_to_a_level_is_the_first_validation_point_reaching_it():
-    steps = np.array([10, 20, 30, 40])
-    rates = np.array([0.1, 0.55, 0.45, 0.85])
-    assert reward_ablation.steps_to(steps, rates, 0.5) == 20
-    assert reward_ablation.steps_to(steps, rates, 0.8) == 40
-    assert reward_ablation.steps_to(steps, rates, 0.9) is None
-
-
 def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
     script = ["-m", "benchmarks.reward_ablation"]
@@ -60,7 +54,7 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     assert out.returncode == 0, out.stdout + out.stderr
     folder = tmp_path / "GraspPyramid-v0" / "sparse" / "s0"
     assert reward_ablation.finished(folder, 128)
-    steps, rates = reward_ablation.validation_curve(folder)
+    steps, rates = validation_curve(folder)
     assert list(steps) == [64, 128] and np.all((0 <= rates) & (rates <= 1))
     # a second call skips the finished run; a larger budget resumes it
     again = subprocess.run(run, env=env, capture_output=True, text=True, timeout=600)
@@ -68,7 +62,7 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     more = subprocess.run([sys.executable, *script, "run", *common, "--timesteps", "192", *tiny],
                           env=env, capture_output=True, text=True, timeout=600)
     assert more.returncode == 0 and reward_ablation.finished(folder, 192), more.stdout + more.stderr
-    assert list(reward_ablation.validation_curve(folder)[0]) == [64, 128, 192]
+    assert list(validation_curve(folder)[0]) == [64, 128, 192]
     rep = subprocess.run([sys.executable, *script, "report", *common, "--timesteps", "192",
                           "--episodes", "2", "--plot", str(tmp_path / "c.png")], env=env,
                          capture_output=True, text=True, timeout=600)
@@ -90,46 +84,6 @@ def test_a_tiny_ablation_trains_resumes_and_reports(tmp_path):
     assert rep2.returncode == 0, rep2.stdout + rep2.stderr
     row = [ln for ln in rep.stdout.splitlines() if ln.startswith("| sparse")]
     assert row == [ln for ln in rep2.stdout.splitlines() if ln.startswith("| sparse")]
-
-
-def test_mean_validation_is_the_area_under_the_curve_from_zero():
-    steps = np.array([100, 200, 300, 400])
-    rates = np.array([0.2, 0.4, 0.4, 1.0])
-    # trapezoids from (0, 0): 10 + 30 + 40 + 70 = 150 over 400 steps
-    assert reward_ablation.mean_validation(steps, rates, 400) == pytest.approx(150 / 400)
-    assert reward_ablation.mean_validation(steps, np.ones(4), 400) == pytest.approx(1 - 50 / 400)
-    with pytest.raises(ValueError, match="before the budget 500"):
-        reward_ablation.mean_validation(steps, rates, 500)
-
-
-def test_a_run_that_has_not_logged_yet_has_an_empty_curve(tmp_path):
-    """A run stopped before its first progress row (state.json, empty progress.csv) must not
-    break the report: its curve is empty and it counts as not reaching any level."""
-    logs = tmp_path / "logs" / "session_000"
-    logs.mkdir(parents=True)
-    (logs / "progress.csv").write_text("")
-    steps, rates = reward_ablation.validation_curve(tmp_path)
-    assert steps.size == 0 and rates.size == 0
-    assert reward_ablation.steps_to(steps, rates, 0.5) is None
-
-
-def test_seed_summary_is_the_t_interval_of_the_mean():
-    # 3 seeds 80 / 85 / 90: mean 85, sd 5, half width t(0.975, 2) * 5 / sqrt(3)
-    m, lo, hi = reward_ablation.seed_summary([80, 85, 90])
-    assert m == 85.0 and hi - m == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
-    assert m - lo == pytest.approx(hi - m)
-    with pytest.raises(ValueError, match="got 1"):
-        reward_ablation.seed_summary([90])
-
-
-def test_welch_difference_matches_its_closed_form():
-    a, b = [80, 85, 90], [70, 70, 70]  # b has no spread: the interval is a's alone
-    d, lo, hi = reward_ablation.welch_difference(a, b)
-    assert d == 15.0 and (hi - lo) / 2 == pytest.approx(4.302652729911275 * 5 / np.sqrt(3))
-    assert reward_ablation.welch_difference([70, 70], [70, 70]) == (0.0, 0.0, 0.0)
-    # equal spreads, equal sizes: Welch's dof is 2 (n - 1) = 4
-    d, lo, hi = reward_ablation.welch_difference([1, 2, 3], [2, 3, 4])
-    assert d == -1.0 and (hi - lo) / 2 == pytest.approx(2.7764451051977987 * np.sqrt(2 / 3))
 
 
 def test_compare_names_a_bad_rate_list(capsys):
