@@ -27,9 +27,9 @@ and curve from there:
   every arm and seed.
 
     python -m benchmarks.lift_learning archive runs/lift_scratch/nocurriculum_s0 \\
-        --arm nocurriculum
+        --arm no_curriculum
     python -m benchmarks.lift_learning held-out runs/lift_scratch/nocurriculum_s0 \\
-        --arm nocurriculum --episodes 200
+        --arm no_curriculum --episodes 200
     python -m benchmarks.lift_learning report --out benchmarks/results/lift_learning/report.md
     python -m benchmarks.lift_learning plot --out docs/img/lift_learning.png
 
