@@ -82,9 +82,9 @@ def test_steps_and_wall_clock_to_a_level_and_the_best_point_otherwise(tmp_path):
 
 
 def test_a_resumed_session_replaces_the_points_it_trained_again(tmp_path):
-    """Session 0 validated up to 300 k but was killed after its 200 k checkpoint; session 1
-    resumed from 200 k: its own 300 k point counts, and its clock starts where session 0's
-    stopped (the lost compute is still wall-clock)."""
+    """The run's first training validated up to 300 k but was killed after its 200 k
+    checkpoint; the resumed training started from 200 k: its own 300 k point counts, and its
+    clock starts where the first one's stopped (the lost compute is still wall-clock)."""
     run = make_run(tmp_path / "r", 0, [(100_000, 0.1), (200_000, 0.3), (300_000, 0.9)])
     (run / "state.json").write_text(json.dumps(
         {"sessions": [{"session": 0, "start_timesteps": 0},
