@@ -6,11 +6,13 @@ load on ``gymnasium.make``; when they do, ``numba_cache`` and ``mujoco_log`` con
 * ``grasp_env/GraspCylinder-v0``: hold an upright cylinder against gravity;
 * ``grasp_env/GraspPyramid-v0``: hold an apex-down square pyramid;
 * ``grasp_env/LiftCylinder-v0``, ``grasp_env/LiftPyramid-v0``: lift one off a table;
-* the hold tasks again as ``-v1``: v0's rules on cheaper physics (:data:`V1_PHYSICS`).
+* all four again as ``-v1``: v0's rules on cheaper physics (:data:`V1_TASKS`: the hold
+  tasks on :data:`V1_PHYSICS`, the lift tasks on :data:`LIFT_V1_PHYSICS`).
 
-All run at 25 Hz (v0: frame_skip 20 x 2 ms; v1: 8 x 5 ms): the hold tasks for 40 steps (1.6 s;
-the support is released at 0.2 s), the lift tasks for 125 (5 s). See ``docs/environments.md``,
-``docs/lift.md``, ``docs/v1_physics.md`` and the env classes' docstrings.
+All run at 25 Hz (v0: frame_skip 20 x 2 ms; v1: 8 x 5 ms on the hold tasks, 10 x 4 ms on the
+lift tasks): the hold tasks for 40 steps (1.6 s; the support is released at 0.2 s), the lift
+tasks for 125 (5 s). See ``docs/environments.md``, ``docs/lift.md``, ``docs/v1_physics.md`` and
+the env classes' docstrings.
 """
 
 from __future__ import annotations
@@ -33,11 +35,18 @@ __version__ = "0.1.0"
 MAX_EPISODE_STEPS = 40
 LIFT_EPISODE_STEPS = 125
 
-#: The ``-v1`` ids' physics: 5 ms x 8 MuJoCo steps per 40 ms env step instead of 2 ms x 20,
-#: every other solver option v0's (about half the physics cost per env step, scripted success
-#: within 3 points of v0: docs/v1_physics.md). Written here, not in ``envs.config``, so that
-#: registering the ids does not import MuJoCo.
+#: The hold tasks' ``-v1`` physics: 5 ms x 8 MuJoCo steps per 40 ms env step instead of
+#: 2 ms x 20, every other solver option v0's (about half the physics cost per env step,
+#: scripted success within 3 points of v0: docs/v1_physics.md). Written here, not in
+#: ``envs.config``, so that registering the ids does not import MuJoCo.
 V1_PHYSICS: dict[str, float | int] = {"timestep": 0.005, "frame_skip": 8}
+#: The lift tasks' ``-v1`` physics: 4 ms x 10, every other solver option v0's. Not
+#: :data:`V1_PHYSICS`: on 5 ms x 8 the scripted reference lifts 25.5 points fewer cylinders.
+#: 4 ms x 10, the best point measured, misses the fidelity bar too: its scripted reference
+#: lifts 5.0 [2.0, 8.0] points MORE cylinders than v0 (400 paired seeds) and drops 1.7x as
+#: many pyramids, so Lift v1 results are not comparable with Lift v0 results
+#: (docs/v1_physics.md, "Lift tasks").
+LIFT_V1_PHYSICS: dict[str, float | int] = {"timestep": 0.004, "frame_skip": 10}
 
 #: Every registered id: (entry point, step limit, kwargs). A task is a module in
 #: ``grasp_env.tasks`` with a thin env class (``grasp_env.envs.grasp``, ``grasp_env.envs.lift``)
@@ -49,13 +58,17 @@ _ENVS: dict[str, tuple[str, int, dict[str, float | int]]] = {
     "grasp_env/LiftCylinder-v0": ("grasp_env.envs.lift:LiftCylinderEnv", LIFT_EPISODE_STEPS, {}),
     "grasp_env/LiftPyramid-v0": ("grasp_env.envs.lift:LiftPyramidEnv", LIFT_EPISODE_STEPS, {}),
 }
-#: v1: v0's rules on :data:`V1_PHYSICS`, for the tasks whose fidelity it keeps (the hold
-#: tasks). The lift tasks are not registered as -v1: their scripted lifts of the cylinder
-#: move by -25.5 points on 5 ms x 8 and +5.0 on 4 ms x 10 (docs/v1_physics.md), so their
-#: cheaper physics is still open.
-V1_TASKS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
+#: v1: v0's rules on cheaper physics. Each task that has a -v1 (its v0 id) -> the ``kwargs``
+#: its -v1 id registers; the one source of "which id has a -v1, on which physics".
+V1_TASKS: dict[str, dict[str, float | int]] = {
+    "grasp_env/GraspCylinder-v0": V1_PHYSICS,
+    "grasp_env/GraspPyramid-v0": V1_PHYSICS,
+    "grasp_env/LiftCylinder-v0": LIFT_V1_PHYSICS,
+    "grasp_env/LiftPyramid-v0": LIFT_V1_PHYSICS,
+}
 _ENVS.update({env_id.replace("-v0", "-v1"): (_ENVS[env_id][0], _ENVS[env_id][1],
-                                             dict(V1_PHYSICS)) for env_id in V1_TASKS})
+                                             dict(physics))
+              for env_id, physics in V1_TASKS.items()})
 
 #: Applied by ``gymnasium.make`` outside its TimeLimit: tells the env the step limit the caller
 #: chose, for the ``time`` observation (``grasp_env.envs.horizon``).

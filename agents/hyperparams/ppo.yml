@@ -94,6 +94,12 @@ grasp_env/LiftCylinder-v0: &lift_ppo
     log_std_init=-4.0, ortho_init=True)"
 grasp_env/LiftPyramid-v0:
   <<: *lift_ppo
+# The lift tasks' -v1 ids (v0's rules on 4 ms x 10 physics, the same 40 ms control step): v0's
+# lift settings, not tuned on v1 (PPO from scratch: agents/hyperparams/ppo_lift_scratch.yml).
+grasp_env/LiftCylinder-v1:
+  <<: *lift_ppo
+grasp_env/LiftPyramid-v1:
+  <<: *lift_ppo
 
 # Ray RLlib PPO (python -m train --backend rllib), keyed by env id, in RLlib's own names; the
 # zoo and the SB3 path never read this section. Same recipe as above where RLlib has the knob:
@@ -155,4 +161,8 @@ rllib:
     lr: lin_5e-5
     log_std_init: -4.0
   grasp_env/LiftPyramid-v0:
+    <<: *lift_rllib
+  grasp_env/LiftCylinder-v1:
+    <<: *lift_rllib
+  grasp_env/LiftPyramid-v1:
     <<: *lift_rllib
