@@ -1,5 +1,5 @@
-"""The Lift envs reproduce ``tests/golden/episodes_lift_v0.npz`` (``record_lift.py``; the lift
-tasks have no ``-v1`` id).
+"""The Lift envs reproduce ``tests/golden/episodes_lift_v0.npz`` and, for the ``-v1`` ids
+(4 ms x 10), ``episodes_lift_v1.npz`` (``record_lift.py``).
 
 Replaying the recorded actions must give the same observations (SHA-256), rewards, flags,
 info values and final MuJoCo state, and the scripted reference must choose the recorded

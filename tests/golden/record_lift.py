@@ -8,9 +8,10 @@ episode the final MuJoCo state; observations as SHA-256 digests. Replayed by
 recomputed beside them).
 
     python tests/golden/record_lift.py       # writes tests/golden/episodes_lift_v0.npz
+    python tests/golden/record_lift.py --version v1   # tests/golden/episodes_lift_v1.npz
 
-Recorded at commit 24e2b2f, before the Lift step's overhead work. :data:`VERSIONS` keeps the
-``--version`` switch of the hold recorder; the lift tasks have only v0.
+Recorded at commit 24e2b2f, before the Lift step's overhead work. The ``-v1`` ids (4 ms x 10,
+:data:`VERSIONS`) are recorded the same way with 6 + 6 episodes per env, on v0's first seeds.
 """
 
 from __future__ import annotations
@@ -40,9 +41,11 @@ SEED_BASE = 8_000_000
 #: Every numeric step-info key, in the contract's order (reward terms included).
 INFO_KEYS = LIFT_STEP_INFO_KEYS
 PATH = Path(__file__).with_name("episodes_lift_v0.npz")
-#: The recordings by version (the lift tasks have no -v1 id: docs/v1_physics.md).
+#: The recordings by version (v1: the same tasks on 4 ms x 10 physics, docs/v1_physics.md).
 VERSIONS: dict[str, Recording] = {
     "v0": Recording(ENV_IDS, N_RANDOM, N_SCRIPTED, PATH),
+    "v1": Recording(tuple(e.replace("-v0", "-v1") for e in ENV_IDS), 6, 6,
+                    Path(__file__).with_name("episodes_lift_v1.npz")),
 }
 
 
