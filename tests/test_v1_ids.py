@@ -5,6 +5,7 @@ made with those kwargs, step for step."""
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -120,6 +121,19 @@ def test_lift_v1_passes_gymnasium_and_sb3_check_env_without_warnings(env_id):
         gym_check_env(gym.make(env_id).unwrapped, skip_render_check=True)
         check_env(gym.make(env_id), warn=True)
     assert [str(w.message) for w in caught] == []
+
+
+def test_the_lift_scratch_config_runs_the_v1_ids_as_its_v0_keys_with_their_physics():
+    """``ppo_lift_scratch.yml``: the -v1 keys are the v0 keys' settings without the physics,
+    which the v0 keys pass as ``env_kwargs`` and the -v1 ids carry."""
+    from train.hyperparams import load_hyperparams
+
+    config = Path(__file__).resolve().parents[1] / "agents/hyperparams/ppo_lift_scratch.yml"
+    for v0_id in ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0"):
+        v0 = load_hyperparams(config, v0_id)
+        v1 = load_hyperparams(config, v0_id.replace("-v0", "-v1"))
+        assert v0.pop("env_kwargs") == grasp_env.V1_TASKS[v0_id] == grasp_env.LIFT_V1_PHYSICS
+        assert "env_kwargs" not in v1 and v1 == v0
 
 
 def test_contact_sanity_reads_penetration_and_warnings():
