@@ -155,19 +155,20 @@ _DOC = """Tendon-driven hand on a 6-dof wrist lifting a{article} {kind} off a ta
 
     ## Version History
     - v0: initial version.
-    - v1 (not registered): v0's rules on ``timestep=0.005, frame_skip=8``
-      (``grasp_env.V1_PHYSICS``, the hold tasks' cheaper physics; every other solver option
-      v0's) was measured and does **not** keep v0's fidelity here, so the lift tasks have no
-      ``-v1`` id yet: against v0 on the same 200 held-out seeds (``python -m
-      benchmarks.lift_reference_agents --version v0 v1 --only scripted_lift``) the scripted
-      reference lifts 65.5 % vs 91.0 % of the cylinders (paired -25.5 points [-31.5, -19.5])
-      and 85.0 % vs 89.0 % of the pyramids (-4.0 [-9.3, +1.3], drops 11.5 % vs 3.0 %); no
-      trivial policy lifts (0 % of 100 each). ``timestep=0.004, frame_skip=10`` misses the
-      bar the other way: on 400 paired held-out seeds (``--candidate``) the scripted
-      reference lifts 5.0 points more of the cylinders (94.8 % against 89.8 %, paired [+2.0,
-      +8.0]: it grips more at lift-off) and as many pyramids (89.5 % each) but drops more of
-      them in the air (6.0 % against 3.5 %). Measured with ``--kwargs`` / ``--candidate`` on
-      v0 (docs/v1_physics.md).
+    - v1: v0's rules on cheaper physics, ``timestep=0.004, frame_skip=10``
+      (``grasp_env.LIFT_V1_PHYSICS``: 4 ms x 10 MuJoCo steps per 40 ms env step instead of
+      2 ms x 20, every other solver option v0's; 0.58x / 0.61x of v0's physics per env step
+      on the hold tasks under random actions). It MISSES the fidelity bar (scripted
+      success within 3 points of v0), so Lift v1 results are not comparable with Lift v0
+      results: against v0 on the same 400 held-out seeds (``python -m
+      benchmarks.lift_reference_agents --version v0 v1 --episodes 400 --only scripted_lift``)
+      the scripted reference lifts 94.8 % vs 89.8 % of the cylinders (paired +5.0 points
+      [+2.0, +8.0]: it grips more at lift-off and holds less in flight) and 89.5 % of the
+      pyramids on both (+0.0 [-3.2, +3.2]) but drops 1.7x as many of them (6.0 % against
+      3.5 %); no trivial policy lifts (0 % of 100 each); contact sanity v0's, no MuJoCo
+      warning. It is the best point measured: the hold tasks' ``timestep=0.005,
+      frame_skip=8`` (``grasp_env.V1_PHYSICS``) lifts 65.5 % vs 91.0 % of the cylinders
+      (paired -25.5 [-31.5, -19.5], 200 seeds) (docs/v1_physics.md).
     """
 
 
