@@ -15,7 +15,7 @@ Every row also gives the contact sanity of its episodes (``benchmarks.contact_sa
 deepest penetration per episode, median / p95 / max, mm; mean contact count; MuJoCo
 warnings). With both versions, each agent's v1 row is followed by its paired success
 difference from v0 on the same seeds (95 % interval, seeds lost / gained). ``--candidate``
-sets the physics the v1 arm runs (default :data:`grasp_env.V1_PHYSICS`), and ``--outcomes``
+sets the physics the v1 arm runs (default :data:`grasp_env.LIFT_V1_PHYSICS`), and ``--outcomes``
 writes every episode's outcome (one CSV row per env, version, agent and seed), so that runs
 on disjoint seed ranges can be paired and pooled afterwards.
 
@@ -117,13 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", choices=ENV_IDS, action="append")
     p.add_argument("--only", action="append", help="agent names to run (default: all)")
     p.add_argument("--version", nargs="+", choices=VERSIONS, default=["v0"],
-                   help="v0, and / or v1: the v0 id on --candidate's physics (the lift tasks "
-                        "have no registered -v1)")
+                   help="v0, and / or v1: the v0 id on --candidate's physics (by default "
+                        "the registered -v1 ids' physics)")
     p.add_argument("--kwargs", type=json.loads, default={},
                    help="gym.make keyword arguments for every id, as JSON (e.g. other physics)")
-    p.add_argument("--candidate", type=json.loads, default=dict(grasp_env.V1_PHYSICS),
+    p.add_argument("--candidate", type=json.loads, default=dict(grasp_env.LIFT_V1_PHYSICS),
                    help="the physics of the v1 arm, as JSON gym.make keyword arguments "
-                        "(default grasp_env.V1_PHYSICS)")
+                        "(default grasp_env.LIFT_V1_PHYSICS)")
     p.add_argument("--outcomes", help="append every episode's outcome to this CSV")
     args = p.parse_args(argv)
     if args.episodes < 1:
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     for base_id in args.env or ENV_IDS:
         outcomes: dict[tuple[str, str], np.ndarray] = {}
         for version in args.version:
-            # the lift tasks have no -v1 id: "v1" is v0 on the hold tasks' -v1 physics
+            # "v1" is the v0 id on --candidate (by default the same env as the -v1 id)
             kwargs = {**(args.candidate if version == "v1" else {}), **args.kwargs}
             env = gym.make(base_id, **kwargs)
             env_id = f"{base_id} ({version})"
