@@ -53,6 +53,7 @@ import json
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -62,9 +63,11 @@ from scipy.stats import rankdata
 import grasp_env  # noqa: F401  (registers the envs)
 from agents.scripted import MechanicsGripAgent
 from grasp_env.envs import features
+from grasp_env.hand.wrist import WRIST_JOINTS
 from grasp_env.mechanics import grasp_matrix
 from grasp_env.mechanics.contacts import edge_trig
 from grasp_env.mechanics.statics import TendonStatics
+from grasp_env.tasks.lift import WRIST_COMMANDS
 
 ENV_IDS = ("grasp_env/GraspCylinder-v0", "grasp_env/GraspPyramid-v0")
 #: metric -> (how it is read from one step's info, +1 higher is better / -1 lower is better)
@@ -96,7 +99,7 @@ CALIBRATED = ("epsilon", "min_grip_force", "tension_ratio", "wrench_residual", "
               "friction_margin")
 POLICY_BY_SLOT = ("constant",) * 4 + ("scripted",) * 3 + ("random", "max_squeeze",
                                                          "constant_jitter")
-VERSION = 4  # of the record format, the policy mix and the LP: a change invalidates the cache
+VERSION = 5  # of the record format, the policy mix and the LP: a change invalidates the cache
 
 
 # --------------------------------------------------------------------------- episodes
@@ -228,39 +231,135 @@ def run_episodes(env_id: str, episodes: int, seed: int,
 
 
 # --------------------------------------------------------------------------- lift episodes
-#: The lift envs: every policy is the scripted reach-close-lift (a trivial reach never grasps,
+#: The lift envs' scripted slots: the scripted reach-close-lift (a trivial reach never grasps,
 #: so it would only add failures no metric is needed for), with its grip varied so that both
-#: good and bad grasps reach the table and the air (slot ``i % 10``):
+#: good and bad grasps reach the table and the air (slot ``i % len(mix)`` < 10):
 #: 0-5 ``grip_perturbed`` (safety U(1, 3), closing_scale U(0.2, 1.5), cocontraction
 #: U(0, 0.4), floor U(0.1, 1)), 6-7 ``grip_jitter`` (the default grip plus fresh N(0, 0.3)
 #: tendon noise every step once closing starts), 8 ``grip_weak`` (closing_scale U(0, 0.3),
 #: safety U(1, 1.5), floor 0), 9 ``scripted`` (the reference as shipped).
 LIFT_ENV_IDS = ("grasp_env/LiftCylinder-v0", "grasp_env/LiftPyramid-v0")
-#: ``grasped``: the last step before the wrist starts to lift (hand closed, object still on
-#: the table: wrench_residual then says what the hand alone would carry); ``lift_off``: the
-#: first step with ``info["lifted"]`` (rise >= lift_off_height), only episodes that get there.
-LIFT_MOMENTS = ("grasped", "lift_off")
 LIFT_POLICY_BY_SLOT = ("grip_perturbed",) * 6 + ("grip_jitter",) * 2 + ("grip_weak",
                                                                         "scripted")
+#: The shipped learned lift policy of each task (BC + DAgger start, then PPO; trained on the
+#: v0 physics, 2 ms x 20), loaded with its VecNormalize statistics by eval's loader.
+LIFT_BASELINES = {"LiftCylinder": Path("agents/baselines/LiftCylinder-v0"),
+                  "LiftPyramid": Path("agents/baselines/LiftPyramid-v0")}
+#: Std of the fresh N(0, s) noise added to a learned policy's *tendon* commands every step
+#: (its wrist commands are left alone, so it still reaches and lifts): on the 4 ms x 10
+#: physics 0.05 / 0.1 / 0.2 take the shipped baselines from ~60-75 % down to ~0-40 %.
+LEARNED_NOISE = (0.05, 0.1, 0.2)
+#: ``lift_start``: the info of the step before the wrist starts to lift, for every policy
+#: (:func:`lift_start_step`, from the wrist's height; the moment the verdict is read at);
+#: ``wrist_up``: the last step before the wrist is :data:`LIFT_START_RISE` above its lowest
+#: point (:func:`wrist_rise_step`: a few steps later, where a policy that closes while it
+#: rises has its grip); ``lift_off``: the first step with ``info["lifted"]`` (rise >=
+#: lift_off_height), only episodes that get there; ``grasped``: the scripted agent's own
+#: moment (the last step of its close phase), scripted slots only, kept to compare.
+LIFT_MOMENTS = ("lift_start", "wrist_up", "lift_off", "grasped")
+#: The wrist has started to lift once it is this far (m) above its lowest height so far ...
+LIFT_START_RISE = 0.005
+#: ... and the lift started at the last step before that at which it rose slower than this
+#: (m/s; the scripted lift rises at 0.08 m/s, its grip holds the wrist within ~0.1 mm/step).
+LIFT_START_SPEED = 0.01
+#: The wrist joint whose position is its height (``WRIST_JOINTS``: the x, y, z slides first).
+WRIST_Z = WRIST_JOINTS.index("wrist_z")
+
+
+def learned_slots(name: str) -> tuple[str, ...]:
+    """A learned policy's 10 slots: 4 deterministic, 2 per :data:`LEARNED_NOISE` level."""
+    return (name,) * 4 + tuple(f"{name}_noise_{s:g}" for s in LEARNED_NOISE for _ in (0, 1))
+
+
+def lift_policy_mix(policy_runs: int = 0) -> tuple[str, ...]:
+    """The lift mix by slot: the 10 scripted slots, the shipped baseline's 10 (``ppo``), then
+    10 per ``--policy-run`` (``run0``, ``run1``, ...)."""
+    mix = LIFT_POLICY_BY_SLOT + learned_slots("ppo")
+    for k in range(policy_runs):
+        mix += learned_slots(f"run{k}")
+    return mix
+
+
+def learned_of(slot: str) -> tuple[str, float] | None:
+    """(learned policy, tendon noise std) of a learned slot; None for a scripted slot."""
+    name, _, noise = slot.partition("_noise_")
+    if name != "ppo" and not (name.startswith("run") and name[3:].isdigit()):
+        return None
+    return name, float(noise or 0.0)
+
+
+def wrist_rise_step(height: np.ndarray, rise: float = LIFT_START_RISE) -> int | None:
+    """Index of the last step before the wrist height ``height[t]`` (m, after step t) is
+    ``rise`` above its lowest height so far; None when it never gets that far up (no lift is
+    attempted)."""
+    height = np.asarray(height, float)
+    above = height - np.minimum.accumulate(height) >= rise
+    return int(np.argmax(above)) - 1 if above.any() else None
+
+
+def lift_start_step(height: np.ndarray, dt: float, rise: float = LIFT_START_RISE,
+                    speed: float = LIFT_START_SPEED) -> int | None:
+    """Index of the step before the wrist starts to lift: from :func:`wrist_rise_step`, traced
+    back over the climb (steps rising faster than ``speed`` m/s, ``dt`` s each) to the last
+    step before it. None when the wrist never rises ``rise`` above its lowest point."""
+    height = np.asarray(height, float)
+    s = wrist_rise_step(height, rise)
+    if s is None:
+        return None
+    while s >= 1 and height[s] - height[s - 1] > speed * dt:
+        s -= 1
+    return s
 
 
 def _read_lift(info: dict) -> dict[str, float]:
     out = {k: float(info[k]) for k in METRICS if k in info}
     out["tension_ratio"] = _tension_ratio(info)
+    out["object_rise"] = float(info["object_rise"])
     return out
 
 
-def run_lift_episodes(env_id: str, episodes: int, seed: int,
-                      kwargs: dict | None = None) -> list[dict]:
-    """One record per lift episode: policy, outcome, metrics at both lift moments
-    (``kwargs``: of ``gym.make``)."""
+def learned_paths(env_id: str, policy_runs: tuple[Path, ...] = ()) -> dict[str, Path]:
+    """The learned policies of the mix by name: ``ppo`` the task's :data:`LIFT_BASELINES`,
+    ``run<k>`` the k-th ``--policy-run``."""
+    task = env_id.split("/")[-1].split("-")[0]
+    return {"ppo": LIFT_BASELINES[task]} | {f"run{k}": Path(p) for k, p in enumerate(policy_runs)}
+
+
+def learned_mismatch(env_id: str, kwargs: dict, path: Path) -> str | None:
+    """How the env a learned policy was trained on differs from ``env_id`` with ``kwargs``
+    (eval's check; None: the same, or unknown). The shipped baselines were trained on v0."""
+    from eval.training_env import env_mismatch, trained_env
+
+    run_dir = path if path.is_dir() else path.parent
+    return env_mismatch(trained_env(run_dir), env_id, kwargs)
+
+
+def load_learned(env: gym.Env, env_id: str, policy_runs: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The learned policies of the mix by name, loaded with their VecNormalize statistics
+    through eval's loader (``make_agent("ppo")``)."""
+    from agents.policies import make_agent
+
+    return {name: make_agent("ppo", env, checkpoint=path)
+            for name, path in learned_paths(env_id, policy_runs).items()}
+
+
+def run_lift_episodes(env_id: str, episodes: int, seed: int, kwargs: dict | None = None,
+                      policy_runs: tuple[Path, ...] = (), start: int = 0,
+                      progress: bool = False) -> list[dict]:
+    """One record per lift episode ``start`` .. ``start + episodes - 1``: policy, outcome,
+    metrics at the lift moments (``kwargs``: of ``gym.make``; ``policy_runs``: SB3 run
+    folders or zips added to the mix, :func:`lift_policy_mix`; ``progress``: print a line
+    every 50 episodes)."""
     from agents.scripted_lift import ScriptedLiftAgent
 
     env = gym.make(env_id, **(kwargs or {}))
+    base = env.unwrapped
+    mix = lift_policy_mix(len(policy_runs))
+    learned = load_learned(env, env_id, policy_runs)
     records = []
-    for i in range(episodes):
+    for i in range(start, start + episodes):
         rng = np.random.default_rng([seed, i])
-        slot = LIFT_POLICY_BY_SLOT[i % len(LIFT_POLICY_BY_SLOT)]
+        slot = mix[i % len(mix)]
         grip: dict[str, float] = {}
         if slot == "grip_perturbed":
             grip = {"safety": float(rng.uniform(1.0, 3.0)),
@@ -271,28 +370,51 @@ def run_lift_episodes(env_id: str, episodes: int, seed: int,
             grip = {"closing_scale": float(rng.uniform(0.0, 0.3)),
                     "safety": float(rng.uniform(1.0, 1.5)), "floor": 0.0}
         obs, info = env.reset(seed=seed * 10**6 + i)
-        agent = ScriptedLiftAgent(env, **grip)
-        agent.reset(obs, info)
+        policy = learned_of(slot)
+        if policy is None:
+            agent = ScriptedLiftAgent(env, **grip)
+            agent.reset(obs, info)
+            params: dict = grip
+        else:
+            agent = learned[policy[0]]
+            params = {"tendon_noise": policy[1]}
         noise = np.random.default_rng(rng.integers(2**63))
-        rec: dict = {"episode": i, "policy": slot, "params": grip,
+        rec: dict = {"episode": i, "policy": slot, "params": params,
                      "mass": float(info["object"]["mass"]), "mu": float(info["object"]["mu"])}
         last = None
+        readings, height = [], []
         while True:
-            action = agent.predict(obs)
-            if agent.phase == "lift" and "grasped" not in rec and last is not None:
+            action = np.array(agent.predict(obs, deterministic=True), dtype=np.float32)
+            if policy is None and agent.phase == "lift" and "grasped" not in rec \
+                    and last is not None:
                 rec["grasped"] = _read_lift(last)
+                rec["grasped_step"] = len(readings) - 1
             if slot == "grip_jitter" and agent.phase in ("close", "lift"):
                 action[6:] = np.clip(action[6:] + noise.normal(0.0, 0.3, action[6:].shape),
                                      -1.0, 1.0)
+            if policy is not None and policy[1] > 0:
+                action[WRIST_COMMANDS:] = np.clip(
+                    action[WRIST_COMMANDS:]
+                    + noise.normal(0.0, policy[1], action[WRIST_COMMANDS:].shape), -1.0, 1.0)
             obs, _, terminated, truncated, info = env.step(action)
             last = info
+            readings.append(_read_lift(info))
+            height.append(float(base.agent_view.data.qpos[base.wrist.qpos[WRIST_Z]]))
             if info["lifted"] and "lift_off" not in rec:
-                rec["lift_off"] = _read_lift(info)
+                rec["lift_off"] = readings[-1]
             if terminated or truncated:
                 break
+        steps = {"lift_start": lift_start_step(np.array(height), base.dt),
+                 "wrist_up": wrist_rise_step(np.array(height))}
+        for moment, step in steps.items():
+            if step is not None:
+                rec[moment] = readings[step]
+                rec[f"{moment}_step"] = step
         rec.update(success=bool(info["is_success"]), dropped=bool(info["dropped"]),
                    lifted=bool(info["lifted"]))
         records.append(rec)
+        if progress and (i + 1 - start) % 50 == 0:
+            print(f"  {env_id}: {i + 1 - start}/{episodes} episodes", flush=True)
     env.close()
     return records
 
@@ -436,7 +558,8 @@ def calibration_plot(env_id: str, records: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     moments = moments_of(env_id)
-    fig, axes = plt.subplots(len(moments), len(CALIBRATED), figsize=(2.3 * len(CALIBRATED), 5.2),
+    fig, axes = plt.subplots(len(moments), len(CALIBRATED),
+                             figsize=(2.3 * len(CALIBRATED), 2.6 * len(moments)),
                              sharex=True, sharey=True)
     for row, moment in zip(axes, moments, strict=True):
         for ax, metric in zip(row, CALIBRATED, strict=True):
@@ -531,6 +654,51 @@ def diagnostics(records: list[dict]) -> list[str]:
     return lines
 
 
+def lift_diagnostics(records: list[dict]) -> list[str]:
+    """Numbers behind the lift findings: where the lift-start moment falls, each slot's AUCs
+    at it, the scripted / learned halves apart, and which slots ``load_margin`` misorders."""
+    lines = []
+    scripted = [r for r in records if "grasped_step" in r and "lift_start_step" in r]
+    if scripted:
+        lag = np.array([r["lift_start_step"] - r["grasped_step"] for r in scripted])
+        lines.append(f"scripted slots: lift_start is {np.median(lag):+.0f} steps from the "
+                     f"close phase's last step (median; range {lag.min():+d} .. {lag.max():+d}, "
+                     f"n={lag.size})")
+    keys = ("epsilon", "min_grip_force", "load_margin", "friction_margin", "tension_ratio",
+            "tendon_tension")
+    for slot in dict.fromkeys(r["policy"] for r in records):
+        part = [r for r in records if r["policy"] == slot]
+        at = [r for r in part if "lift_start" in r]
+        y = np.array([r["success"] for r in at], bool)
+        cells = ", ".join(f"{k} {auc(*column(at, 'lift_start', k)):.3f}" for k in keys)
+        rise = np.median([r["lift_start"]["object_rise"] for r in at]) if at else math.nan
+        touch = np.mean([r["lift_start"]["fingers_in_contact"] > 0 for r in at]) if at else 0
+        lines.append(f"  {slot}: n={len(part)}, success {np.mean([r['success'] for r in part]):.0%}"
+                     f", lift_start in {len(at)} (success {y.mean() if at else math.nan:.0%}; "
+                     f"object rise there median {1000 * rise:.1f} mm, a finger on it in "
+                     f"{touch:.0%}); AUC at lift_start: {cells}")
+    halves = {"scripted slots": [r for r in records if learned_of(r["policy"]) is None],
+              "learned slots": [r for r in records if learned_of(r["policy"]) is not None]}
+    for label, part in halves.items():
+        for moment in ("lift_start", "wrist_up"):
+            if part:
+                lines.append(f"  {label} alone (n={len(part)}): AUC at {moment} " + ", ".join(
+                    f"{k} {auc(*column(part, moment, k)):.3f}" for k in ANALYTIC))
+    at = [r for r in records if "lift_start" in r]
+    y = np.array([r["success"] for r in at], bool)
+    if y.any() and (~y).any():
+        margin = np.array([r["lift_start"]["load_margin"] for r in at])
+        high, low = np.median(margin[y]), np.median(margin[~y])
+        slot = np.array([r["policy"] for r in at])
+        cells = ", ".join(f"{s} {np.sum((slot == s) & ~y & (margin > high))} / "
+                          f"{np.sum((slot == s) & y & (margin < low))}"
+                          for s in dict.fromkeys(slot))
+        lines.append(f"  load_margin at lift_start: median {high:.2f} successes / {low:.2f} "
+                     f"failures; failures above the successes' median / successes below the "
+                     f"failures' median, by slot: {cells}")
+    return lines
+
+
 def best_analytic(rows: list[dict], name: str) -> list[str]:
     """Per moment, the :data:`ANALYTIC` metric with the highest AUC (one line each)."""
     lines = []
@@ -550,13 +718,19 @@ def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
     config = {"version": VERSION, "episodes": args.episodes, "seed": args.seed}
     if args.kwargs:
         config["kwargs"] = args.kwargs
+    if is_lift(env_id):
+        config["mix"] = list(lift_policy_mix(len(args.policy_run)))
+        config["policy_runs"] = [str(p) for p in args.policy_run]
     if path.exists() and not args.fresh:
         cached = json.loads(path.read_text())
         if cached.get("config") == config:
             return cached["records"]
     t0 = time.perf_counter()
-    run = run_lift_episodes if is_lift(env_id) else run_episodes
-    records = run(env_id, args.episodes, args.seed, args.kwargs)
+    if is_lift(env_id):
+        records = run_lift_episodes(env_id, args.episodes, args.seed, args.kwargs,
+                                    tuple(args.policy_run), progress=True)
+    else:
+        records = run_episodes(env_id, args.episodes, args.seed, args.kwargs)
     print(f"{env_id} {args.kwargs or ''}: {args.episodes} episodes in "
           f"{time.perf_counter() - t0:.0f} s")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -574,16 +748,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envs", nargs="+", default=None,
                         help="env ids (default: the registered tasks of --version)")
     parser.add_argument("--version", choices=("v0", "v1"), default="v0",
-                        help="the default envs' version (v1: the same tasks, 5 ms x 8 physics)")
+                        help="the default envs' version (v1: the same tasks on the cheaper "
+                             "physics, docs/v1_physics.md)")
     parser.add_argument("--kwargs", type=json.loads, default={},
                         help="gym.make keyword arguments for every id, as JSON (other physics)")
     parser.add_argument("--baseline", type=Path, default=None,
                         help="another run's --out: compare each env's AUCs with its records "
                              "there, paired by episode (the same --episodes and --seed)")
+    parser.add_argument("--policy-run", type=Path, action="append", default=[],
+                        help="an SB3 run folder or zip whose policy joins the lift mix (10 "
+                             "slots, as the shipped baseline's; repeatable; recorded by path)")
     parser.add_argument("--fresh", action="store_true", help="ignore cached episodes")
     args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)  # the learned policies' forward passes: one core is plenty
     if args.envs is None:
-        # the registered ids of that version (the lift tasks have no -v1)
+        # the registered ids of that version
         args.envs = [i for i in (e.replace("-v0", f"-{args.version}")
                                  for e in ENV_IDS + LIFT_ENV_IDS) if i in gym.registry]
     if args.episodes < 20 or args.boot < 100:
@@ -593,13 +774,18 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in args.envs:
         records = _records(env_id, args)
         name = env_id.split("/")[-1]
-        slots = LIFT_POLICY_BY_SLOT if is_lift(env_id) else POLICY_BY_SLOT
+        slots = lift_policy_mix(len(args.policy_run)) if is_lift(env_id) else POLICY_BY_SLOT
         mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(slots)}
         rate = {s: np.mean([r["success"] for r in records if r["policy"] == s]) for s in mix}
         report.append(f"## {env_id} {args.kwargs or ''}: {len(records)} episodes, success "
                       f"{np.mean([r['success'] for r in records]):.1%}")
         report.append("policies (episodes, success): " + ", ".join(
             f"{s} {mix[s]} / {rate[s]:.0%}" for s in mix))
+        if is_lift(env_id):
+            for policy, path in learned_paths(env_id, tuple(args.policy_run)).items():
+                problem = learned_mismatch(env_id, args.kwargs, path)
+                report.append(f"learned policy {policy}: {path}"
+                              + (f" ({problem})" if problem else ""))
         report.append("")
         report.append("| moment | metric | n | success | AUC [95% CI] |")
         report.append("|---|---|---|---|---|")
@@ -617,6 +803,9 @@ def main(argv: list[str] | None = None) -> int:
             report.append("AUC per step (episodes not dropped by that step):")
             report.append("")
             report += per_step_table(records)
+            report.append("")
+        else:
+            report += ["    " + line for line in lift_diagnostics(records)]
             report.append("")
         if args.baseline is not None:
             cached = json.loads((args.baseline / f"{name}.json").read_text())
