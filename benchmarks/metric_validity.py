@@ -1,7 +1,8 @@
 """Do the analytic metrics in ``info`` predict success? ROC AUC with bootstrap intervals.
 
-For each registered env id, ``--episodes`` seeded episodes from a fixed mix of policies that
-spans good and bad grasps (episode i, seed ``--seed * 10**6 + i``, policy by ``i % 10``):
+For each hold env id (the lift ids: below), ``--episodes`` seeded episodes from a fixed mix
+of policies that spans good and bad grasps (episode i, seed ``--seed * 10**6 + i``, policy by
+``i % 10``):
 
 * 0-3 ``constant``: every tendon at one level a ~ U(-1, 1) plus per-tendon noise N(0, 0.3),
   clipped, the same every step (a = -1 relaxed, +1 full tension);
@@ -32,6 +33,24 @@ weight *and its moment* (an LP, scipy HiGHS, ~1-2 ms: |t_i| <= s mu_i f_n,i on a
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity --episodes 320 --version v1 \
         --out outputs/metric_validity_v1 --img outputs/metric_validity_v1   # the -v1 ids
 
+**Lift ids** (``LiftCylinder`` / ``LiftPyramid``, any version): the mix cycles through
+``lift_policy_mix`` (slot ``i % len(mix)``): 10 slots of the scripted reach-close-lift with
+its grip varied (``LIFT_POLICY_BY_SLOT``), then 10 of the shipped learned lift policy
+(``LIFT_BASELINES``, BC + DAgger + PPO, loaded by eval's loader): 4 deterministic and 2 each
+with fresh N(0, s) noise on its tendon commands, s in ``LEARNED_NOISE``; each
+``--policy-run PATH`` (an SB3 run folder or zip) adds 10 more slots the same way. The
+metrics are read at **lift_start**, the step before the wrist starts to lift, defined for
+every policy from the wrist's height (``lift_start_step``: the first step 5 mm above its
+lowest point so far, traced back over the climb to the last step it rose slower than
+1 cm/s), at ``wrist_up`` (the last step before that 5 mm mark), at ``lift_off`` (the first
+step with ``info["lifted"]``) and, for the scripted slots only, at ``grasped`` (the last
+step of the scripted agent's close phase, the moment used before, kept to compare). The
+lift report adds per-slot AUCs and which slots ``load_margin`` misorders.
+
+    MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity \
+        --envs grasp_env/LiftCylinder-v1 grasp_env/LiftPyramid-v1 --episodes 400 \
+        --out outputs/metric_validity_lift_v1
+
 ``--kwargs`` passes ``gym.make`` keyword arguments to every id (another physics on the same
 task: ``--kwargs '{"timestep": 0.004, "frame_skip": 10}'``; use another ``--out``), and
 ``--baseline`` compares every AUC with another run's cached records, paired by episode:
@@ -43,7 +62,8 @@ task: ``--kwargs '{"timestep": 0.004, "frame_skip": 10}'``; use another ``--out`
         --baseline outputs/mv_v0
 
 Episode records are cached as JSON under ``--out`` per env (reused when the configuration
-matches; ``--fresh`` reruns). Runtime here: ~1-2 min per env on a 2-core machine.
+matches, the lift mix and ``--policy-run`` paths included; ``--fresh`` reruns). Runtime: ~1-2
+min per hold env, ~1 s per lift episode on one free core (4 ms x 10; v0 about twice that).
 """
 
 from __future__ import annotations
@@ -713,7 +733,7 @@ def best_analytic(rows: list[dict], name: str) -> list[str]:
 
 
 # --------------------------------------------------------------------------- main
-def _records(env_id: str, args: argparse.Namespace) -> list[dict]:
+def cached_records(env_id: str, args: argparse.Namespace) -> list[dict]:
     path = args.out / (env_id.split("/")[-1] + ".json")
     config = {"version": VERSION, "episodes": args.episodes, "seed": args.seed}
     if args.kwargs:
@@ -772,7 +792,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"{args.boot}")
     report = []
     for env_id in args.envs:
-        records = _records(env_id, args)
+        records = cached_records(env_id, args)
         name = env_id.split("/")[-1]
         slots = lift_policy_mix(len(args.policy_run)) if is_lift(env_id) else POLICY_BY_SLOT
         mix = {s: sum(r["policy"] == s for r in records) for s in dict.fromkeys(slots)}

@@ -61,7 +61,8 @@ def test_lift_episodes_are_read_before_the_lift_and_at_lift_off():
         assert set(metric_validity.STEP_METRICS) - {"tension_ratio"} <= set(r["grasped"])
         assert ("lift_off" in r) == r["lifted"]
         assert not r["success"] or r["lifted"]
-    assert metric_validity.moments_of("grasp_env/LiftPyramid-v0") == ("grasped", "lift_off")
+    assert metric_validity.moments_of("grasp_env/LiftPyramid-v0") == ("lift_start", "wrist_up",
+                                                                     "lift_off", "grasped")
     assert metric_validity.moments_of("grasp_env/GraspPyramid-v0") == ("pre_release", "hold_start")
     rows = metric_validity.auc_table(records, boot=100, seed=0,
                                      moments=metric_validity.LIFT_MOMENTS)
