@@ -15,7 +15,7 @@ reset time, per env and policy::
 
     .venv/bin/python -m benchmarks.bench_env --episodes 20
     .venv/bin/python -m benchmarks.bench_env --episodes 20 --policies random
-    .venv/bin/python -m benchmarks.bench_env --physics v1   # 5 ms x 8 on every id
+    .venv/bin/python -m benchmarks.bench_env --physics v1   # 5 ms x 8 (hold -v1) on every id
     .venv/bin/python -m benchmarks.bench_env --physics v1-soft   # and condim 4
 
 Env ids: every registered ``grasp_env/`` id (``--envs`` to pick); ``--physics v1`` writes the

@@ -1,7 +1,8 @@
 """Which envs and which physics the speed benchmarks run: every registered ``grasp_env/`` id,
-and ``--physics``: ``v0`` (each id as registered), ``v1`` (the 5 ms x 8 physics the ``-v1``
-ids take, written into the env by ``physics_probes.apply_physics``, so it can be measured
-before those ids exist; on an id that already runs 5 ms x 8 it changes nothing) or
+and ``--physics``: ``v0`` (each id as registered), ``v1`` (5 ms x 8, the hold tasks' ``-v1``
+physics, written into the env by ``physics_probes.apply_physics``, so it can be measured on
+any id; on an id that already runs 5 ms x 8 it changes nothing, and on the lift ``-v1`` ids,
+which run 4 ms x 10, it measures 5 ms x 8, not their physics) or
 ``v1-soft`` (the same with soft-finger contacts, ``object_condim=4``, the v1 candidate's
 contact model: MuJoCo's torsional rows and 10 instead of 8 primitive wrenches per contact).
 """
@@ -38,7 +39,8 @@ def registered_env_ids() -> tuple[str, ...]:
 
 def add_physics_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--physics", choices=tuple(PHYSICS), default="v0",
-                        help="v0: each id's own physics; v1: 5 ms x 8 written into the env; "
+                        help="v0: each id's own physics; v1: 5 ms x 8 (the hold -v1 physics) "
+                        "written into the env; "
                         "v1-soft: 5 ms x 8 with object_condim=4")
 
 
