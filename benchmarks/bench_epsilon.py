@@ -28,6 +28,20 @@ one run.
 
 Finally it measures the first call in a fresh process with an empty numba cache
 (compile) and with the cache that compile left (load), in subprocesses.
+
+Recorded grasps (``--recorded FILE``, instead of the random ones): the contact sets of real
+grasps, as the envs and the ``GraspQuality`` wrapper see them, profiled per source and cone
+edges (:func:`profile_recorded`): the kernel's statuses (certified positive or zero, or the
+qhull fallback), its iterations and facets, its time, the fallback's qhull time, and the qhull
+reference on every set for the agreement. ``--record FILE`` first records them
+(:func:`record_grasps`): every step with the contacts force closure needs of
+``--record-rounds`` rounds of the scripted close-and-hold on ``HandManipulateBlock-v1`` (the
+overhead benchmark's grasp, ``benchmarks.bench_grasp_quality``; needs the ``foreign`` extra)
+and of the scripted lift on ``grasp_env/LiftCylinder-v0`` (``agents.scripted_lift``), read
+through the wrapper's contact read.
+
+    python -m benchmarks.bench_epsilon --record benchmarks/results/grasp_sets_2026-12-24.npz \
+        --recorded benchmarks/results/grasp_sets_2026-12-24.npz
 """
 
 from __future__ import annotations
@@ -38,12 +52,24 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from benchmarks import grasp_samplers
-from grasp_env.mechanics import Grasp, ferrari_canny, is_force_closure, primitive_wrenches
-from grasp_env.mechanics.hull_epsilon import epsilon_fast, is_force_closure_fast
+from grasp_env.mechanics import (
+    Grasp,
+    epsilon_from_wrenches,
+    ferrari_canny,
+    is_force_closure,
+    primitive_wrenches,
+)
+from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
+from grasp_env.mechanics.hull_epsilon import (
+    epsilon_fast,
+    epsilon_fast_stats,
+    is_force_closure_fast,
+)
 
 COLD_SNIPPET = """
 import time
@@ -148,6 +174,184 @@ def end_to_end(rng: np.random.Generator, groups, per: int, repeats: int) -> None
     )
 
 
+#: The contact fields of a recorded grasp (per contact) and of its set (per grasp).
+CONTACT_FIELDS = ("positions", "normals", "mu", "torsion")
+SET_FIELDS = ("center", "torque_scale", "soft")
+#: Steps per round of each recorded source, and the scripted lift's env.
+RECORD_STEPS = {"shadow close and hold": 25, "LiftCylinder-v0 scripted lift": 125}
+LIFT_ID = "grasp_env/LiftCylinder-v0"
+
+
+def _grasp_rows(wrapper, data) -> dict[str, object] | None:
+    """This step's hand-object contacts as the wrapper reads them (None below the contacts
+    force closure needs): the fields of :data:`CONTACT_FIELDS` and :data:`SET_FIELDS`."""
+    quality = wrapper.contact_quality
+    contacts = quality.contacts(data)
+    if contacts.count < MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]:
+        return None
+    return {"positions": contacts.positions.copy(), "normals": contacts.normals.copy(),
+            "mu": contacts.mu.copy(), "torsion": contacts.torsion.copy(),
+            "center": data.xipos[wrapper.object_body].copy(),
+            "torque_scale": quality.torque_scale, "soft": contacts.contact_model == "soft"}
+
+
+def _record_source(wrapper, rounds: int, steps: int, act, start=None
+                   ) -> list[dict[str, object]]:
+    """The grasps of ``rounds`` seeded rounds of ``steps`` steps of ``act(obs)`` on the
+    wrapped env (``start(obs, info)``, if given, starts each round)."""
+    found = []
+    for r in range(rounds):
+        obs, info = wrapper.reset(seed=r)
+        if start is not None:
+            start(obs, info)
+        for _ in range(steps):
+            obs, _, terminated, truncated, info = wrapper.step(act(obs))
+            rows = _grasp_rows(wrapper, wrapper.unwrapped.data)
+            if rows is not None:
+                found.append(rows)
+            if terminated or truncated:
+                break
+    return found
+
+
+def record_grasps(rounds: int) -> dict[str, list[dict[str, object]]]:
+    """The recorded grasps of each source of :data:`RECORD_STEPS` (see the module docstring).
+
+    Both sources are read through ``GraspQuality``'s contact read (on our env it equals the
+    env's own, tested), so each grasp is exactly what the mechanics get."""
+    import gymnasium as gym
+
+    import grasp_env  # noqa: F401  (registers the ids)
+    from agents.scripted_lift import ScriptedLiftAgent
+    from benchmarks.bench_grasp_quality import shadow_close_action
+    from benchmarks.bench_training import GR_ID
+    from benchmarks.robotics_joint_fix import load_gymnasium_robotics
+    from grasp_env.wrappers import GraspQuality
+
+    found = {}
+    if load_gymnasium_robotics():
+        shadow = GraspQuality(gym.make(GR_ID), "object")
+        close = shadow_close_action(shadow.unwrapped.model)
+        found["shadow close and hold"] = _record_source(
+            shadow, rounds, RECORD_STEPS["shadow close and hold"], lambda obs: close)
+        shadow.close()
+    else:
+        print(f"{GR_ID} needs gymnasium-robotics: its grasps are not recorded", file=sys.stderr)
+    lift = GraspQuality(gym.make(LIFT_ID), "object")
+    agent = ScriptedLiftAgent(lift)
+    found["LiftCylinder-v0 scripted lift"] = _record_source(
+        lift, rounds, RECORD_STEPS["LiftCylinder-v0 scripted lift"], agent.predict, agent.reset)
+    lift.close()
+    return found
+
+
+def save_grasps(found: dict[str, list[dict[str, object]]], path: Path) -> None:
+    """Write :func:`record_grasps`' grasps to ``path`` (npz: per source, the contacts of all
+    its grasps stacked, each grasp's first contact, and the per-grasp fields)."""
+    arrays = {}
+    for i, (source, grasps) in enumerate(found.items()):
+        arrays[f"source{i}"] = np.array(source)
+        for name in CONTACT_FIELDS:
+            arrays[f"source{i}/{name}"] = np.concatenate([g[name] for g in grasps])
+        arrays[f"source{i}/first"] = np.cumsum([0] + [len(g["mu"]) for g in grasps])
+        for name in SET_FIELDS:
+            arrays[f"source{i}/{name}"] = np.array([g[name] for g in grasps])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, **arrays)
+
+
+def load_grasps(path: Path) -> dict[str, list[Grasp]]:
+    """The recorded grasps of ``path`` (:func:`save_grasps`) as ``mechanics.Grasp``s, per
+    source, in step order."""
+    z = np.load(path)
+    found = {}
+    i = 0
+    while f"source{i}" in z:
+        first = z[f"source{i}/first"]
+        grasps = []
+        for j in range(len(first) - 1):
+            rows = slice(first[j], first[j + 1])
+            grasps.append(Grasp(
+                z[f"source{i}/positions"][rows], z[f"source{i}/normals"][rows],
+                z[f"source{i}/mu"][rows], z[f"source{i}/center"][j],
+                model="soft" if z[f"source{i}/soft"][j] else "point",
+                torsion=z[f"source{i}/torsion"][rows],
+                torque_scale=float(z[f"source{i}/torque_scale"][j])))
+        found[str(z[f"source{i}"])] = grasps
+        i += 1
+    return found
+
+
+def cpu_timed(fn, w, repeats: int) -> float:
+    """Median thread CPU time (s) of ``repeats`` calls ``fn(w)`` (on a shared machine the
+    wall clock of a sub-millisecond call mostly measures who else ran)."""
+    ts = []
+    for _ in range(repeats):
+        t = time.thread_time()
+        fn(w)
+        ts.append(time.thread_time() - t)
+    return float(np.median(ts))
+
+
+def profile_recorded(grasps: dict[str, list[Grasp]], edges: tuple[int, ...] = (8, 4),
+                     repeats: int = 5) -> list[dict[str, object]]:
+    """Per source and cone edges: the kernel's statuses, iterations, facets and CPU time on
+    each recorded grasp's wrenches, the qhull reference's time and epsilon on each
+    (``epsilon_from_wrenches(method="qhull")``: what a fallback costs), and the largest
+    |kernel - qhull| over the certified answers. The reference, not the plain oracle of the
+    random table: plain qhull fails (QH6271-style precision errors) on a few of these sets,
+    which the reference's retries get through."""
+    rows = []
+    for source, found in grasps.items():
+        for m in edges:
+            stats, t_fast, t_qhull, diff = [], [], [], 0.0
+            for grasp in found:
+                w = primitive_wrenches(grasp, num_edges=m)
+                stats.append((w.shape[0], epsilon_fast_stats(w)))
+                t_fast.append(cpu_timed(epsilon_fast, w, repeats))
+                start = time.thread_time()
+                ref = epsilon_from_wrenches(w, method="qhull")
+                t_qhull.append(time.thread_time() - start)
+                eps, ok = epsilon_fast(w)
+                if ok:
+                    diff = max(diff, abs(eps - ref))
+            status = np.array([s.status for _, s in stats])
+            fallback = status == 2  # ST_UNCERTAIN: qhull answers
+            rows.append({
+                "source": source, "edges": m, "grasps": len(found),
+                "wrenches": float(np.median([n for n, _ in stats])),
+                "positive": int(np.sum(status == 0)), "zero": int(np.sum(status == 1)),
+                "fallback": int(np.sum(fallback)),
+                "iterations": (float(np.median([s.iterations for _, s in stats])),
+                               max(s.iterations for _, s in stats)),
+                "facets": (float(np.median([s.facets for _, s in stats])),
+                           max(s.facets for _, s in stats)),
+                "kernel us": (float(np.median(t_fast)) * 1e6,
+                              float(np.percentile(t_fast, 90)) * 1e6),
+                "qhull ms": float(np.median(t_qhull)) * 1e3,
+                "fallback qhull ms": (float(np.median(np.array(t_qhull)[fallback])) * 1e3
+                                      if fallback.any() else None),
+                "max diff": diff})
+    return rows
+
+
+def profile_report(rows: list[dict[str, object]]) -> str:
+    """The :func:`profile_recorded` table (markdown)."""
+    lines = ["| source | edges | grasps | wrenches (median) | certified > 0 / = 0 / qhull "
+             "fallback | iterations (median, max) | facets (median, max) | kernel CPU us "
+             "(median, p90) | qhull CPU ms (median; on the fallbacks) | max |kernel - qhull| "
+             "|", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        fb = "" if r["fallback qhull ms"] is None else f"; {r['fallback qhull ms']:.1f}"
+        lines.append(
+            f"| {r['source']} | {r['edges']} | {r['grasps']} | {r['wrenches']:g} | "
+            f"{r['positive']} / {r['zero']} / {r['fallback']} | {r['iterations'][0]:g}, "
+            f"{r['iterations'][1]} | {r['facets'][0]:g}, {r['facets'][1]} | "
+            f"{r['kernel us'][0]:.0f}, {r['kernel us'][1]:.0f} | {r['qhull ms']:.1f}{fb} | "
+            f"{r['max diff']:.1e} |")
+    return "\n".join(lines)
+
+
 def cold_start() -> list[tuple[float, float, float]]:
     """(imports, first call, whole process) seconds: empty numba cache, then the warm cache."""
     with tempfile.TemporaryDirectory() as cache:
@@ -174,7 +378,24 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5, help="timed calls per grasp and method")
     ap.add_argument("--no-cold", action="store_true", help="skip the subprocess cold start")
     ap.add_argument("--no-e2e", action="store_true", help="skip the end-to-end API table")
+    ap.add_argument("--record", type=Path, default=None,
+                    help="record the scripted grasps' contact sets to this npz first")
+    ap.add_argument("--record-rounds", type=int, default=8, help="seeded rounds per source")
+    ap.add_argument("--recorded", type=Path, default=None,
+                    help="profile the kernel on these recorded grasps instead")
     args = ap.parse_args()
+    if args.record is not None:
+        found = record_grasps(args.record_rounds)
+        save_grasps(found, args.record)
+        print(f"{args.record}: " + ", ".join(f"{len(g)} grasps of {s}" for s, g in found.items()))
+    if args.recorded is not None:
+        grasps = load_grasps(args.recorded)
+        epsilon_fast(primitive_wrenches(next(iter(grasps.values()))[0]))  # compile or load
+        print(f"the kernel on the recorded grasps of {args.recorded}, {args.repeats} calls each:")
+        print(profile_report(profile_recorded(grasps, repeats=args.repeats)))
+        return
+    if args.record is not None:
+        return
     rng = np.random.default_rng(args.seed)
     groups = [(k, m) for k in range(3, 9) for m in (4, 8)]
     per = max(1, args.n // len(groups))

@@ -49,8 +49,9 @@ import numpy as np
 from benchmarks.bench_training import GR_ID
 from benchmarks.robotics_joint_fix import load_gymnasium_robotics
 from grasp_env.envs.grasp_mechanics import CACHE_NORMAL_TOL, CACHE_POS_TOL, CONE_EDGES, within
-from grasp_env.mechanics import ferrari_canny, min_grip_forces
+from grasp_env.mechanics import ferrari_canny, min_grip_forces, primitive_wrenches
 from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
+from grasp_env.mechanics.hull_epsilon import epsilon_fast
 from grasp_env.wrappers import GraspQuality
 from grasp_env.wrappers.contact_quality import QualityReading
 
@@ -175,6 +176,7 @@ PARTS = ("env step (unwrapped)", "contacts", "residual", "mechanics, recomputed"
          "mechanics, cache hit", "load margin", "reading and info")
 #: Timed beside the step on every recomputed step with enough contacts for force closure.
 ALONE = ("epsilon alone (mechanics.ferrari_canny, compiled)",
+         "epsilon kernel alone (hull_epsilon.epsilon_fast on the wrenches)",
          "least grip alone (mechanics.min_grip_forces, compiled)")
 
 
@@ -183,7 +185,9 @@ def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
     """CPU time of each part of the default wrapper's step (:data:`PARTS`): the stages of
     ``ContactQuality.measure`` called one by one after the unwrapped env's step, with the
     mechanics split by whether its cache answered; and, on the recomputed steps that can be
-    force closure, epsilon and the least grip alone on the same contacts (:data:`ALONE`)."""
+    force closure, epsilon and the least grip alone on the same contacts (:data:`ALONE`): epsilon
+    both through the public ``ferrari_canny`` and as the certified kernel alone on the
+    wrenches (what the recomputed mechanics spend in the kernel)."""
     env = GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)
     quality = env.contact_quality
     rng = np.random.default_rng(seed)
@@ -223,12 +227,16 @@ def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
                 grasp_now = contacts.as_grasp(data.xipos[env.object_body], quality.torque_scale)
                 load = np.zeros(6)
                 load[:3] = quality.weight_force
-                start = time.thread_time()
+                wrenches = primitive_wrenches(grasp_now, num_edges=num_edges)
+                lap = [time.thread_time()]
                 ferrari_canny(grasp_now, num_edges=num_edges)
-                middle = time.thread_time()
+                lap.append(time.thread_time())
+                epsilon_fast(wrenches)
+                lap.append(time.thread_time())
                 min_grip_forces(grasp_now, load, num_edges=num_edges, backend="compiled")
-                found[ALONE[0]].append(middle - start)
-                found[ALONE[1]].append(time.thread_time() - middle)
+                lap.append(time.thread_time())
+                for name, start, end in zip(ALONE, lap, lap[1:], strict=True):
+                    found[name].append(end - start)
     env.close()
     return found
 
