@@ -235,7 +235,7 @@ def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
                 lap.append(time.thread_time())
                 min_grip_forces(grasp_now, load, num_edges=num_edges, backend="compiled")
                 lap.append(time.thread_time())
-                for name, start, end in zip(ALONE, lap, lap[1:], strict=True):
+                for name, start, end in zip(ALONE, lap[:-1], lap[1:], strict=True):
                     found[name].append(end - start)
     env.close()
     return found
