@@ -24,8 +24,12 @@ import pytest
 
 import grasp_env  # noqa: F401  (registers the envs)
 from benchmarks.bench_grasp_quality import (
+    ALONE,
     CLOSE_STEPS,
+    PARTS,
     cache_reach,
+    parts,
+    parts_report,
     report,
     run,
     shadow_close_action,
@@ -508,3 +512,19 @@ def test_looser_mechanics_caches_answer_more_steps_at_a_larger_epsilon_error(rob
     assert answered == sorted(answered) and answered[-1] > 0.0
     assert len({row["set changed"] for row in rows}) == 1
     assert all(row["answered"] + row["set changed"] <= 1.0 for row in rows)
+
+
+def test_the_parts_time_each_stage_and_epsilon_and_the_grip_alone(robotics):
+    """``--parts``: every step times each stage once (the mechanics as recomputed or as a
+    cache hit), and every recomputed step that can be force closure times the three calls
+    beside it (epsilon through the API, the kernel alone, the grip) once each."""
+    found = parts(1, 2 * CLOSE_STEPS)
+    steps = 2 * CLOSE_STEPS
+    assert len(found["contacts per step"]) == steps
+    assert len(found[PARTS[3]]) + len(found[PARTS[4]]) == steps
+    for name in (*PARTS[:3], *PARTS[5:]):
+        assert len(found[name]) == steps, name
+    assert 0 < len(found[ALONE[0]]) <= len(found[PARTS[3]])
+    assert len({len(found[name]) for name in ALONE}) == 1
+    assert all(t >= 0.0 for name in ALONE for t in found[name])
+    assert ALONE[1] in parts_report(found, "close", 8)

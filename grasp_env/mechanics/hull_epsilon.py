@@ -36,6 +36,11 @@ Speed (``benchmarks/bench_epsilon.py``, 360 random grasps, 2-core dev machine, m
 force-closure grasps): 5 contacts x 8 edges 0.03 ms vs 6.8 ms for qhull, 8 x 8 0.15 ms vs
 26 ms; with 4 edges the hull is small and qhull fast, so the ratio drops to 30-60x.  The
 slowest family is contacts on a sphere with normals through its centre (8 x 8: about 0.3 ms).
+On recorded grasps (``bench_epsilon --recorded``: the Shadow hand's close-and-hold, about 14
+soft contacts and 145 wrenches; our LiftCylinder-v0 scripted lift, 80) it takes about 0.2 ms
+with 8 edges: 16-17 iterations that build about 1000 facets; it certified every set. The time
+is that of building the inner polytope facet by facet (plane fits, visibility tests, ridge
+linking, sanity checks; none dominant), not of the support searches over the points.
 """
 
 from __future__ import annotations
