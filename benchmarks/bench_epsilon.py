@@ -339,7 +339,7 @@ def profile_report(rows: list[dict[str, object]]) -> str:
     """The :func:`profile_recorded` table (markdown)."""
     lines = ["| source | edges | grasps | wrenches (median) | certified > 0 / = 0 / qhull "
              "fallback | iterations (median, max) | facets (median, max) | kernel CPU us "
-             "(median, p90) | qhull CPU ms (median; on the fallbacks) | max |kernel - qhull| "
+             "(median, p90) | qhull CPU ms (median; on the fallbacks) | max abs(kernel - qhull) "
              "|", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fb = "" if r["fallback qhull ms"] is None else f"; {r['fallback qhull ms']:.1f}"
