@@ -52,6 +52,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -263,26 +264,26 @@ def save_grasps(found: dict[str, list[dict[str, object]]], path: Path) -> None:
 def load_grasps(path: Path) -> dict[str, list[Grasp]]:
     """The recorded grasps of ``path`` (:func:`save_grasps`) as ``mechanics.Grasp``s, per
     source, in step order."""
-    z = np.load(path)
+    with np.load(path) as stored:
+        z = {key: stored[key] for key in stored.files}
     found = {}
     i = 0
     while f"source{i}" in z:
-        first = z[f"source{i}/first"]
+        first, per = z[f"source{i}/first"], {name: z[f"source{i}/{name}"]
+                                             for name in CONTACT_FIELDS + SET_FIELDS}
         grasps = []
         for j in range(len(first) - 1):
             rows = slice(first[j], first[j + 1])
             grasps.append(Grasp(
-                z[f"source{i}/positions"][rows], z[f"source{i}/normals"][rows],
-                z[f"source{i}/mu"][rows], z[f"source{i}/center"][j],
-                model="soft" if z[f"source{i}/soft"][j] else "point",
-                torsion=z[f"source{i}/torsion"][rows],
-                torque_scale=float(z[f"source{i}/torque_scale"][j])))
+                per["positions"][rows], per["normals"][rows], per["mu"][rows],
+                per["center"][j], model="soft" if per["soft"][j] else "point",
+                torsion=per["torsion"][rows], torque_scale=float(per["torque_scale"][j])))
         found[str(z[f"source{i}"])] = grasps
         i += 1
     return found
 
 
-def cpu_timed(fn, w, repeats: int) -> float:
+def cpu_timed(fn: Callable[[np.ndarray], object], w: np.ndarray, repeats: int) -> float:
     """Median thread CPU time (s) of ``repeats`` calls ``fn(w)`` (on a shared machine the
     wall clock of a sub-millisecond call mostly measures who else ran)."""
     ts = []
