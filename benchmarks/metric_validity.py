@@ -716,6 +716,9 @@ def lift_diagnostics(records: list[dict]) -> list[str]:
         lines.append(f"  load_margin at lift_start: median {high:.2f} successes / {low:.2f} "
                      f"failures; failures above the successes' median / successes below the "
                      f"failures' median, by slot: {cells}")
+        score = margin * METRICS["load_margin"]
+        lines.append("  load_margin AUC at lift_start without one slot: " + ", ".join(
+            f"{s} {auc(score[slot != s], y[slot != s]):.3f}" for s in dict.fromkeys(slot)))
     return lines
 
 
