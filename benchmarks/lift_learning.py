@@ -50,6 +50,8 @@ from typing import Any
 
 import numpy as np
 
+import grasp_env
+
 ROOT = Path(__file__).resolve().parents[1]
 
 from benchmarks.learning_curves import (  # noqa: E402
@@ -285,11 +287,25 @@ def fmt_reached(runs: list[RunSummary], level: float) -> str:
     return f"{len(hits)}/{len(runs)}, median {fmt_steps(float(np.median(hits)))}"
 
 
+def registered_equivalent(env: str, env_kwargs: dict[str, Any]) -> str | None:
+    """The registered id that is ``env`` (a name such as ``LiftCylinder-v0``) made with
+    ``env_kwargs``, when they are exactly a -v1 id's physics (``grasp_env.V1_TASKS``): runs
+    started before that id existed name it this way."""
+    physics = grasp_env.V1_TASKS.get(f"grasp_env/{env}")
+    if physics is None or dict(env_kwargs) != dict(physics):
+        return None
+    return env.replace("-v0", "-v1")
+
+
 def fmt_env_kwargs(runs: list[RunSummary]) -> str:
-    """The env kwargs of an arm's runs (each distinct set once; "-" for the defaults)."""
-    sets = sorted({", ".join(f"{k}={v}" for k, v in r.env_kwargs.items()) or "-"
-                   for r in runs})
-    return "; ".join(sets)
+    """The env kwargs of an arm's runs (each distinct set once; "-" for the defaults), with the
+    registered id they amount to."""
+    sets = set()
+    for r in runs:
+        text = ", ".join(f"{k}={v}" for k, v in r.env_kwargs.items()) or "-"
+        same = registered_equivalent(r.env, r.env_kwargs)
+        sets.add(text + (f" (= {same})" if same else ""))
+    return "; ".join(sorted(sets))
 
 
 def arm_values(runs: list[RunSummary]) -> dict[str, list[float]]:

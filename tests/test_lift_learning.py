@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import grasp_env
 from benchmarks import lift_learning
 from benchmarks.learning_curves import validation_timeline
 from eval.stats import success_summary
@@ -114,7 +115,7 @@ def test_seed_means_welch_difference_and_trust_flag_in_the_report(tmp_path):
     assert runs[2].trust.kl_median == pytest.approx(0.1)
     text = lift_learning.report_markdown(runs)
     shaped = next(ln for ln in text.splitlines() if ln.startswith("| shaped | 3 |"))
-    assert "| timestep=0.004, frame_skip=10 |" in shaped
+    assert "| timestep=0.004, frame_skip=10 (= LiftCylinder-v1) |" in shaped
     # mean 85, sd 5: half width t(0.975, 2) * 5 / sqrt(3) = 12.42; the reference has no spread
     half = 4.302652729911275 * 5 / np.sqrt(3)
     assert f"85.0 % [{85 - half:.1f}, {85 + half:.1f}] (3 seeds)" in shaped
@@ -173,3 +174,15 @@ def test_report_command_rebuilds_the_tables_from_the_archive(tmp_path):
                             "--root", str(tmp_path / "none")], env=env, cwd=ROOT,
                            capture_output=True, text=True, timeout=300)
     assert empty.returncode == 2 and "no archived run" in empty.stderr
+
+
+def test_a_run_on_v0_with_the_v1_physics_is_named_as_the_v1_id():
+    physics = dict(grasp_env.LIFT_V1_PHYSICS)
+    assert lift_learning.registered_equivalent("LiftCylinder-v0", physics) == "LiftCylinder-v1"
+    assert lift_learning.registered_equivalent("LiftPyramid-v0", physics) == "LiftPyramid-v1"
+    assert lift_learning.registered_equivalent("LiftCylinder-v0", {}) is None
+    assert lift_learning.registered_equivalent(
+        "LiftCylinder-v0", {**physics, "frame_skip": 8}) is None
+    # the hold tasks' v1 physics is not the lift tasks'
+    hold_v1 = dict(grasp_env.V1_PHYSICS)
+    assert lift_learning.registered_equivalent("LiftCylinder-v0", hold_v1) is None
