@@ -7,7 +7,6 @@ blowing up every step), high friction rejected with the advice to raise friction
 
 from __future__ import annotations
 
-import time
 import warnings
 
 import gymnasium as gym
@@ -177,21 +176,19 @@ def test_numbers_in_any_numeric_container_are_actions(make_action):
     assert got[1] == ref[1]
 
 
-def test_the_float_array_check_costs_no_more_than_the_conversion():
-    """The fast path (a float ndarray of the right shape) stays as cheap as converting it."""
-    from grasp_env.envs.actions import as_action_array
+def test_a_float_array_of_the_right_shape_takes_the_fast_path(monkeypatch):
+    """A float ndarray of the right shape skips the full conversion (its speed is measured by
+    benchmarks, not here); float64 comes back without a copy, anything else is converted."""
+    from grasp_env.envs import actions
 
-    a = np.zeros(22, np.float32)
-
-    def per_call(fn) -> float:
-        best = np.inf
-        for _ in range(5):
-            start = time.perf_counter()
-            for _ in range(2000):
-                fn()
-            best = min(best, time.perf_counter() - start)
-        return best / 2000
-
-    check = per_call(lambda: as_action_array(a, (22,)))
-    convert = per_call(lambda: (np.iscomplexobj(a), np.asarray(a, dtype=np.float64)))
-    assert check <= 1.5 * convert + 2e-7
+    calls = []
+    real = actions.converted_action
+    monkeypatch.setattr(actions, "converted_action",
+                        lambda a, shape: calls.append(shape) or real(a, shape))
+    a64 = np.zeros(22)
+    assert actions.as_action_array(a64, (22,)) is a64
+    out = actions.as_action_array(np.zeros(22, np.float32), (22,))
+    assert out.dtype == np.float64 and calls == []
+    actions.as_action_array([0.0] * 22, (22,))
+    actions.as_action_array(np.zeros(22, np.int64), (22,))
+    assert calls == [(22,), (22,)]
