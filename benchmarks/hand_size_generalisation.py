@@ -127,6 +127,30 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
+def cell_key(row: dict[str, Any]) -> tuple[str, str, float]:
+    """A cell's identity: env, agent label and hand length."""
+    return row["env"], row["agent"], row["hand_length"]
+
+
+def save_cell(results_file: Path, row: dict[str, Any], manifest: Path
+              ) -> list[dict[str, Any]]:
+    """Merge ``row`` into ``results_file`` and return every cell.
+
+    The file is read again just before the write and replaced atomically, so two runs
+    measuring different cells into the same folder keep each other's cells.
+    """
+    rows = json.loads(results_file.read_text())["cells"] if results_file.is_file() else []
+    rows = [r for r in rows if cell_key(r) != cell_key(row)] + [row]
+    results_file.parent.mkdir(parents=True, exist_ok=True)
+    label = (str(manifest.relative_to(REPO)) if manifest.is_relative_to(REPO)
+             else str(manifest))
+    with tempfile.NamedTemporaryFile("w", dir=results_file.parent, suffix=".tmp",
+                                     delete=False) as tmp:
+        tmp.write(json.dumps({"manifest": label, "cells": rows}, indent=1) + "\n")
+    os.replace(tmp.name, results_file)
+    return rows
+
+
 def write_outputs(rows: list[dict[str, Any]], out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(table(rows))
@@ -150,13 +174,10 @@ def main(argv: list[str] | None = None) -> None:
         return
     from grasp_env.envs.hand_sizes import REFERENCE_HANDS
 
-    def key(row: dict[str, Any]) -> tuple[str, str, float]:
-        return row["env"], row["agent"], row["hand_length"]
-
     rows: list[dict[str, Any]] = []
     if results_file.is_file():  # resume / extend: keep every cell, redo those of other n
         rows = json.loads(results_file.read_text())["cells"]
-    done = {key(r) for r in rows if r["success"]["n"] == args.episodes}
+    done = {cell_key(r) for r in rows if r["success"]["n"] == args.episodes}
     for run in cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)):
         label = run.get("label") or run.get("agent", "ppo")
         for hand in REFERENCE_HANDS:
@@ -165,16 +186,11 @@ def main(argv: list[str] | None = None) -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 row = evaluate_cell(run, hand.hand_length, hand.hand_breadth, args.episodes,
                                     Path(tmp))
-            rows = [r for r in rows if key(r) != key(row)] + [row]
             s = row["success"]
             print(f"{run['env']:30s} {label:26s} HL {1e3 * hand.hand_length:5.1f} mm: "
                   f"{100 * s['rate']:5.1f} % [{100 * s['ci95'][0]:.1f}, "
                   f"{100 * s['ci95'][1]:.1f}] ({row['wall_clock_s']} s)", flush=True)
-            args.out.mkdir(parents=True, exist_ok=True)
-            results_file.write_text(json.dumps(
-                {"manifest": str(args.manifest.relative_to(REPO))
-                 if args.manifest.is_relative_to(REPO) else str(args.manifest),
-                 "cells": rows}, indent=1) + "\n")
+            rows = save_cell(results_file, row, args.manifest)
     write_outputs(rows, args.out)
 
 
