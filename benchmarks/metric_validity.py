@@ -73,7 +73,7 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -286,9 +286,34 @@ LIFT_START_SPEED = 0.01
 WRIST_Z = WRIST_JOINTS.index("wrist_z")
 
 
+class LearnedSlot(NamedTuple):
+    """A learned policy's slot in the lift mix: which policy drives, and the std of the fresh
+    N(0, noise) on its tendon commands (0: deterministic). The mix and the records name a
+    slot by :attr:`name` (``ppo``, ``run1_noise_0.1``), which :meth:`parse` reads back. A
+    NamedTuple, so that it still equals the (policy, noise) pair it was before."""
+
+    policy: str
+    noise: float = 0.0
+
+    @property
+    def name(self) -> str:
+        """The slot's name in the mix and in the records' ``policy``."""
+        return self.policy if self.noise == 0 else f"{self.policy}_noise_{self.noise:g}"
+
+    @classmethod
+    def parse(cls, slot: str) -> LearnedSlot | None:
+        """The learned slot named ``slot``; None for a scripted slot."""
+        policy, _, noise = slot.partition("_noise_")
+        if policy != "ppo" and not (policy.startswith("run") and policy[3:].isdigit()):
+            return None
+        return cls(policy, float(noise or 0.0))
+
+
 def learned_slots(name: str) -> tuple[str, ...]:
     """A learned policy's 10 slots: 4 deterministic, 2 per :data:`LEARNED_NOISE` level."""
-    return (name,) * 4 + tuple(f"{name}_noise_{s:g}" for s in LEARNED_NOISE for _ in (0, 1))
+    slots = (LearnedSlot(name),) * 4 + tuple(LearnedSlot(name, s) for s in LEARNED_NOISE
+                                             for _ in (0, 1))
+    return tuple(slot.name for slot in slots)
 
 
 def lift_policy_mix(policy_runs: int = 0) -> tuple[str, ...]:
@@ -300,12 +325,9 @@ def lift_policy_mix(policy_runs: int = 0) -> tuple[str, ...]:
     return mix
 
 
-def learned_of(slot: str) -> tuple[str, float] | None:
-    """(learned policy, tendon noise std) of a learned slot; None for a scripted slot."""
-    name, _, noise = slot.partition("_noise_")
-    if name != "ppo" and not (name.startswith("run") and name[3:].isdigit()):
-        return None
-    return name, float(noise or 0.0)
+def learned_of(slot: str) -> LearnedSlot | None:
+    """The learned policy and tendon noise std of a learned slot; None for a scripted slot."""
+    return LearnedSlot.parse(slot)
 
 
 def wrist_rise_step(height: np.ndarray, rise: float = LIFT_START_RISE) -> int | None:
@@ -396,8 +418,8 @@ def run_lift_episodes(env_id: str, episodes: int, seed: int, kwargs: dict | None
             agent.reset(obs, info)
             params: dict = grip
         else:
-            agent = learned[policy[0]]
-            params = {"tendon_noise": policy[1]}
+            agent = learned[policy.policy]
+            params = {"tendon_noise": policy.noise}
         noise = np.random.default_rng(rng.integers(2**63))
         rec: dict = {"episode": i, "policy": slot, "params": params,
                      "mass": float(info["object"]["mass"]), "mu": float(info["object"]["mu"])}
@@ -412,10 +434,10 @@ def run_lift_episodes(env_id: str, episodes: int, seed: int, kwargs: dict | None
             if slot == "grip_jitter" and agent.phase in ("close", "lift"):
                 action[6:] = np.clip(action[6:] + noise.normal(0.0, 0.3, action[6:].shape),
                                      -1.0, 1.0)
-            if policy is not None and policy[1] > 0:
+            if policy is not None and policy.noise > 0:
                 action[WRIST_COMMANDS:] = np.clip(
                     action[WRIST_COMMANDS:]
-                    + noise.normal(0.0, policy[1], action[WRIST_COMMANDS:].shape), -1.0, 1.0)
+                    + noise.normal(0.0, policy.noise, action[WRIST_COMMANDS:].shape), -1.0, 1.0)
             obs, _, terminated, truncated, info = env.step(action)
             last = info
             readings.append(_read_lift(info))
