@@ -10,6 +10,12 @@ hand, so they are evaluated with ``allow_env_mismatch``), over the held-out seed
 ``results.json`` (every cell), ``table.md`` and ``success_vs_hand_length.png`` to ``--out``;
 ``--table-only`` rebuilds the table and the plot from the committed ``results.json``.
 
+``--trained-across-sizes RUN_DIR`` adds the row of a PPO run trained with
+``hand_length_range`` / ``hand_breadth_range``: its policy observes the ``hand_size`` block,
+so each reference hand is given as a zero-width range (``hand_length_range=[HL, HL]``),
+which draws nothing: the block equals the hand and every episode is the fixed-size env's
+episode of the same seed, so the rows compare on the same episodes.
+
 Run: ``python -m benchmarks.hand_size_generalisation [--episodes 200] [--out DIR]``;
 docs/hand_sizes.md quotes the table.
 """
@@ -42,6 +48,39 @@ def cells(manifest: Path, agents: tuple[str, ...], envs: tuple[str, ...] | None
     return [r for r in runs if envs is None or r["env"] in envs]
 
 
+#: The env kwargs of a per-episode hand size (a run trained with them observes HL, HB).
+RANGE_KWARGS = ("hand_length_range", "hand_breadth_range")
+#: The row label of a run trained across hand sizes, unless ``--label`` says otherwise.
+ACROSS_SIZES_LABEL = "PPO (BC + DAgger start, randomised hands)"
+
+
+def run_trained_across_sizes(run_dir: Path, label: str) -> dict[str, Any]:
+    """A manifest-style run for a ``python -m train`` folder trained with hand-size ranges
+    (its ``config.yaml`` names the env and kwargs; ValueError if it has no range)."""
+    import yaml
+
+    resolved = yaml.safe_load((run_dir / "config.yaml").read_text())["resolved"]
+    kwargs = dict(resolved.get("env_kwargs") or {})
+    if not any(kwargs.get(k) is not None for k in RANGE_KWARGS):
+        raise ValueError(f"{run_dir} was not trained with {' or '.join(RANGE_KWARGS)} "
+                         f"(env kwargs {kwargs})")
+    return {"env": resolved["env_id"], "agent": "ppo", "label": label,
+            "checkpoint": str(run_dir.resolve()), "hand_size_observed": True,
+            "env_kwargs": {k: v for k, v in kwargs.items() if k not in RANGE_KWARGS}}
+
+
+def hand_env_kwargs(run: dict[str, Any], hand_length: float, hand_breadth: float
+                    ) -> list[str]:
+    """``--env-kwargs`` for ``run`` on one fixed hand: the ``hand_length`` /
+    ``hand_breadth`` arguments, or, for a policy that observes the hand, zero-width ranges
+    (the ``hand_size`` block present and equal to the hand), after the run's own kwargs."""
+    own = [f"{k}={json.dumps(v)}" for k, v in run.get("env_kwargs", {}).items()]
+    if run.get("hand_size_observed"):
+        return [*own, f"hand_length_range=[{hand_length},{hand_length}]",
+                f"hand_breadth_range=[{hand_breadth},{hand_breadth}]"]
+    return [*own, f"hand_length={hand_length}", f"hand_breadth={hand_breadth}"]
+
+
 def evaluate_cell(run: dict[str, Any], hand_length: float, hand_breadth: float,
                   episodes: int, workdir: Path) -> dict[str, Any]:
     """One agent on one hand size: the success summary and the wall time."""
@@ -54,7 +93,7 @@ def evaluate_cell(run: dict[str, Any], hand_length: float, hand_breadth: float,
         env=run["env"], out=str(workdir), agent=agent,
         checkpoint=None if checkpoint is None else str(REPO / checkpoint),
         episodes=episodes, seed=int(run.get("seed", 0)),
-        env_kwargs=[f"hand_length={hand_length}", f"hand_breadth={hand_breadth}"],
+        env_kwargs=hand_env_kwargs(run, hand_length, hand_breadth),
         allow_env_mismatch=True)
     start = time.monotonic()
     results = evaluate(cfg)
@@ -112,14 +151,16 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
             y = [100 * r["success"]["rate"] for r in pts]
             err = [[100 * (r["success"]["rate"] - r["success"]["ci95"][0]) for r in pts],
                    [100 * (r["success"]["ci95"][1] - r["success"]["rate"]) for r in pts]]
-            style = "-o" if agent.startswith("PPO") else "--s"
+            style = ("-^" if "randomised" in agent else "-o" if agent.startswith("PPO")
+                     else "--s")
             ax.errorbar(x, y, yerr=err, fmt=style, capsize=3, markersize=4,
                         label=f"{env.removeprefix('grasp_env/')} {agent}")
         ax.axvline(190, color="0.6", lw=0.8, ls=":")
         ax.set_title(f"{family} tasks")
         ax.set_xlabel("hand length HL, mm (baselines trained at 190)")
         ax.set_ylim(-3, 103)
-        ax.legend(fontsize=7, loc="lower right")
+        if ax.get_legend_handles_labels()[0]:  # a table of one family leaves one empty
+            ax.legend(fontsize=7, loc="lower right")
     axes[0].set_ylabel("success, % (95 % interval)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -167,6 +208,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--envs", nargs="+", default=None, help="only these env ids")
     parser.add_argument("--table-only", action="store_true",
                         help="rebuild table.md and the plot from --out/results.json")
+    parser.add_argument("--trained-across-sizes", type=Path, default=None, metavar="RUN_DIR",
+                        help="evaluate this python -m train folder (trained with hand-size "
+                             "ranges; its best model) instead of the manifest's runs")
+    parser.add_argument("--label", default=ACROSS_SIZES_LABEL,
+                        help="row label of --trained-across-sizes")
     args = parser.parse_args(argv)
     results_file = args.out / "results.json"
     if args.table_only:
@@ -178,7 +224,10 @@ def main(argv: list[str] | None = None) -> None:
     if results_file.is_file():  # resume / extend: keep every cell, redo those of other n
         rows = json.loads(results_file.read_text())["cells"]
     done = {cell_key(r) for r in rows if r["success"]["n"] == args.episodes}
-    for run in cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)):
+    runs = ([run_trained_across_sizes(args.trained_across_sizes, args.label)]
+            if args.trained_across_sizes is not None else
+            cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)))
+    for run in runs:
         label = run.get("label") or run.get("agent", "ppo")
         for hand in REFERENCE_HANDS:
             if (run["env"], label, hand.hand_length) in done:
