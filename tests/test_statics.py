@@ -186,6 +186,28 @@ def test_body_contact_forces_no_contacts(finger):
 
 
 # ------------------------------------------------------------------ tendon Jacobians
+def _tendon_jacobian_by_differences(model: mujoco.MjModel, qpos: np.ndarray,
+                                    h: float = 1e-6) -> np.ndarray:
+    """d ten_length / d qvel at ``qpos`` by central differences of step ``h``, each step taken
+    with ``mj_integratePos`` (a plain ``qpos + h`` on hinges and slides, on the manifold for
+    free and ball joints): the reference the analytic tendon Jacobian is checked against."""
+    scratch = mujoco.MjData(model)
+    fd = np.zeros((model.ntendon, model.nv))
+    for j in range(model.nv):
+        lengths = []
+        for sign in (1.0, -1.0):
+            scratch.qpos[:] = qpos
+            dq = np.zeros(model.nv)
+            dq[j] = sign * h
+            mujoco.mj_integratePos(model, scratch.qpos, dq, 1.0)
+            mujoco.mj_kinematics(model, scratch)
+            mujoco.mj_comPos(model, scratch)
+            mujoco.mj_tendon(model, scratch)
+            lengths.append(scratch.ten_length.copy())
+        fd[:, j] = (lengths[0] - lengths[1]) / (2 * h)
+    return fd
+
+
 def test_fixed_tendon_jacobian_is_coefficients(finger):
     model, data = finger
     jac = tendon_moment_arms(model, data)
@@ -204,20 +226,7 @@ def test_tendon_jacobian_matches_finite_differences(qpos):
     mujoco.mj_forward(model, data)
     jac = tendon_moment_arms(model, data)
     assert np.abs(jac[3]).max() > 1e-3  # the spatial tendon really depends on q
-    h = 1e-6
-    fd = np.zeros_like(jac)
-    scratch = mujoco.MjData(model)
-    for j in range(model.nv):
-        lengths = []
-        for sign in (1.0, -1.0):
-            scratch.qpos[:] = qpos
-            scratch.qpos[j] += sign * h
-            mujoco.mj_kinematics(model, scratch)
-            mujoco.mj_comPos(model, scratch)
-            mujoco.mj_tendon(model, scratch)
-            lengths.append(scratch.ten_length.copy())
-        fd[:, j] = (lengths[0] - lengths[1]) / (2 * h)
-    np.testing.assert_allclose(jac, fd, atol=1e-8)
+    np.testing.assert_allclose(jac, _tendon_jacobian_by_differences(model, qpos), atol=1e-8)
 
 
 def test_actuator_sign_convention(finger):
@@ -495,23 +504,8 @@ def test_statics_on_the_hand_model():
     mujoco.mj_forward(model, data)
     assert model.ntendon > 0
     jac = tendon_moment_arms(model, data)
-    # finite differences of ten_length
-    scratch = mujoco.MjData(model)
-    h = 1e-6
-    fd = np.zeros_like(jac)
-    for j in range(model.nv):
-        lengths = []
-        for sign in (1.0, -1.0):
-            scratch.qpos[:] = data.qpos
-            dq = np.zeros(model.nv)
-            dq[j] = sign * h
-            mujoco.mj_integratePos(model, scratch.qpos, dq, 1.0)
-            mujoco.mj_kinematics(model, scratch)
-            mujoco.mj_comPos(model, scratch)
-            mujoco.mj_tendon(model, scratch)
-            lengths.append(scratch.ten_length.copy())
-        fd[:, j] = (lengths[0] - lengths[1]) / (2 * h)
-    np.testing.assert_allclose(jac, fd, atol=1e-8)
+    np.testing.assert_allclose(jac, _tendon_jacobian_by_differences(model, data.qpos),
+                               atol=1e-8)
     np.testing.assert_allclose(spring_torques(model, data), data.qfrc_spring, atol=1e-10)
     # tensions reproduce a torque the tendons can make, and the actuators agree
     tendon_acts = [a for a in range(model.nu)
