@@ -4,6 +4,7 @@ and a Menagerie-style smoke test (random tendon controls, no warnings, finite st
 import mujoco
 import numpy as np
 import pytest
+from helpers_mujoco import assert_no_mujoco_warnings, step_random_controls
 
 from grasp_env import constants
 from grasp_env.hand import (
@@ -204,13 +205,6 @@ def test_zero_tension_springs_return_to_rest(hand):
     assert np.abs(data.qvel).max() < 1e-2
 
 
-def _assert_healthy(model, data):
-    for i in range(len(data.warning)):
-        assert data.warning[i].number == 0, mujoco.mjtWarning(i).name
-    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
-    assert np.all(np.isfinite(data.qacc))
-
-
 @pytest.mark.parametrize("scene", [False, True])
 def test_smoke_random_tendon_controls(hand_params, scene):
     """2 s of random tendon tensions, re-drawn every 50 ms: no warnings, finite state."""
@@ -221,13 +215,9 @@ def test_smoke_random_tendon_controls(hand_params, scene):
         reset_scene(model, data)
     else:
         mujoco.mj_resetDataKeyframe(model, data, model.key(REST_KEY).id)
-    rng = np.random.default_rng(11)
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    for step in range(int(2.0 / model.opt.timestep)):
-        if step % 25 == 0:
-            data.ctrl[:] = rng.uniform(lo, hi)
-        mujoco.mj_step(model, data)
-    _assert_healthy(model, data)
+    step_random_controls(model, data, seconds=2.0, seed=11)
+    assert_no_mujoco_warnings(data)
+    assert np.all(np.isfinite(data.qacc))
     # joint limits are soft: allow a few degrees of overshoot at full tension
     q = data.qpos[: constants.NUM_JOINTS]
     slack = np.radians(5.0)

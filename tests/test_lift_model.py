@@ -7,6 +7,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from helpers_mujoco import assert_no_mujoco_warnings, step_random_controls
 
 from grasp_env import constants
 from grasp_env.hand import build_hand
@@ -31,12 +32,6 @@ def _scene(obj=OBJECTS[0], params=None):
     mujoco.mj_resetDataKeyframe(model, data, model.key(REST_KEY).id)
     mujoco.mj_forward(model, data)
     return model, data
-
-
-def _assert_no_warnings(data):
-    for i in range(len(data.warning)):
-        assert data.warning[i].number == 0, mujoco.mjtWarning(i).name
-    assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
 
 
 def test_wrist_joints_come_first_with_their_servos():
@@ -90,7 +85,7 @@ def test_servo_follows_a_target_ramped_at_the_speed_limit(joint, speed, lag):
     assert max(errors) < lag                  # lag while ramping (kv / kp x speed)
     assert abs(errors[-1]) < 0.02 * lag       # settles on the target
     assert np.abs(data.qpos[:6][np.arange(6) != joint]).max() < 1e-3  # the others stay
-    _assert_no_warnings(data)
+    assert_no_mujoco_warnings(data)
 
 
 def test_the_hand_weight_is_compensated():
@@ -115,7 +110,7 @@ def test_object_rests_flat_on_the_table(obj):
     assert (table, model.geom(constants.OBJECT_GEOM).id) in pairs or (
         model.geom(constants.OBJECT_GEOM).id, table) in pairs
     assert data.ncon >= 3  # a face on the table, not a point
-    _assert_no_warnings(data)
+    assert_no_mujoco_warnings(data)
 
 
 def test_the_hand_cannot_pass_through_the_table():
@@ -132,20 +127,15 @@ def test_the_hand_cannot_pass_through_the_table():
     table = model.geom(constants.TABLE_GEOM).id
     touching = [c for c in data.contact[:data.ncon] if table in c.geom]
     assert touching and min(c.dist for c in touching) > -0.005  # ... the geoms do not
-    _assert_no_warnings(data)
+    assert_no_mujoco_warnings(data)
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=["cylinder", "pyramid"])
 def test_smoke_random_controls_raise_no_mujoco_warning(hand_params, obj):
     """3 s of random wrist targets and tendon tensions, re-drawn every 50 ms."""
     model, data = _scene(obj, hand_params)
-    rng = np.random.default_rng(7)
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    for step in range(int(3.0 / model.opt.timestep)):
-        if step % 25 == 0:
-            data.ctrl[:] = rng.uniform(lo, hi)
-        mujoco.mj_step(model, data)
-    _assert_no_warnings(data)
+    step_random_controls(model, data, seconds=3.0, seed=7)
+    assert_no_mujoco_warnings(data)
     slack = np.array([0.01] * 3 + [0.05] * 3)  # limits are soft constraints
     assert np.all(data.qpos[:6] >= model.jnt_range[:6, 0] - slack)
     assert np.all(data.qpos[:6] <= model.jnt_range[:6, 1] + slack)
