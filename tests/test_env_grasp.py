@@ -10,7 +10,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
+from helpers_env_checks import (
+    assert_gymnasium_check_env_silent,
+    assert_instability_truncates,
+    assert_sb3_check_env_silent,
+)
 
 import grasp_env  # noqa: F401  (registers the ids)
 from grasp_env.envs.observation import observation_layout
@@ -29,23 +33,12 @@ def _closing_action(env: gym.Env) -> np.ndarray:
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_check_env_without_warnings(env_id):
-    env = gym.make(env_id).unwrapped
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-    assert [str(w.message) for w in caught] == []
-    env.close()
+    assert_gymnasium_check_env_silent(env_id)
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_sb3_check_env(env_id):
-    from stable_baselines3.common.env_checker import check_env
-
-    env = gym.make(env_id)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env, warn=True)
-    assert [str(w.message) for w in caught] == []
+    assert_sb3_check_env_silent(env_id)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -178,16 +171,8 @@ def test_bad_pyramid_kwargs():
 def test_sim_blow_up_truncates_with_flag_and_finite_obs(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to ./MUJOCO_LOG.TXT
     env = gym.make(IDS[0])
-    env.reset(seed=0)
-    env.step(_closing_action(env))
-    env.unwrapped.data.qvel[:] = 1e12
-    obs, r, term, trunc, info = env.step(_closing_action(env))
-    assert trunc and not term and info["sim_unstable"]
-    assert np.all(np.isfinite(obs)) and np.isfinite(r)
-    assert all(info["reward_" + t] == 0.0 for t in REWARD_TERMS)
-    env.unwrapped.data.qpos[0] = np.nan  # NaN state without a warning is caught too
-    obs, r, term, trunc, info = env.step(_closing_action(env))
-    assert trunc and info["sim_unstable"] and np.all(np.isfinite(obs))
+    assert_instability_truncates(env, _closing_action(env),
+                                 ["reward_" + t for t in REWARD_TERMS])
 
 
 def test_time_limit_and_success_info():

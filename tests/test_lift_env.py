@@ -6,12 +6,15 @@ from __future__ import annotations
 
 import math
 import re
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env as gym_check_env
+from helpers_env_checks import (
+    assert_gymnasium_check_env_silent,
+    assert_instability_truncates,
+    assert_sb3_check_env_silent,
+)
 
 import grasp_env
 from grasp_env import constants
@@ -48,22 +51,12 @@ def _run(env, actions, seed):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_check_env_without_warnings(env_id):
-    env = gym.make(env_id).unwrapped
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env, skip_render_check=True)
-    assert [str(w.message) for w in caught] == []
+    assert_gymnasium_check_env_silent(env_id)
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_sb3_check_env(env_id):
-    from stable_baselines3.common.env_checker import check_env
-
-    env = gym.make(env_id)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env, warn=True)
-    assert [str(w.message) for w in caught] == []
+    assert_sb3_check_env_silent(env_id)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -195,17 +188,8 @@ def test_wrist_commands_move_targets_at_most_at_the_speed_limits():
 @pytest.mark.parametrize("env_id", IDS)
 def test_instability_truncates_with_a_finite_observation(env_id, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    env = gym.make(env_id)
-    env.reset(seed=0)
-    env.step(np.zeros(22, dtype=np.float32))
-    env.unwrapped.data.qvel[:] = 1e12
-    obs, r, term, trunc, info = env.step(np.zeros(22, dtype=np.float32))
-    assert trunc and not term and info["sim_unstable"]
-    assert np.all(np.isfinite(obs)) and r == 0.0
-    assert all(info[REWARD_PREFIX + t] == 0.0 for t in lift.REWARD_TERMS)
-    env.unwrapped.data.qpos[0] = np.nan  # a NaN state without a warning is caught too
-    obs, _, _, trunc, info = env.step(np.zeros(22, dtype=np.float32))
-    assert trunc and info["sim_unstable"] and np.all(np.isfinite(obs))
+    assert_instability_truncates(gym.make(env_id), np.zeros(22, dtype=np.float32),
+                                 [REWARD_PREFIX + t for t in lift.REWARD_TERMS])
 
 
 def test_table_contacts_are_not_part_of_the_grasp():
