@@ -7,23 +7,27 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo results test setup lint bench clean
 
-$(BIN)/.installed: pyproject.toml
-	$(PY) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e ".[train,dev,foreign]"
+# $(call make_venv,DIR,EXTRAS): the recipe of a venv's stamp file DIR/bin/.installed, the
+# project installed editable with EXTRAS (a variable: its commas are not call arguments).
+define make_venv
+	$(PY) -m venv $(1)
+	$(1)/bin/pip install -q --upgrade pip
+	$(1)/bin/pip install -q torch==2.13.0
+	$(1)/bin/pip install -q -e ".[$(2)]"
 	touch $@
+endef
+
+MAIN_EXTRAS := train,dev,foreign
+$(BIN)/.installed: pyproject.toml
+	$(call make_venv,$(VENV),$(MAIN_EXTRAS))
 
 # A second venv for the Ray RLlib backend: ray[rllib] pins gymnasium==1.2.2, the main venv
 # keeps the newest gymnasium; make test runs tests/test_rllib.py in both.
 RAY_VENV := .venv-ray
 RAY_BIN := $(RAY_VENV)/bin
+RAY_EXTRAS := train,dev,distributed
 $(RAY_BIN)/.installed: pyproject.toml
-	$(PY) -m venv $(RAY_VENV)
-	$(RAY_BIN)/pip install -q --upgrade pip
-	$(RAY_BIN)/pip install -q torch==2.13.0
-	$(RAY_BIN)/pip install -q -e ".[train,dev,distributed]"
-	touch $@
+	$(call make_venv,$(RAY_VENV),$(RAY_EXTRAS))
 
 # Compile the numba kernels now (cached in ~/.cache/grasp_env/numba, or $$NUMBA_CACHE_DIR), so
 # that a new process's first episode takes about a second instead of 20-40 s; a few seconds
