@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -255,6 +256,15 @@ def write_plots(outdir: str | Path) -> list[Path]:
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
+
+    def save(fig: Any, name: str) -> Path:
+        """Lay out, write (110 dpi) and close one figure: its path under ``out``."""
+        fig.tight_layout()
+        path = out / name
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
     paths = []
     ws = np.linspace(0.1, 10.0, 40)
     base = CylinderParams()
@@ -281,11 +291,7 @@ def write_plots(outdir: str | Path) -> list[Path]:
     axes[2].legend(fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "cylinder_tension.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    paths.append(path)
+    paths.append(save(fig, "cylinder_tension.png"))
 
     tilts = np.linspace(-13.5, 35.0, 60)
     lp = []
@@ -302,9 +308,5 @@ def write_plots(outdir: str | Path) -> list[Path]:
            yscale="log", title="pyramid: grip force vs face tilt (mu = 0.25, W = 0.98 N)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "pyramid_tilt.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    paths.append(path)
+    paths.append(save(fig, "pyramid_tilt.png"))
     return paths
