@@ -19,6 +19,8 @@ policy already holds (where a curriculum's frontier has work to do). CLI::
         --env-kwargs '{"timestep": 0.004, "frame_skip": 10}' --episodes 32 --every 5 \\
         --out runs/states.pkl
     python -m agents.reference_states --probe runs/states.pkl --starts 120,100,80
+    python -m agents.reference_states --probe RUN/start_states.pkl --starts 0,5,10,15,20 \\
+        --policies '' --checkpoint RUN/checkpoints/model_1000000_steps.zip
 """
 
 from __future__ import annotations
@@ -195,41 +197,58 @@ def probe_action(name: str, shape: tuple[int, ...], rng: np.random.Generator) ->
 
 
 def start_success(env: gym.Env, trajectories: Sequence[Sequence[EnvState]], step: int,
-                  policy: str, seed: int = 0) -> tuple[int, int]:
+                  policy: str | Any, seed: int = 0) -> tuple[int, int]:
     """Episodes of ``policy`` restored at recorded step ``step`` of each trajectory that has
     one and run to the env's horizon: (successes, episodes). A success ends in
-    ``is_success`` without being terminated (dropped or crushed)."""
+    ``is_success`` without being terminated (dropped or crushed).
+
+    ``policy``: a probe policy's name (:data:`PROBE_POLICIES`), or an agent with
+    ``predict(obs, deterministic=True)`` (``agents.policies.make_agent``, e.g. a training
+    checkpoint: which starts a learned policy holds shows where a curriculum stalls).
+    """
     base = env.unwrapped
     rng = np.random.default_rng(seed)
+    if isinstance(policy, str):
+        def act(obs: np.ndarray) -> np.ndarray:
+            return probe_action(policy, env.action_space.shape, rng)
+    else:
+        def act(obs: np.ndarray) -> np.ndarray:
+            return policy.predict(obs, deterministic=True)
     successes = episodes = 0
     for trajectory in trajectories:
         state = next((s for s in trajectory if s.step == step), None)
         if state is None:
             continue
-        env.reset(options={"state": state})
+        obs, _ = env.reset(options={"state": state})
         episodes += 1
         terminated, info = False, {}
         while base.step_count < base.time_horizon and not terminated:
-            _, _, terminated, _, info = env.step(probe_action(policy, env.action_space.shape,
-                                                              rng))
+            obs, _, terminated, _, info = env.step(act(obs))
         successes += bool(info.get("is_success", False)) and not terminated
     return successes, episodes
 
 
-def _probe(bank_file: str, starts: str, n_trajectories: int, policies: str) -> None:
+def _probe(bank_file: str, starts: str, n_trajectories: int, policies: str,
+           checkpoints: Sequence[str] = ()) -> None:
+    from agents.policies import make_agent
     from run_tools.envs import make_env
 
     bank = load_bank(bank_file)
     env = make_env(bank.env_id, bank.env_kwargs)
-    names = policies.split(",")
+    names = [name for name in policies.split(",") if name]
+    columns: list[tuple[str, str | Any]] = [(name, name) for name in names]
+    columns += [(f"ppo {Path(path).name}", make_agent("ppo", env, checkpoint=path))
+                for path in checkpoints]
+    if not columns:
+        raise UsageError("--probe: give --policies or --checkpoint (nothing to run)")
     trajectories = bank.trajectories[:n_trajectories]
     print(f"{bank.env_id} {bank.env_kwargs}: success from recorded step, "
           f"{len(trajectories)} trajectories")
-    print("| start step | " + " | ".join(names) + " |")
-    print("|---" * (len(names) + 1) + "|")
+    print("| start step | " + " | ".join(title for title, _ in columns) + " |")
+    print("|---" * (len(columns) + 1) + "|")
     for step in (int(x) for x in starts.split(",")):
-        cells = ["{}/{}".format(*start_success(env, trajectories, step, name))
-                 for name in names]
+        cells = ["{}/{}".format(*start_success(env, trajectories, step, policy))
+                 for _, policy in columns]
         print(f"| {step} | " + " | ".join(cells) + " |", flush=True)
     env.close()
 
@@ -255,14 +274,18 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--trajectories", type=int, default=16,
                         help="--probe: first this many trajectories of the bank")
     parser.add_argument("--policies", default=",".join(PROBE_POLICIES),
-                        help="--probe: comma-separated, of " + ", ".join(PROBE_POLICIES))
+                        help="--probe: comma-separated, of " + ", ".join(PROBE_POLICIES)
+                             + " ('' for none)")
+    parser.add_argument("--checkpoint", action="append", default=[], metavar="PATH",
+                        help="--probe: also a PPO checkpoint (run folder or model zip with its "
+                             "VecNormalize file), deterministic; repeatable")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.probe is not None:
-        _probe(args.probe, args.starts, args.trajectories, args.policies)
+        _probe(args.probe, args.starts, args.trajectories, args.policies, args.checkpoint)
         return 0
     if args.env is None or args.out is None:
         raise UsageError("give --env and --out to record a bank (or --probe BANK)")

@@ -115,6 +115,28 @@ def test_start_probe_counts_held_starts(bank):
         probe_action("wiggle", (22,), rng)
 
 
+def test_start_probe_runs_an_agent_on_its_observations(bank):
+    """An agent (anything with ``predict``, e.g. a PPO checkpoint) is run on the restored
+    states' observations: a zero-action agent holds exactly where the ``zero`` probe does,
+    and a wrist pulled away at full speed lets every lifted object fall."""
+    env = make()
+
+    class Constant:
+        def __init__(self, action):
+            self.action, self.seen = action, []
+
+        def predict(self, obs, deterministic=True):
+            self.seen.append(obs.shape)
+            return self.action
+
+    still = Constant(np.zeros(22, np.float32))
+    assert start_success(env, bank.trajectories, 100, still) == (2, 2)
+    assert still.seen and set(still.seen) == {env.observation_space.shape}
+    away = np.zeros(22, np.float32)
+    away[6:] = -1.0  # every tendon released
+    assert start_success(env, bank.trajectories, 100, Constant(away)) == (0, 2)
+
+
 def test_reference_seed_block_lies_above_every_other_block():
     top_of_demos = DEMO_SEED_BASE + 99_999 * 10_000_000 + 10_000_000
     assert reference_state_seed(0, 0) > top_of_demos
@@ -310,3 +332,15 @@ def test_training_wraps_the_training_envs_and_resumes_their_frontiers(tmp_path):
     assert not (off / "start_states.pkl").exists()
     assert not any(c.startswith("curriculum/") for c in progress_columns(off))
     assert yaml.safe_load((off / "config.yaml").read_text())["resolved"]["start_states"] is None
+
+
+def test_start_probe_cli_prints_a_row_per_start(bank, tmp_path, capsys):
+    from agents.reference_states import main, save_bank
+
+    path = save_bank(bank, tmp_path / "bank.pkl")
+    assert main(["--probe", str(path), "--starts", "100,99", "--policies", "zero",
+                 "--trajectories", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "| 100 | 2/2 |" in out and "| 99 | 0/0 |" in out
+    with pytest.raises(UsageError, match="nothing to run"):
+        main(["--probe", str(path), "--starts", "100", "--policies", ""])
