@@ -124,7 +124,9 @@ def table(rows: list[dict[str, Any]]) -> str:
                 continue
             s = hit[0]["success"]
             lo, hi = s["ci95"]
-            cells_.append(f"{100 * s['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]")
+            # a row measured at several counts names each cell's own
+            count = f" ({s['n']} ep.)" if len(counts) > 1 else ""
+            cells_.append(f"{100 * s['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]{count}")
         lines.append("| " + " | ".join([env.removeprefix("grasp_env/"), agent,
                                          "/".join(map(str, counts)), *cells_]) + " |")
     lines.append("")

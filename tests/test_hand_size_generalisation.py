@@ -84,3 +84,10 @@ def test_a_tiny_run_trained_across_sizes_becomes_a_row(tmp_path: Path) -> None:
         (ENV, "PPO (randomised)", 2)}
     assert "| GraspCylinder-v0 | PPO (randomised) | 2 |" in (out / "table.md").read_text()
     assert (out / "success_vs_hand_length.png").stat().st_size > 0
+
+
+def test_a_row_measured_at_two_counts_names_each_cells_count() -> None:
+    mixed = generalisation.table([_cell(0.159, 200), _cell(0.19, 100)])
+    assert "| GraspCylinder-v0 | PPO | 100/200 | 50.0 % [20.0, 80.0] (200 ep.) | " \
+           "50.0 % [20.0, 80.0] (100 ep.) |" in mixed
+    assert "ep.)" not in generalisation.table([_cell(0.159, 200), _cell(0.19, 200)])
