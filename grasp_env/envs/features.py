@@ -36,8 +36,10 @@ __all__ = [
     "ContactSet",
     "SceneIds",
     "contact_array",
+    "contact_fields",
     "deepest_hand_contact",
     "geom_object_contacts",
+    "hand_contact_rows",
     "hand_object_contacts",
     "object_com",
     "object_pose",
@@ -52,6 +54,7 @@ __all__ = [
     "instability",
     "INSTABILITY_WARNINGS",
     "pair_contact_count",
+    "pyramidal_cones",
 ]
 
 _ELLIPTIC = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
@@ -172,6 +175,7 @@ def hand_object_contacts(
     data: mujoco.MjData,
     object_geom_mask: np.ndarray,
     geom_finger: np.ndarray,
+    pyramidal: bool | None = None,
 ) -> ContactSet:
     """Active contacts between the hand and the object, in the mechanics conventions.
 
@@ -179,6 +183,9 @@ def hand_object_contacts(
         model, data: the MuJoCo scene after ``mj_forward``/``mj_step``.
         object_geom_mask: (ngeom,) bool, True for the object's geoms.
         geom_finger: (ngeom,) int, finger index of hand geoms and -1 elsewhere.
+        pyramidal: whether ``model`` has pyramidal friction cones (:func:`pyramidal_cones`);
+            None reads it from the model (about 4 us: callers on a per-step path resolve it
+            once).
 
     Only contacts that produced constraint rows (``efc_address >= 0``, not excluded) are
     returned, so a near-miss inside the contact margin does not count.
@@ -187,15 +194,22 @@ def hand_object_contacts(
         return _empty_contacts()
     con = data.contact
     geom, efc_address = con.geom, con.efc_address
-    rows = _hand_contact_rows(geom, con.exclude, efc_address, object_geom_mask, geom_finger)
+    rows = hand_contact_rows(geom, con.exclude, efc_address, object_geom_mask, geom_finger)
     if rows.shape[0] == 0:  # the common case before a grasp: skip the other fields
         return _empty_contacts()
-    # elliptic cones: the constraint force rows ARE the contact-frame force (what
-    # mj_contactForce copies); pyramidal: the edge forces are combined as mj_contactForce does
-    pyramidal = int(model.opt.cone) != _ELLIPTIC
-    return ContactSet(*_compiled_contacts(rows, geom, efc_address, con.dim, con.frame,
-                                          con.friction, con.pos, data.efc_force,
-                                          object_geom_mask, geom_finger, pyramidal))
+    if pyramidal is None:
+        pyramidal = pyramidal_cones(model)
+    return ContactSet(*contact_fields(rows, geom, efc_address, con.dim, con.frame,
+                                      con.friction, con.pos, data.efc_force, object_geom_mask,
+                                      geom_finger, pyramidal))
+
+
+def pyramidal_cones(model: mujoco.MjModel) -> bool:
+    """Whether ``model``'s friction cones are pyramidal. Why it matters: for elliptic cones the
+    constraint force rows ARE the contact-frame force (what ``mj_contactForce`` copies); for
+    pyramidal ones :func:`contact_fields` combines the edge forces as ``mj_contactForce``
+    does."""
+    return int(model.opt.cone) != _ELLIPTIC
 
 
 def contact_array(dtype: numba.types.Type, ndim: int) -> numba.types.Array:
@@ -216,7 +230,7 @@ _IDS, _MASK = contact_array(_I64, 1), contact_array(numba.types.boolean, 1)
 
 
 @numba.njit((_CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _MASK, _IDS), cache=True)
-def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
+def hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
     """Indices of the active (not excluded, with constraint rows) hand-object contacts."""
     n = geom.shape[0]
     sel = np.empty(n, dtype=np.int64)
@@ -233,9 +247,9 @@ def _hand_contact_rows(geom, exclude, efc_address, obj_mask, geom_finger):
 
 @numba.njit((_IDS, _CONTACT_I2, _CONTACT_I1, _CONTACT_I1, _CONTACT_F2, _CONTACT_F2, _CONTACT_F2,
              _CONTACT_F1, _MASK, _IDS, numba.types.boolean), cache=True)
-def _compiled_contacts(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
-                       geom_finger, pyramidal):
-    """Compiled hand_object_contacts over the contacts ``sel`` of :func:`_hand_contact_rows`
+def contact_fields(sel, geom, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
+                   geom_finger, pyramidal):
+    """Compiled hand_object_contacts over the contacts ``sel`` of :func:`hand_contact_rows`
     (same conventions, see above). The contact-frame force is MuJoCo's ``mj_contactForce``:
     the first rows of ``efc_force`` for elliptic cones; for ``pyramidal`` ones its
     ``mju_decodePyramid`` (normal = the sum of the 2 (dim - 1) edge forces, in their order;

@@ -244,14 +244,20 @@ class GraspMechanics:
             if within(p_local, p0, self._pos_tol, n_local, n0, self._normal_tol):
                 return self.metrics
         self._key, self._local, self._age = key, (p_local, n_local), 0
-        quality = assess_hand_contacts(cs, com, weight_force, self._statics, data,
+        self.metrics = self.assess(data, cs, com, weight_force, torque_scale)
+        return self.metrics
+
+    def assess(self, data: mujoco.MjData, contacts: ContactSet, com: np.ndarray,
+               weight_force: np.ndarray, torque_scale: float) -> GraspMetrics:
+        """The metrics of ``contacts`` carrying ``weight_force`` at ``com``, computed now (what
+        :meth:`evaluate` does on a cache miss; the cache is neither read nor changed)."""
+        quality = assess_hand_contacts(contacts, com, weight_force, self._statics, data,
                                        self._geom_body, torque_scale=torque_scale,
                                        num_edges=self._num_edges)
-        self.metrics = GraspMetrics(
+        return GraspMetrics(
             epsilon=quality.epsilon, force_closure=quality.force_closure,
             grip_feasible=quality.grip_feasible, min_grip_force=quality.grip_total,
             tension_needed=float(quality.tensions.sum()))
-        return self.metrics
 
     def applied(self, contacts: ContactSet, com: np.ndarray,
                 weight_force: np.ndarray) -> AppliedMetrics:

@@ -181,7 +181,7 @@ def assess_contacts(
     ca, sa = edge_trig(m)
     need_eps = k >= MIN_CONTACTS_FOR_CLOSURE[model]
     per = m if model == "point" else m + 2
-    status, w, eps_status, grip_status, lam, normal, forces, b = twin.assess_pass(
+    status, w, eps_status, grip_status, lam, normal, forces, b, clears = twin.assess_pass(
         positions, normals, center, mu, torsion, twin.MODEL_CODES[model], torque_scale,
         ca, sa, need_eps, load, *hull_epsilon.workspace_args(k * per), bodies,
         *statics.kernel_inputs(data))
@@ -190,7 +190,9 @@ def assess_contacts(
                      statics, data, bodies, num_edges)
     epsilon = 0.0
     if eps_status == twin.EPA_POSITIVE:
-        epsilon = float(closure.certified_epsilon(hull_epsilon.kernel_epsilon(), w))
+        epsilon = hull_epsilon.kernel_epsilon()
+        if not clears:  # near a cut: the reference decides (clear of them it answers epsilon)
+            epsilon = float(closure.certified_epsilon(epsilon, w))
     elif eps_status == twin.EPA_UNCERTAIN:
         epsilon = float(closure.uncertified_epsilon(w))
     grip = compiled_grip_result(grip_status, lam, normal, forces, m)

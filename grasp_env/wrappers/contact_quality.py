@@ -8,25 +8,41 @@ and the least grip for the object's weight (``envs.grasp_mechanics.GraspMechanic
 cache) and the applied forces' load margin (``GraspMechanics.applied``). Nothing here is a
 second copy of a formula: on our own envs the figures equal their ``info`` bit for bit.
 
-``epsilon_every`` > 1 (opt-in) evaluates the mechanics only on every N-th step of a lasting
-grasp: in a grasp of many soft contacts the certified epsilon is most of the wrapper's cost.
+The default (``epsilon_every=1``) runs those stages as one compiled call,
+``contact_quality_compiled.measure_pass``, the same kernels in the same order, and asks the
+stages (:meth:`ContactQuality.measure_stages`, the reference) only for what that call cannot
+decide. ``epsilon_every`` > 1 (opt-in) runs the stages and evaluates the mechanics only on
+every N-th step of a lasting grasp: in a grasp of many soft contacts the certified epsilon is
+most of the wrapper's cost.
 """
 
 from __future__ import annotations
 
+import importlib
+import math
 from dataclasses import dataclass
+from types import ModuleType
 from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from grasp_env.envs.contact_summary import contact_metrics
-from grasp_env.envs.features import ContactSet, hand_object_contacts
-from grasp_env.envs.grasp_mechanics import CONE_EDGES, GraspMechanics, GraspMetrics
+from grasp_env.envs.features import ContactSet, hand_object_contacts, pyramidal_cones
+from grasp_env.envs.grasp_mechanics import (
+    CACHE_NORMAL_TOL,
+    CACHE_POS_TOL,
+    CONE_EDGES,
+    GraspMechanics,
+    GraspMetrics,
+)
+from grasp_env.mechanics import closure, hull_epsilon
 from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.mechanics.checks import check_num_edges
+from grasp_env.mechanics.contacts import edge_trig
 
-__all__ = ["ContactQuality", "MechanicsTally", "QualityReading", "check_epsilon_every"]
+__all__ = ["ContactQuality", "MechanicsTally", "QualityReading", "check_epsilon_every",
+           "compiled_measure"]
 
 _NO_SITES = np.zeros(0, dtype=np.int64)
 _NO_SITES.flags.writeable = False
@@ -62,6 +78,15 @@ class MechanicsTally:
     recomputed: int = 0
 
 
+def compiled_measure() -> ModuleType | None:
+    """``contact_quality_compiled`` (it imports numba), or None where numba cannot be
+    imported (then :meth:`ContactQuality.measure` runs the stages)."""
+    try:
+        return importlib.import_module("grasp_env.wrappers.contact_quality_compiled")
+    except ImportError:
+        return None
+
+
 def check_epsilon_every(epsilon_every: object) -> int:
     """``epsilon_every`` if it is an int >= 1, else a ValueError."""
     if isinstance(epsilon_every, bool) or not isinstance(epsilon_every, int) \
@@ -84,11 +109,14 @@ class ContactQuality:
     every step.
 
     :meth:`start` reads the object's mass and gravity (call it whenever the model's object
-    or physics may have changed, e.g. on reset) and forgets the mechanics cache."""
+    or physics may have changed, e.g. on reset) and forgets the mechanics cache.
+
+    ``compiled``: run the default's steps as one compiled call (the stages only where it
+    cannot decide); False: always the stages (the reference), as ``epsilon_every`` > 1 does."""
 
     def __init__(self, model: mujoco.MjModel, object_body: int, object_mask: np.ndarray,
                  hand_geom: np.ndarray, num_edges: int = CONE_EDGES,
-                 epsilon_every: int = 1) -> None:
+                 epsilon_every: int = 1, *, compiled: bool = True) -> None:
         self._model = model
         self._body = int(object_body)
         self._object_mask = object_mask
@@ -102,6 +130,16 @@ class ContactQuality:
         self._gravity = np.zeros(3)
         self._weight_force = np.zeros(3)
         self._length = 1.0
+        # resolved once for the compiled pass
+        self._twin = compiled_measure() if compiled and self._every == 1 else None
+        self._pyramidal = pyramidal_cones(model)
+        self._geom_body = model.geom_bodyid.astype(np.int64)
+        self._trig = edge_trig(self._mechanics.num_edges)
+        self._load = np.zeros(6)  # the weight's wrench, the least grip's load
+        self._cache = _cache_buffers(64)
+        self._metrics = GraspMetrics()  # the compiled pass's last figures
+        self._statics_data: mujoco.MjData | None = None
+        self._statics_inputs: tuple = ()
 
     @property
     def object_mask(self) -> np.ndarray:
@@ -130,12 +168,55 @@ class ContactQuality:
         self._gravity = m.opt.gravity.copy()
         self._weight_force = self._mass * self._gravity
         self._length = float(torque_scale)
+        self._load[:3] = self._weight_force
         self._mechanics.reset()
         self._grasping = False
+        self._cache[1][0] = 0  # the compiled pass's cache holds no set
+        self._metrics = GraspMetrics()
 
     def measure(self, data: mujoco.MjData) -> QualityReading:
-        """The quality of the contacts in ``data`` (after ``mj_step``/``mj_forward``): the
-        four stages below, in order."""
+        """The quality of the contacts in ``data`` (after ``mj_step``/``mj_forward``):
+        :meth:`measure_stages`' figures, bit for bit, through one compiled call where it can
+        (``epsilon_every`` 1, numba importable, the certified kernel in use)."""
+        twin = self._twin
+        if twin is None or closure.hull_kernel is not hull_epsilon:
+            return self.measure_stages(data)
+        if data is not self._statics_data:
+            self._statics_inputs = self._mechanics.statics.kernel_inputs(data)
+            self._statics_data = data
+        con = data.contact
+        status, count, residual, epsilon, feasible, normal, flag, margin = twin.measure_pass(
+            con.geom, con.exclude, con.efc_address, con.dim, con.frame, con.friction, con.pos,
+            data.efc_force, self._object_mask, self._hand_geom, self._pyramidal, data.xipos,
+            data.xmat, data.xpos, self._body, self._mass, self._gravity, self._length,
+            self._geom_body, *self._cache, CACHE_POS_TOL, CACHE_NORMAL_TOL, *self._trig,
+            self._load, *hull_epsilon.workspace_args(0), *self._statics_inputs)
+        if status == twin.CACHE_SHORT:
+            self._cache = _grown(self._cache, count)
+            return self.measure(data)
+        tally = self.tally
+        tally.measured += 1
+        tally.evaluated += 1
+        contacts = None
+        if status == twin.EVALUATED:
+            tally.recomputed += 1
+            self._metrics = GraspMetrics(
+                epsilon=epsilon, force_closure=epsilon > 0.0, grip_feasible=feasible,
+                min_grip_force=float(normal.sum()) if feasible else math.inf)
+        elif status == twin.NEEDS_REFERENCE:
+            tally.recomputed += 1
+            contacts = self.contacts(data)
+            self._metrics = self._mechanics.assess(data, contacts, data.xipos[self._body],
+                                                   self._weight_force, self._length)
+        if flag == twin.MARGIN_UNSURE:
+            margin = self.load_margin(data, self.contacts(data) if contacts is None else contacts)
+        grasp = self._metrics
+        return QualityReading(grasp.epsilon, grasp.force_closure, grasp.min_grip_force,
+                              residual, margin, count)
+
+    def measure_stages(self, data: mujoco.MjData) -> QualityReading:
+        """The quality of the contacts in ``data``: the four stages below, in order (the
+        reference of :meth:`measure`'s compiled pass)."""
         contacts = self.contacts(data)
         residual, p_local, n_local = self.residual(data, contacts)
         grasp = self.grasp(data, contacts, p_local, n_local)
@@ -145,7 +226,8 @@ class ContactQuality:
 
     def contacts(self, data: mujoco.MjData) -> ContactSet:
         """Stage 1: the hand-object contacts (``envs.features.hand_object_contacts``)."""
-        return hand_object_contacts(self._model, data, self._object_mask, self._hand_geom)
+        return hand_object_contacts(self._model, data, self._object_mask, self._hand_geom,
+                                    self._pyramidal)
 
     def residual(self, data: mujoco.MjData, contacts: ContactSet
                  ) -> tuple[float, np.ndarray, np.ndarray]:
@@ -181,3 +263,21 @@ class ContactQuality:
         """Stage 4: the load margin of the applied contact forces (``GraspMechanics.applied``)."""
         return self._mechanics.applied(contacts, data.xipos[self._body],
                                        self._weight_force).load_margin
+
+
+def _cache_buffers(rows: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The compiled pass's mechanics cache for up to ``rows`` contacts: (hand geoms, [holds a
+    set, contact count, distinct geoms], object-frame points, normals)."""
+    return (np.zeros(rows, dtype=np.int64), np.zeros(3, dtype=np.int64), np.zeros((rows, 3)),
+            np.zeros((rows, 3)))
+
+
+def _grown(cache: tuple[np.ndarray, ...], rows: int) -> tuple[np.ndarray, ...]:
+    """``cache`` with room for ``rows`` contacts (at least twice its rows), its set kept."""
+    geoms, state, points, normals = cache
+    bigger = _cache_buffers(max(rows, 2 * geoms.shape[0]))
+    bigger[0][:geoms.shape[0]] = geoms
+    bigger[1][:] = state
+    bigger[2][:points.shape[0]] = points
+    bigger[3][:normals.shape[0]] = normals
+    return bigger
