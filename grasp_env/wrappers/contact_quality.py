@@ -41,9 +41,11 @@ from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.mechanics.checks import check_num_edges
 from grasp_env.mechanics.contacts import edge_trig
 
-__all__ = ["ContactQuality", "MechanicsTally", "QualityReading", "check_epsilon_every",
-           "compiled_measure"]
+__all__ = ["CACHE_ROWS", "ContactQuality", "MechanicsTally", "QualityReading",
+           "check_epsilon_every", "compiled_measure"]
 
+#: Contacts the compiled pass's mechanics cache holds at first (it grows to a step's count).
+CACHE_ROWS = 64
 _NO_SITES = np.zeros(0, dtype=np.int64)
 _NO_SITES.flags.writeable = False
 
@@ -60,9 +62,14 @@ class QualityReading(NamedTuple):
     load_margin: float
     contact_count: int
 
+    @classmethod
+    def info_keys(cls, prefix: str) -> tuple[str, ...]:
+        """``prefix + field`` for each field, in field order (resolve them once per prefix)."""
+        return tuple(prefix + name for name in cls._fields)
+
     def as_info(self, prefix: str) -> dict[str, float | bool | int]:
         """``{prefix + field: value}`` in field order."""
-        return {prefix + k: v for k, v in zip(self._fields, self, strict=True)}
+        return dict(zip(self.info_keys(prefix), self, strict=True))
 
 
 @dataclass
@@ -136,7 +143,7 @@ class ContactQuality:
         self._geom_body = model.geom_bodyid.astype(np.int64)
         self._trig = edge_trig(self._mechanics.num_edges)
         self._load = np.zeros(6)  # the weight's wrench, the least grip's load
-        self._cache = _cache_buffers(64)
+        self._cache = _cache_buffers(CACHE_ROWS)
         self._metrics = GraspMetrics()  # the compiled pass's last figures
         self._statics_data: mujoco.MjData | None = None
         self._statics_inputs: tuple = ()
@@ -150,6 +157,16 @@ class ContactQuality:
     def hand_geom(self) -> np.ndarray:
         """(ngeom,) int64: 0 for the hand's geoms, -1 elsewhere."""
         return self._hand_geom
+
+    @property
+    def num_edges(self) -> int:
+        """Friction-cone edges per contact of epsilon and the least grip."""
+        return self._mechanics.num_edges
+
+    @property
+    def cache_rows(self) -> int:
+        """Contacts the compiled pass's mechanics cache can hold now."""
+        return self._cache[0].shape[0]
 
     @property
     def weight_force(self) -> np.ndarray:

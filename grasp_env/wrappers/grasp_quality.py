@@ -74,12 +74,14 @@ class GraspQuality(gym.Wrapper):
         if not isinstance(prefix, str):
             raise ValueError(f"prefix must be a str, got {prefix!r}")
         self.prefix = prefix
+        self._keys = QualityReading.info_keys(prefix)
         self._object_name = object_body
         self._hand_names = None if hand_bodies is None else tuple(hand_bodies)
         self._torque_scale = torque_scale
         self._num_edges = num_edges
         self._epsilon_every = check_epsilon_every(epsilon_every)
         self._bind(model)
+        self._data: mujoco.MjData = env.unwrapped.data  # read again at every reset
         self.last_reading: QualityReading | None = None
 
     @property
@@ -129,17 +131,18 @@ class GraspQuality(gym.Wrapper):
         if _mujoco_model(unwrapped) is not self._model:
             self._bind(unwrapped.model)
         scale = self._scale_now()
+        self._data = unwrapped.data
         self._quality.start(scale)
-        reading = self._quality.measure(unwrapped.data)
+        reading = self._quality.measure(self._data)
         self._quality.start(scale)  # step 1 starts from an empty cache, as our envs' does
         self.last_reading = reading
-        return obs, {**info, **reading.as_info(self.prefix)}
+        return obs, {**info, **dict(zip(self._keys, reading, strict=True))}
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        reading = self._quality.measure(self.env.unwrapped.data)
+        reading = self._quality.measure(self._data)
         self.last_reading = reading
-        info = {**info, **reading.as_info(self.prefix)}
+        info = {**info, **dict(zip(self._keys, reading, strict=True))}
         return obs, reward, terminated, truncated, info
 
 
