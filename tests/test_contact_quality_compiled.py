@@ -1,0 +1,138 @@
+"""``ContactQuality.measure``'s compiled pass (``wrappers.contact_quality_compiled``) gives
+its reference, the four stages of ``measure_stages``, bit for bit: on the Shadow hand's grasp
+and random actions (8 and 4 cone edges), with no contact, on our own env, with cache buffers
+that must grow, and with the certified kernel switched off (then it is not used). And
+``assess_compiled.epsilon_clears_cuts`` says True only where ``closure.certified_epsilon``
+answers the kernel's epsilon.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import grasp_env  # noqa: F401  (registers the envs)
+from benchmarks.bench_grasp_quality import shadow_close_action
+from grasp_env.mechanics import closure
+from grasp_env.mechanics.assess_compiled import CUT_MARGIN, epsilon_clears_cuts
+from grasp_env.mechanics.closure import ORIGIN_TOL, RANK_SAFETY, RANK_TOL, certified_epsilon
+from grasp_env.wrappers import GraspQuality, contact_quality
+from grasp_env.wrappers.contact_quality import ContactQuality
+from tests.test_wrappers import robotics  # noqa: F401  (the Gymnasium-Robotics fixture)
+
+
+def _reference_of(wrapper: GraspQuality) -> ContactQuality:
+    """A ContactQuality on the wrapper's scene that always runs the stages."""
+    quality = wrapper.contact_quality
+    return ContactQuality(wrapper.unwrapped.model, wrapper.object_body, quality.object_mask,
+                          quality.hand_geom, wrapper.contact_quality.num_edges, compiled=False)
+
+
+def _bits(reading) -> tuple:
+    return tuple(np.float64(v).tobytes() for v in reading)
+
+
+def _replay(wrapper: GraspQuality, actions, seeds, lift_block_at=None) -> int:
+    """Step ``wrapper``'s env on ``actions`` for each seed and compare the compiled
+    measure with the stages' on every step (figures and how the mechanics answered);
+    returns the steps whose mechanics the compiled pass evaluated itself."""
+    quality, reference = wrapper.contact_quality, _reference_of(wrapper)
+    model, data = wrapper.unwrapped.model, wrapper.unwrapped.data
+    for seed in seeds:
+        wrapper.reset(seed=seed)
+        reference.start(quality.torque_scale)
+        quality.start(quality.torque_scale)
+        for t, action in enumerate(actions(seed)):
+            if t == lift_block_at:  # the block far above the palm: no contact
+                block = model.jnt_qposadr[model.joint("object:joint").id]
+                data.qpos[block + 2] += 0.2
+                mujoco.mj_forward(model, data)
+            wrapper.env.step(action)
+            before = (quality.tally.recomputed, reference.tally.recomputed)
+            got, want = quality.measure(data), reference.measure(data)
+            assert _bits(got) == _bits(want), (seed, t, got, want)
+            assert (quality.tally.recomputed - before[0]
+                    == reference.tally.recomputed - before[1]), (seed, t)
+    return quality.tally.recomputed
+
+
+@pytest.mark.parametrize("num_edges", [8, 4])
+def test_the_compiled_pass_equals_the_stages_on_the_shadow_hand(robotics, num_edges):  # noqa: F811
+    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object", num_edges=num_edges)
+    try:
+        close = shadow_close_action(wrapper.unwrapped.model)
+        rng = np.random.default_rng(num_edges)
+        recomputed = _replay(wrapper, lambda seed: [close] * 30, (0, 1), lift_block_at=20)
+        recomputed += _replay(wrapper, lambda seed: rng.uniform(
+            -1.0, 1.0, (30, close.shape[0])).astype(np.float32), (2,))
+        assert recomputed > 40  # it evaluated the grasps, not only answered from the cache
+    finally:
+        wrapper.close()
+
+
+def test_the_compiled_pass_equals_the_stages_on_our_env_and_grows_its_cache(monkeypatch):
+    monkeypatch.setattr(contact_quality, "CACHE_ROWS", 1)  # every grasp outgrows it
+    wrapper = GraspQuality(gym.make("grasp_env/GraspCylinder-v0"), "object")
+    try:
+        space = wrapper.action_space
+        space.seed(0)
+        _replay(wrapper, lambda seed: [space.sample() for _ in range(40)], (0, 1))
+        assert wrapper.contact_quality.cache_rows > 1
+    finally:
+        wrapper.close()
+
+
+def test_without_the_certified_kernel_the_stages_answer(robotics, monkeypatch):  # noqa: F811
+    """With ``closure.hull_kernel`` None (qhull only) ``measure`` runs the stages: the
+    figures are qhull's, which differ from the kernel's in the last bits on some grasp."""
+    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object")
+    try:
+        close = shadow_close_action(wrapper.unwrapped.model)
+        wrapper.reset(seed=0)
+        data = wrapper.unwrapped.data
+        kernel, qhull = [], []
+        for _ in range(12):
+            wrapper.env.step(close)
+            wrapper.contact_quality.start(wrapper.contact_quality.torque_scale)
+            kernel.append(wrapper.contact_quality.measure(data).epsilon)
+            monkeypatch.setattr(closure, "hull_kernel", None)
+            wrapper.contact_quality.start(wrapper.contact_quality.torque_scale)
+            qhull.append(wrapper.contact_quality.measure(data).epsilon)
+            monkeypatch.undo()
+        reference = _reference_of(wrapper)
+        monkeypatch.setattr(closure, "hull_kernel", None)
+        reference.start(wrapper.contact_quality.torque_scale)
+        assert qhull[-1] == reference.measure(data).epsilon
+        assert np.allclose(kernel, qhull, rtol=0.0, atol=1e-12) and kernel != qhull
+    finally:
+        wrapper.close()
+
+
+def _wrenches(seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).normal(size=(40, 6))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_epsilon_clears_the_cuts_only_where_the_reference_answers_it(seed):
+    w = _wrenches(seed)
+    sq = np.einsum("ij,ij->i", w, w)
+    origin_cut = ORIGIN_TOL * math.sqrt(sq.max())
+    rank_cut = RANK_SAFETY * RANK_TOL * math.sqrt(sq.sum())
+    cut = max(origin_cut, rank_cut)
+    for eps in (0.5, 1e-3, cut * (1.0 + 10 * CUT_MARGIN)):
+        assert epsilon_clears_cuts(eps, w)
+        assert certified_epsilon(eps, w) == eps
+    for eps in (cut, cut * (1.0 + CUT_MARGIN / 10), cut / 2, 0.0, -1.0, math.nan):
+        assert not epsilon_clears_cuts(eps, w)
+
+
+def test_epsilon_clears_no_cut_of_wrenches_that_overflow():
+    w = _wrenches(0)
+    w[3, 2] = 1e200  # its square overflows to inf
+    assert not epsilon_clears_cuts(0.5, w)
+    w[3, 2] = math.nan
+    assert not epsilon_clears_cuts(0.5, w)
