@@ -14,10 +14,10 @@ shared machine the wall clock of a 2 ms step mostly measures who else ran (MuJoC
 our kernels are single-threaded, so the thread's CPU time is the step's).
 
 ``--parts`` also times the parts of the default wrapper's step in the grasp (:func:`parts`):
-the unwrapped step, the contact read, the residual, the mechanics (recomputed or answered by
-its cache), the load margin and the info, and beside them epsilon and the least grip alone;
-and how often a looser mechanics cache would answer in the grasp, at what epsilon error
-(:func:`cache_reach`).
+the unwrapped step, the quality (one compiled pass; recomputed or answered by the mechanics
+cache) and the info, and beside them the reference stages of the same figures, the epsilon
+kernel alone and the least grip alone; and how often a looser mechanics cache would answer
+in the grasp, at what epsilon error (:func:`cache_reach`).
 Results: ``docs/grasp_quality_wrapper.md``, logs in ``benchmarks/results/``.
 
 ``--frame PATH`` also renders the picture of that page: the Shadow hand closed on the block by
@@ -49,11 +49,11 @@ import numpy as np
 from benchmarks.bench_training import GR_ID
 from benchmarks.robotics_joint_fix import load_gymnasium_robotics
 from grasp_env.envs.grasp_mechanics import CACHE_NORMAL_TOL, CACHE_POS_TOL, CONE_EDGES, within
-from grasp_env.mechanics import ferrari_canny, min_grip_forces, primitive_wrenches
+from grasp_env.mechanics import min_grip_forces, primitive_wrenches
 from grasp_env.mechanics.assess import MIN_CONTACTS_FOR_CLOSURE
 from grasp_env.mechanics.hull_epsilon import epsilon_fast
 from grasp_env.wrappers import GraspQuality
-from grasp_env.wrappers.contact_quality import QualityReading
+from grasp_env.wrappers.contact_quality import ContactQuality
 
 #: The goal: the wrapper adds at most this share to the env's step.
 OVERHEAD_GOAL = 0.15
@@ -172,24 +172,26 @@ def report(result: dict[str, object]) -> str:
 
 
 #: The parts of a wrapped step that :func:`parts` times, in the order they run.
-PARTS = ("env step (unwrapped)", "contacts", "residual", "mechanics, recomputed",
-         "mechanics, cache hit", "load margin", "reading and info")
+PARTS = ("env step (unwrapped)", "quality, recomputed (ContactQuality.measure)",
+         "quality, cache hit (ContactQuality.measure)", "reading and info")
 #: Timed beside the step on every recomputed step with enough contacts for force closure.
-ALONE = ("epsilon alone (mechanics.ferrari_canny, compiled)",
+ALONE = ("the four stages, recomputed (ContactQuality.measure_stages, the reference)",
          "epsilon kernel alone (hull_epsilon.epsilon_fast on the wrenches)",
          "least grip alone (mechanics.min_grip_forces, compiled)")
 
 
 def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
           num_edges: int = CONE_EDGES) -> dict[str, list[float]]:
-    """CPU time of each part of the default wrapper's step (:data:`PARTS`): the stages of
-    ``ContactQuality.measure`` called one by one after the unwrapped env's step, with the
-    mechanics split by whether its cache answered; and, on the recomputed steps that can be
-    force closure, epsilon and the least grip alone on the same contacts (:data:`ALONE`): epsilon
-    both through the public ``ferrari_canny`` and as the certified kernel alone on the
-    wrenches (what the recomputed mechanics spend in the kernel)."""
+    """CPU time of each part of the default wrapper's step (:data:`PARTS`): the unwrapped
+    env's step, ``ContactQuality.measure`` (one compiled pass) split by whether the
+    mechanics cache answered, and the info; and, on the recomputed steps that can be force
+    closure, beside the step on the same contacts (:data:`ALONE`): the reference stages of
+    the same figures (``measure_stages`` from an empty cache), the certified epsilon kernel
+    alone on the wrenches and the least grip alone (what the recomputation spends in each)."""
     env = GraspQuality(gym.make(GR_ID), "object", num_edges=num_edges)
     quality = env.contact_quality
+    reference = ContactQuality(env.unwrapped.model, env.object_body, quality.object_mask,
+                               quality.hand_geom, num_edges, compiled=False)
     rng = np.random.default_rng(seed)
     close = shadow_close_action(env.unwrapped.model)
     found: dict[str, list[float]] = {name: [] for name in (*PARTS, *ALONE, "contacts per step")}
@@ -202,34 +204,28 @@ def parts(rounds: int, steps: int, seed: int = 0, policy: str = "close",
             clock = [time.thread_time()]
             info = env.env.step(action)[4]
             clock.append(time.thread_time())
-            contacts = quality.contacts(data)
-            clock.append(time.thread_time())
-            residual, p_local, n_local = quality.residual(data, contacts)
-            clock.append(time.thread_time())
             recomputed = quality.tally.recomputed
-            grasp = quality.grasp(data, contacts, p_local, n_local)
+            reading = quality.measure(data)
             clock.append(time.thread_time())
-            load_margin = quality.load_margin(data, contacts)
-            clock.append(time.thread_time())
-            reading = QualityReading(grasp.epsilon, grasp.force_closure, grasp.min_grip_force,
-                                     residual, load_margin, contacts.count)
             info = {**info, **reading.as_info(env.prefix)}
             clock.append(time.thread_time())
             if r < 0:
                 continue
             fresh = quality.tally.recomputed > recomputed
             lap = [b - a for a, b in zip(clock, clock[1:], strict=False)]
-            mechanics = PARTS[3] if fresh else PARTS[4]
-            for name, seconds in zip((*PARTS[:3], mechanics, *PARTS[5:]), lap, strict=True):
+            measured = PARTS[1] if fresh else PARTS[2]
+            for name, seconds in zip((PARTS[0], measured, PARTS[3]), lap, strict=True):
                 found[name].append(seconds)
+            contacts = quality.contacts(data)
             found["contacts per step"].append(contacts.count)
             if fresh and contacts.count >= MIN_CONTACTS_FOR_CLOSURE[contacts.contact_model]:
                 grasp_now = contacts.as_grasp(data.xipos[env.object_body], quality.torque_scale)
                 load = np.zeros(6)
                 load[:3] = quality.weight_force
                 wrenches = primitive_wrenches(grasp_now, num_edges=num_edges)
+                reference.start(quality.torque_scale)
                 lap = [time.thread_time()]
-                ferrari_canny(grasp_now, num_edges=num_edges)
+                reference.measure(data)
                 lap.append(time.thread_time())
                 epsilon_fast(wrenches)
                 lap.append(time.thread_time())

@@ -1,7 +1,8 @@
 """``ContactQuality.measure``'s compiled pass (``wrappers.contact_quality_compiled``) gives
 its reference, the four stages of ``measure_stages``, bit for bit: on the Shadow hand's grasp
-and random actions (8 and 4 cone edges), with no contact, on our own env, with cache buffers
-that must grow, and with the certified kernel switched off (then it is not used). And
+and random actions (8 and 4 cone edges, ``epsilon_every`` 1 and 3), with no contact, on our
+own env, with cache buffers that must grow, and with the certified kernel switched off (then
+it is not used). And
 ``assess_compiled.epsilon_clears_cuts`` says True only where ``closure.certified_epsilon``
 answers the kernel's epsilon.
 """
@@ -29,7 +30,8 @@ def _reference_of(wrapper: GraspQuality) -> ContactQuality:
     """A ContactQuality on the wrapper's scene that always runs the stages."""
     quality = wrapper.contact_quality
     return ContactQuality(wrapper.unwrapped.model, wrapper.object_body, quality.object_mask,
-                          quality.hand_geom, wrapper.contact_quality.num_edges, compiled=False)
+                          quality.hand_geom, quality.num_edges, quality.epsilon_every,
+                          compiled=False)
 
 
 def _bits(reading) -> tuple:
@@ -52,24 +54,30 @@ def _replay(wrapper: GraspQuality, actions, seeds, lift_block_at=None) -> int:
                 data.qpos[block + 2] += 0.2
                 mujoco.mj_forward(model, data)
             wrapper.env.step(action)
-            before = (quality.tally.recomputed, reference.tally.recomputed)
+            before = (quality.tally.evaluated, quality.tally.recomputed,
+                      reference.tally.evaluated, reference.tally.recomputed)
             got, want = quality.measure(data), reference.measure(data)
             assert _bits(got) == _bits(want), (seed, t, got, want)
-            assert (quality.tally.recomputed - before[0]
-                    == reference.tally.recomputed - before[1]), (seed, t)
+            assert (quality.tally.evaluated - before[0], quality.tally.recomputed - before[1]) \
+                == (reference.tally.evaluated - before[2],
+                    reference.tally.recomputed - before[3]), (seed, t)
     return quality.tally.recomputed
 
 
-@pytest.mark.parametrize("num_edges", [8, 4])
-def test_the_compiled_pass_equals_the_stages_on_the_shadow_hand(robotics, num_edges):  # noqa: F811
-    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object", num_edges=num_edges)
+@pytest.mark.parametrize(("num_edges", "epsilon_every"), [(8, 1), (4, 1), (8, 3)])
+def test_the_compiled_pass_equals_the_stages_on_the_shadow_hand(robotics,  # noqa: F811
+                                                                 num_edges, epsilon_every):
+    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object", num_edges=num_edges,
+                           epsilon_every=epsilon_every)
     try:
         close = shadow_close_action(wrapper.unwrapped.model)
         rng = np.random.default_rng(num_edges)
-        recomputed = _replay(wrapper, lambda seed: [close] * 30, (0, 1), lift_block_at=20)
-        recomputed += _replay(wrapper, lambda seed: rng.uniform(
+        _replay(wrapper, lambda seed: [close] * 30, (0, 1), lift_block_at=20)
+        tally = wrapper.contact_quality.tally
+        recomputed = _replay(wrapper, lambda seed: rng.uniform(
             -1.0, 1.0, (30, close.shape[0])).astype(np.float32), (2,))
         assert recomputed > 40  # it evaluated the grasps, not only answered from the cache
+        assert (tally.evaluated < tally.measured) == (epsilon_every > 1)  # and reused them
     finally:
         wrapper.close()
 

@@ -514,15 +514,15 @@ def test_looser_mechanics_caches_answer_more_steps_at_a_larger_epsilon_error(rob
     assert all(row["answered"] + row["set changed"] <= 1.0 for row in rows)
 
 
-def test_the_parts_time_each_stage_and_epsilon_and_the_grip_alone(robotics):
-    """``--parts``: every step times each stage once (the mechanics as recomputed or as a
+def test_the_parts_time_each_part_and_the_stages_kernel_and_grip_beside_it(robotics):
+    """``--parts``: every step times each part once (the quality as recomputed or as a
     cache hit), and every recomputed step that can be force closure times the three calls
-    beside it (epsilon through the API, the kernel alone, the grip) once each."""
+    beside it (the reference stages, the kernel alone, the grip) once each."""
     found = parts(1, 2 * CLOSE_STEPS)
     steps = 2 * CLOSE_STEPS
     assert len(found["contacts per step"]) == steps
-    assert len(found[PARTS[3]]) + len(found[PARTS[4]]) == steps
-    for name in (*PARTS[:3], *PARTS[5:]):
+    assert len(found[PARTS[1]]) + len(found[PARTS[2]]) == steps
+    for name in (PARTS[0], PARTS[3]):
         assert len(found[name]) == steps, name
     assert 0 < len(found[ALONE[0]]) <= len(found[PARTS[3]])
     assert len({len(found[name]) for name in ALONE}) == 1

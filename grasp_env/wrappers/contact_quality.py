@@ -8,12 +8,12 @@ and the least grip for the object's weight (``envs.grasp_mechanics.GraspMechanic
 cache) and the applied forces' load margin (``GraspMechanics.applied``). Nothing here is a
 second copy of a formula: on our own envs the figures equal their ``info`` bit for bit.
 
-The default (``epsilon_every=1``) runs those stages as one compiled call,
+``ContactQuality.measure`` runs those stages as one compiled call,
 ``contact_quality_compiled.measure_pass``, the same kernels in the same order, and asks the
 stages (:meth:`ContactQuality.measure_stages`, the reference) only for what that call cannot
-decide. ``epsilon_every`` > 1 (opt-in) runs the stages and evaluates the mechanics only on
-every N-th step of a lasting grasp: in a grasp of many soft contacts the certified epsilon is
-most of the wrapper's cost.
+decide. ``epsilon_every`` > 1 (opt-in) evaluates the mechanics only on every N-th step of a
+lasting grasp: in a grasp of many soft contacts the certified epsilon is most of the
+wrapper's cost.
 """
 
 from __future__ import annotations
@@ -118,8 +118,8 @@ class ContactQuality:
     :meth:`start` reads the object's mass and gravity (call it whenever the model's object
     or physics may have changed, e.g. on reset) and forgets the mechanics cache.
 
-    ``compiled``: run the default's steps as one compiled call (the stages only where it
-    cannot decide); False: always the stages (the reference), as ``epsilon_every`` > 1 does."""
+    ``compiled``: run each step as one compiled call (the stages only where it cannot
+    decide); False: always the stages (the reference)."""
 
     def __init__(self, model: mujoco.MjModel, object_body: int, object_mask: np.ndarray,
                  hand_geom: np.ndarray, num_edges: int = CONE_EDGES,
@@ -138,7 +138,8 @@ class ContactQuality:
         self._weight_force = np.zeros(3)
         self._length = 1.0
         # resolved once for the compiled pass
-        self._twin = compiled_measure() if compiled and self._every == 1 else None
+        self._twin = compiled_measure() if compiled else None
+        self._reuse = np.array([self._every, 0, 0], dtype=np.int64)  # the pass's reuse rule
         self._pyramidal = pyramidal_cones(model)
         self._geom_body = model.geom_bodyid.astype(np.int64)
         self._trig = edge_trig(self._mechanics.num_edges)
@@ -162,6 +163,11 @@ class ContactQuality:
     def num_edges(self) -> int:
         """Friction-cone edges per contact of epsilon and the least grip."""
         return self._mechanics.num_edges
+
+    @property
+    def epsilon_every(self) -> int:
+        """Evaluate the mechanics on every N-th step of a lasting grasp (1: every step)."""
+        return self._every
 
     @property
     def cache_rows(self) -> int:
@@ -188,13 +194,14 @@ class ContactQuality:
         self._load[:3] = self._weight_force
         self._mechanics.reset()
         self._grasping = False
+        self._reuse[2] = 0
         self._cache[1][0] = 0  # the compiled pass's cache holds no set
         self._metrics = GraspMetrics()
 
     def measure(self, data: mujoco.MjData) -> QualityReading:
         """The quality of the contacts in ``data`` (after ``mj_step``/``mj_forward``):
         :meth:`measure_stages`' figures, bit for bit, through one compiled call where it can
-        (``epsilon_every`` 1, numba importable, the certified kernel in use)."""
+        (numba importable, the certified kernel in use)."""
         twin = self._twin
         if twin is None or closure.hull_kernel is not hull_epsilon:
             return self.measure_stages(data)
@@ -206,14 +213,14 @@ class ContactQuality:
             con.geom, con.exclude, con.efc_address, con.dim, con.frame, con.friction, con.pos,
             data.efc_force, self._object_mask, self._hand_geom, self._pyramidal, data.xipos,
             data.xmat, data.xpos, self._body, self._mass, self._gravity, self._length,
-            self._geom_body, *self._cache, CACHE_POS_TOL, CACHE_NORMAL_TOL, *self._trig,
-            self._load, *hull_epsilon.workspace_args(0), *self._statics_inputs)
+            self._geom_body, self._reuse, *self._cache, CACHE_POS_TOL, CACHE_NORMAL_TOL,
+            *self._trig, self._load, *hull_epsilon.workspace_args(0), *self._statics_inputs)
         if status == twin.CACHE_SHORT:
             self._cache = _grown(self._cache, count)
             return self.measure(data)
         tally = self.tally
         tally.measured += 1
-        tally.evaluated += 1
+        tally.evaluated += status != twin.REUSED
         contacts = None
         if status == twin.EVALUATED:
             tally.recomputed += 1

@@ -35,7 +35,7 @@ from grasp_env.mechanics.assess_compiled import (
 from grasp_env.mechanics.contacts_compiled import POINT, SOFT
 from grasp_env.mechanics.grip_compiled import GRIP_FEASIBLE
 
-__all__ = ["CACHE_SHORT", "EVALUATED", "HIT", "MARGIN_UNSURE", "NEEDS_REFERENCE",
+__all__ = ["CACHE_SHORT", "EVALUATED", "HIT", "MARGIN_UNSURE", "NEEDS_REFERENCE", "REUSED",
            "measure_pass"]
 
 #: ``measure_pass``'s mechanics status: the cache answered (the last figures stand) ...
@@ -48,6 +48,8 @@ EVALUATED = 1
 NEEDS_REFERENCE = 2
 #: ... or nothing done: the cache buffers hold fewer rows than this step's contacts.
 CACHE_SHORT = 3
+#: ... or, ``epsilon_every`` > 1, not asked between evaluations of a lasting grasp.
+REUSED = 4
 #: Flag of the load margin: ``applied_margins`` doubted its input (the reference decides).
 MARGIN_UNSURE = 1
 
@@ -65,8 +67,8 @@ _SIGNATURE = (
     # the contacts (any layout: see features.contact_array) and the scene
     _RO_I2, _RO_I1, _RO_I1, _RO_I1, _RO_F2, _RO_F2, _RO_F2, _RO_F1, _RO_B1, _RO_L1, _B,
     _F2, _F2, _F2, _I64, _F64, _F1, _F64, _L1,
-    # the cache (geoms, state, points, normals) and its tolerances
-    _L1, _L1, _F2, _F2, _F64, _F64,
+    # epsilon_every's state, the cache (geoms, state, points, normals) and its tolerances
+    _L1, _L1, _L1, _F2, _F2, _F64, _F64,
     # the edges, the load and the epsilon kernel's workspace
     _F1, _F1, _F1, _I32[:, ::1], _F2, _L1, _F1, _I1, _I32[:, ::1], _L1, _L1, _L1, _F2,
     _B[::1], _F1, _L1,
@@ -97,20 +99,24 @@ def _sorted_unique(values, k):
 @numba.njit(_SIGNATURE, cache=True, nogil=True)
 def measure_pass(geom, exclude, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
                  hand_geom, pyramidal, xipos, xmat, xpos, body, mass, gravity, length,
-                 geom_body, cache_geoms, cache_state, cache_p, cache_n, pos_tol, normal_tol,
+                 geom_body, reuse, cache_geoms, cache_state, cache_p, cache_n, pos_tol,
+                 normal_tol,
                  ca, sa, load, fi, ff, fmark, hk, hv, lists, tkey, tval, tstamp, resid, isvert,
                  out_f, out_i, chain_adr, chain_num, chain_jnt, chain_row, xaxis, xanchor, qpos,
                  qpos_ids, stiffness, spring_ref, tau):
     """One step of ``ContactQuality.measure_stages`` on the raw MuJoCo arrays.
 
+    ``reuse`` = [``epsilon_every``, steps since the last evaluation, whether it had the
+    contacts force closure needs (0/1)]: ``ContactQuality.grasp``'s reuse rule, kept here.
     ``cache_state`` = [holds a set (0/1), contact count, distinct hand geoms]; with
     ``cache_geoms``, ``cache_p`` and ``cache_n`` (rows >= the contacts) it is the mechanics
     cache, updated here as ``GraspMechanics.evaluate`` updates its own. ``load`` is the
     weight's wrench (6,). Returns ``(mechanics status, contact count, residual, epsilon,
     grip feasible, normal forces of the least grip (k,), load-margin flag, load margin)``:
     the status one of :data:`HIT`, :data:`EVALUATED`, :data:`NEEDS_REFERENCE`,
-    :data:`CACHE_SHORT`; epsilon and the grip only with EVALUATED (the least grip's total is
-    ``normal.sum()``, numpy's sum as the reference's); the flag 0 or :data:`MARGIN_UNSURE`.
+    :data:`CACHE_SHORT`, :data:`REUSED`; epsilon and the grip only with EVALUATED (the least
+    grip's total is ``normal.sum()``, numpy's sum as the reference's); the flag 0 or
+    :data:`MARGIN_UNSURE`.
     """
     no_normal = np.zeros(0)
     rows = hand_contact_rows(geom, exclude, efc_address, obj_mask, hand_geom)
@@ -127,6 +133,17 @@ def measure_pass(geom, exclude, efc_address, dim, frame, friction, pos, efc_forc
     flag, margin, _ = applied_margins(normals, mu, forces, weight)
     if flag != APPLIED_OK:
         flag = MARGIN_UNSURE
+    soft = False
+    for i in range(k):
+        if condim[i] >= 4:
+            soft = True
+    if reuse[0] > 1:  # epsilon_every: the last figures stand within a lasting grasp
+        grasping = k >= (_MIN_SOFT if soft else _MIN_POINT)
+        reuse[1] += 1
+        if reuse[1] < reuse[0] and grasping and reuse[2] == 1:
+            return REUSED, k, residual, 0.0, False, no_normal, flag, margin
+        reuse[1] = 0
+        reuse[2] = 1 if grasping else 0
     # the mechanics cache (GraspMechanics.evaluate): same touching geoms and count, and
     # every contact within the tolerances of the cached set's
     key = _sorted_unique(hand_geoms, k)
@@ -145,10 +162,6 @@ def measure_pass(geom, exclude, efc_address, dim, frame, friction, pos, efc_forc
     cache_n[:k] = n_local
     if k == 0:
         return NEEDS_REFERENCE, k, residual, 0.0, False, no_normal, flag, margin
-    soft = False
-    for i in range(k):
-        if condim[i] >= 4:
-            soft = True
     model = SOFT if soft else POINT
     need_eps = k >= (_MIN_SOFT if soft else _MIN_POINT)
     bodies = np.empty(k, dtype=np.int64)
