@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -151,19 +152,64 @@ def unpack(z: dict[str, np.ndarray]) -> list[dict[str, object]]:
     return episodes
 
 
-def episode_plan(version: str = "v0") -> list[tuple[str, str, int]]:
-    """(env id, policy, seed) of every recorded episode of ``version``, in recording order."""
-    rec = VERSIONS[version]
+def plan_episodes(rec: Recording, seed_base: int) -> list[tuple[str, str, int]]:
+    """(env id, policy, seed) of every episode of ``rec``, in recording order: per env (the
+    e-th) ``n_random`` random episodes on seeds ``seed_base + 10000 e + i``, then
+    ``n_scripted`` scripted ones from ``seed_base + 10000 e + 5000``."""
     plan = []
     for e, env_id in enumerate(rec.env_ids):
-        for i in range(rec.n_random):
-            plan.append((env_id, "random", SEED_BASE + 10_000 * e + i))
-        for i in range(rec.n_scripted):
-            plan.append((env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i))
+        plan += [(env_id, "random", seed_base + 10_000 * e + i) for i in range(rec.n_random)]
+        plan += [(env_id, "scripted", seed_base + 10_000 * e + 5_000 + i)
+                 for i in range(rec.n_scripted)]
     return plan
 
 
+def episode_plan(version: str = "v0") -> list[tuple[str, str, int]]:
+    """(env id, policy, seed) of every recorded episode of ``version``, in recording order."""
+    return plan_episodes(VERSIONS[version], SEED_BASE)
+
+
+def play_episode(env: gym.Env, agent_type: Callable[[gym.Env], Any] | None, seed: int,
+                 info_keys: Sequence[str], actions: np.ndarray | None = None
+                 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """One episode from ``reset(seed=seed)``, driven by ``agent_type(env)`` (made after the
+    reset) or, with None, by uniform actions seeded with ``seed``; with ``actions`` given,
+    those are replayed instead and the agent's own action is kept beside each. Returns the
+    per-step arrays (``action``, ``agent_action``, ``obs``, ``reward``, ``terminated``,
+    ``truncated`` and ``info_keys`` as floats), ``reset_obs`` and the final MuJoCo state
+    (qpos, qvel, act, ctrl, time), and the reset info."""
+    obs, reset_info = env.reset(seed=seed)
+    agent = agent_type(env) if agent_type is not None else None
+    rng = np.random.default_rng(seed)
+    rows: dict[str, list] = {k: [] for k in ("action", "agent_action", "obs", "reward",
+                                             "terminated", "truncated", *info_keys)}
+    reset_obs = obs
+    t = 0
+    while True:
+        own = (np.asarray(agent.predict(obs), dtype=np.float32) if agent is not None
+               else rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
+        if actions is not None and t >= len(actions):
+            raise AssertionError(f"episode {seed} runs longer than recorded ({t} steps)")
+        act = own if actions is None else actions[t]
+        obs, reward, terminated, truncated, info = env.step(act)
+        for k, v in (("action", act), ("agent_action", own), ("obs", obs), ("reward", reward),
+                     ("terminated", terminated), ("truncated", truncated)):
+            rows[k].append(v)
+        for k in info_keys:
+            rows[k].append(float(info[k]))
+        t += 1
+        if terminated or truncated:
+            break
+    d = env.unwrapped.data
+    out = {k: np.asarray(v) for k, v in rows.items()}
+    out["reset_obs"] = np.asarray(reset_obs)
+    out["final_state"] = np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, [d.time]])
+    return out, reset_info
+
+
 def _object_size(obj: dict[str, Any]) -> float:
+    """The recorded size of a reset's ``info["object"]``: a cylinder's radius, a pyramid's
+    base."""
     return float(obj["radius"] if "radius" in obj else obj["base"])
 
 
@@ -173,61 +219,45 @@ def run_episode(env: gym.Env, policy: str, seed: int,
     own action beside each, in ``agent_action``)."""
     from agents.scripted import MechanicsGripAgent
 
-    obs, info = env.reset(seed=seed)
-    obj = info["object"]
-    agent = MechanicsGripAgent(env) if policy == "scripted" else None
-    rng = np.random.default_rng(seed)
-    rec: dict[str, list] = {k: [] for k in ("action", "agent_action", "obs", "reward",
-                                            "terminated", "truncated", *INFO_KEYS)}
-    reset_obs = obs
-    t = 0
-    while True:
-        if agent is not None:
-            own = np.asarray(agent.predict(obs), dtype=np.float32)
-        else:
-            own = rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32)
-        if actions is not None:
-            if t >= len(actions):
-                raise AssertionError(f"episode {seed} runs longer than recorded ({t} steps)")
-            act = actions[t]
-        else:
-            act = own
-        obs, reward, terminated, truncated, info = env.step(act)
-        rec["action"].append(act)
-        rec["agent_action"].append(own)
-        rec["obs"].append(obs)
-        rec["reward"].append(reward)
-        rec["terminated"].append(terminated)
-        rec["truncated"].append(truncated)
-        for k in INFO_KEYS:
-            rec[k].append(float(info[k]))
-        t += 1
-        if terminated or truncated:
-            break
-    d = env.unwrapped.data
-    out = {k: np.asarray(v) for k, v in rec.items()}
-    out["reset_obs"] = np.asarray(reset_obs)
+    agent_type = MechanicsGripAgent if policy == "scripted" else None
+    out, reset_info = play_episode(env, agent_type, seed, INFO_KEYS, actions)
+    obj = reset_info["object"]
     out["object"] = np.array([_object_size(obj), *(float(obj[k]) for k in OBJECT_KEYS[1:])])
-    out["final_state"] = np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, [d.time]])
     return out
 
 
+def play_plan(env_ids: Sequence[str], plan: list[tuple[str, str, int]],
+              run: Callable[[gym.Env, str, int], dict[str, np.ndarray]]
+              ) -> list[dict[str, np.ndarray]]:
+    """``run(env, policy, seed)`` for every planned episode, one env per id (closed after)."""
+    envs = {env_id: gym.make(env_id) for env_id in env_ids}
+    try:
+        return [run(envs[env_id], policy, seed) for env_id, policy, seed in plan]
+    finally:
+        for env in envs.values():
+            env.close()
+
+
 def record(version: str = "v0") -> dict[str, np.ndarray]:
-    envs = {env_id: gym.make(env_id) for env_id in VERSIONS[version].env_ids}
-    episodes = [run_episode(envs[env_id], policy, seed)
-                for env_id, policy, seed in episode_plan(version)]
-    for env in envs.values():
-        env.close()
-    return pack(episodes)
+    """The recording of ``version`` in the file layout of :func:`pack`."""
+    return pack(play_plan(VERSIONS[version].env_ids, episode_plan(version), run_episode))
+
+
+def recorder_cli(description: str, versions: dict[str, Recording],
+                 record_version: Callable[[str], dict[str, np.ndarray]],
+                 argv: list[str] | None = None) -> int:
+    """The recorders' command line: ``--version`` (one of ``versions``) and ``--out``
+    (default: the version's file)."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--version", choices=sorted(versions), default="v0")
+    p.add_argument("--out", type=Path, default=None, help="default: the version's file")
+    args = p.parse_args(argv)
+    save(record_version(args.version), args.out or versions[args.version].path)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--version", choices=sorted(VERSIONS), default="v0")
-    p.add_argument("--out", type=Path, default=None, help="default: the version's file")
-    args = p.parse_args(argv)
-    save(record(args.version), args.out or VERSIONS[args.version].path)
-    return 0
+    return recorder_cli(__doc__.splitlines()[0], VERSIONS, record, argv)
 
 
 if __name__ == "__main__":

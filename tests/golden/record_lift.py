@@ -16,7 +16,6 @@ Recorded at commit 24e2b2f, before the Lift step's overhead work. The ``-v1`` id
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -29,7 +28,15 @@ if str(ROOT) not in sys.path:
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from record import Recording, digest, same, save  # noqa: E402,F401  (the hold recording's)
+from record import (  # noqa: E402,F401  (the hold recording's; same: for the replays)
+    Recording,
+    digest,
+    plan_episodes,
+    play_episode,
+    play_plan,
+    recorder_cli,
+    same,
+)
 
 import grasp_env  # noqa: E402,F401  (registers the envs)
 from grasp_env.tasks.lift import STEP_INFO_KEYS as LIFT_STEP_INFO_KEYS  # noqa: E402
@@ -51,13 +58,7 @@ VERSIONS: dict[str, Recording] = {
 
 def episode_plan(version: str = "v0") -> list[tuple[str, str, int]]:
     """(env id, policy, seed) of every recorded episode of ``version``, in recording order."""
-    rec = VERSIONS[version]
-    plan = []
-    for e, env_id in enumerate(rec.env_ids):
-        plan += [(env_id, "random", SEED_BASE + 10_000 * e + i) for i in range(rec.n_random)]
-        plan += [(env_id, "scripted", SEED_BASE + 10_000 * e + 5_000 + i)
-                 for i in range(rec.n_scripted)]
-    return plan
+    return plan_episodes(VERSIONS[version], SEED_BASE)
 
 
 def run_episode(env: gym.Env, policy: str, seed: int,
@@ -65,41 +66,17 @@ def run_episode(env: gym.Env, policy: str, seed: int,
     """One episode; with ``actions``, replay them (the agent's own action kept beside)."""
     from agents.scripted_lift import ScriptedLiftAgent
 
-    obs, _ = env.reset(seed=seed)
-    agent = ScriptedLiftAgent(env) if policy == "scripted" else None
-    rng = np.random.default_rng(seed)
-    rows: dict[str, list] = {k: [] for k in ("action", "agent_action", "obs", "reward",
-                                             "terminated", "truncated", *INFO_KEYS)}
-    reset_obs = obs
-    t = 0
-    while True:
-        own = (np.asarray(agent.predict(obs), dtype=np.float32) if agent is not None
-               else rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
-        if actions is not None and t >= len(actions):
-            raise AssertionError(f"episode {seed} runs longer than recorded ({t} steps)")
-        act = own if actions is None else actions[t]
-        obs, reward, terminated, truncated, info = env.step(act)
-        for k, v in (("action", act), ("agent_action", own), ("obs", obs), ("reward", reward),
-                     ("terminated", terminated), ("truncated", truncated)):
-            rows[k].append(v)
-        for k in INFO_KEYS:
-            rows[k].append(float(info[k]))
-        t += 1
-        if terminated or truncated:
-            break
-    d = env.unwrapped.data
-    out = {k: np.asarray(v) for k, v in rows.items()}
-    out["obs"] = np.array(digest(out["obs"]))
-    out["reset_obs"] = np.array(digest(np.asarray(reset_obs)))
-    out["final_state"] = np.concatenate([d.qpos, d.qvel, d.act, d.ctrl, [d.time]])
+    agent_type = ScriptedLiftAgent if policy == "scripted" else None
+    out, _ = play_episode(env, agent_type, seed, INFO_KEYS, actions)
+    for k in ("obs", "reset_obs"):
+        out[k] = np.array(digest(out[k]))
     return out
 
 
 def record(version: str = "v0") -> dict[str, np.ndarray]:
-    envs = {env_id: gym.make(env_id) for env_id in VERSIONS[version].env_ids}
-    episodes = [run_episode(envs[e], p, s) for e, p, s in episode_plan(version)]
-    for env in envs.values():
-        env.close()
+    """The recording of ``version``: episode lengths, values concatenated over episodes,
+    observation digests one per episode."""
+    episodes = play_plan(VERSIONS[version].env_ids, episode_plan(version), run_episode)
     out = {"steps": np.array([len(e["reward"]) for e in episodes])}
     for k in episodes[0]:
         out[k] = (np.array([e[k] for e in episodes]) if k in ("obs", "reset_obs")
@@ -108,6 +85,7 @@ def record(version: str = "v0") -> dict[str, np.ndarray]:
 
 
 def unpack(z: dict[str, np.ndarray]) -> list[dict[str, np.ndarray]]:
+    """Inverse of :func:`record`: per episode, its arrays by key (the digests as strings)."""
     steps = z["steps"]
     cut = np.cumsum(steps)[:-1]
     n_state = z["final_state"].size // steps.size
@@ -124,12 +102,7 @@ def unpack(z: dict[str, np.ndarray]) -> list[dict[str, np.ndarray]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--version", choices=sorted(VERSIONS), default="v0")
-    p.add_argument("--out", type=Path, default=None, help="default: the version's file")
-    args = p.parse_args(argv)
-    save(record(args.version), args.out or VERSIONS[args.version].path)
-    return 0
+    return recorder_cli(__doc__.splitlines()[0], VERSIONS, record, argv)
 
 
 if __name__ == "__main__":
