@@ -209,6 +209,8 @@ class ContactQuality:
             self._statics_inputs = self._mechanics.statics.kernel_inputs(data)
             self._statics_data = data
         con = data.contact
+        # the epsilon kernel's workspace as it is: a step that needs more goes to the stages,
+        # which grow it
         status, count, residual, epsilon, feasible, normal, flag, margin = twin.measure_pass(
             con.geom, con.exclude, con.efc_address, con.dim, con.frame, con.friction, con.pos,
             data.efc_force, self._object_mask, self._hand_geom, self._pyramidal, data.xipos,
