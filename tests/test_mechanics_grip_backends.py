@@ -3,15 +3,27 @@
 Objective (total normal force) equal to 1e-6 relative; the forces of both balance the load and
 lie in the linearised cones. Where the optimum is not unique the two may pick different optimal
 vertices: then only the objective and the constraints are compared (see the symmetric case).
+Random grasps and the recorded grasps of the Shadow-hand close-and-hold and the LiftCylinder-v0
+scripted lift (``benchmarks/results/grasp_sets_2026-12-24.npz``).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from benchmarks.bench_epsilon import load_grasps
 from grasp_env.mechanics import Grasp, min_grip_forces
 from grasp_env.mechanics.contacts import cone_edges
+
+RECORDED = Path(__file__).resolve().parents[1] / "benchmarks/results/grasp_sets_2026-12-24.npz"
+#: Loads on the recorded grasps (world frame, N and N m): a 1 N weight, and a heavier load
+#: with a side force and a torque about the centre.
+RECORDED_LOADS = (np.array([0, 0, -1.0, 0, 0, 0]),
+                  np.array([0.3, -0.2, -2.0, 0.01, 0.02, -0.005]))
+RECORDED_STRIDE = 2
 
 
 def _in_cones(g: Grasp, forces: np.ndarray) -> bool:
@@ -53,6 +65,31 @@ def test_compiled_equals_highs_on_random_grasps(seed):
         np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
                                    got.forces, atol=1e-12)
     assert feasible >= 20  # the comparison is not vacuous
+
+
+@pytest.mark.parametrize("num_edges", [8, 4])
+def test_compiled_equals_highs_on_recorded_grasps(num_edges):
+    """Every other recorded grasp (437 of 873 sets; HiGHS takes ~2 ms a solve) under both
+    loads: same feasibility, same objective to 1e-6 relative, the compiled forces balance the
+    load in the cones."""
+    grasps = [g for found in load_grasps(RECORDED).values() for g in found[::RECORDED_STRIDE]]
+    feasible = 0
+    for g in grasps:
+        edges = cone_edges(g.normals, g.mu, num_edges)
+        for w in RECORDED_LOADS:
+            ref = min_grip_forces(g, w, num_edges=num_edges)
+            got = min_grip_forces(g, w, num_edges=num_edges, backend="compiled")
+            assert got.feasible == ref.feasible
+            if not got.feasible:
+                continue
+            feasible += 1
+            assert got.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-6,
+                                                           abs=1e-9)
+            _balances(g, got.forces, w, 1e-7)
+            assert _in_cones(g, got.forces) and np.all(got.edge_weights >= 0)
+            np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
+                                       got.forces, atol=1e-12)
+    assert feasible >= 0.9 * 2 * len(grasps)  # held grasps: nearly all carry the loads
 
 
 def test_non_unique_optimum_same_total_possibly_other_forces():

@@ -27,10 +27,22 @@ LP_MAX_ITER = 500
 
 @njit(cache=True, nogil=True)
 def _pivot(t, basis, r, c):
-    t[r] /= t[r, c]
+    """Pivot on ``t[r, c]``: divide row r by it, then eliminate column c from the other rows.
+
+    Explicit loops rather than row expressions (``t[i] -= t[i, c] * t[r]`` allocates a
+    temporary row per update: about 40 % of the LP's time), with the same operations in the
+    same order, so the tableau is the same bit for bit (no fastmath: a fused multiply-add
+    would round differently).
+    """
+    ncols = t.shape[1]
+    pivot = t[r, c]
+    for j in range(ncols):
+        t[r, j] /= pivot
     for i in range(t.shape[0]):
-        if i != r and t[i, c] != 0.0:
-            t[i] -= t[i, c] * t[r]
+        factor = t[i, c]
+        if i != r and factor != 0.0:
+            for j in range(ncols):
+                t[i, j] -= factor * t[r, j]
     basis[r] = c
 
 
@@ -84,21 +96,32 @@ def _simplex(t, basis, ncols):
     return False
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _subtract_row(t, dst, src):
+    """``t[dst] -= t[src]`` without a temporary row."""
+    for j in range(t.shape[1]):
+        t[dst, j] -= t[src, j]
+
+
 @njit(cache=True, nogil=True)
-def _solve(a, b):
-    """min 1.x s.t. a x = b, x >= 0, for a (m, n): two-phase dense simplex; (feasible, x)."""
-    m, n = a.shape
-    t = np.zeros((m + 1, n + m + 1))
+def _solve(w, b):
+    """min 1.x s.t. w.T x = b, x >= 0, for w (n, m) (variable j's column of the m equalities
+    is row j of w, as :func:`primitive_wrenches` returns it): two-phase dense simplex;
+    (feasible, x)."""
+    n, m = w.shape
+    width = n + m + 1
+    t = np.zeros((m + 1, width))
     basis = np.empty(m, dtype=np.int64)
     for i in range(m):
         s = 1.0 if b[i] >= 0 else -1.0
-        t[i, :n] = s * a[i]
+        for j in range(n):
+            t[i, j] = s * w[j, i]
         t[i, n + i] = 1.0
-        t[i, -1] = s * b[i]
+        t[i, width - 1] = s * b[i]
         basis[i] = n + i
     # phase 1: minimise the sum of artificials (objective row = -sum of constraint rows)
     for i in range(m):
-        t[m] -= t[i]
+        _subtract_row(t, m, i)
     for i in range(m):
         t[m, n + i] = 0.0
     if not _simplex(t, basis, n + m):
@@ -106,7 +129,7 @@ def _solve(a, b):
     scale = 1.0
     for i in range(m):
         scale = max(scale, abs(b[i]))
-    if -t[m, -1] > 1e-9 * scale:
+    if -t[m, width - 1] > 1e-9 * scale:
         return False, np.zeros(n)
     # drive artificials out of the basis where possible
     for i in range(m):
@@ -116,17 +139,17 @@ def _solve(a, b):
                     _pivot(t, basis, i, j)
                     break
     # phase 2: objective sum(x) in the current basis; artificials (cost 0) never re-enter
-    t[m] = 0.0
-    t[m, :n] = 1.0
+    for j in range(width):
+        t[m, j] = 1.0 if j < n else 0.0
     for i in range(m):
         if basis[i] < n:
-            t[m] -= t[i]
+            _subtract_row(t, m, i)
     if not _simplex(t, basis, n):
         return False, np.zeros(n)
     x = np.zeros(n)
     for i in range(m):
         if basis[i] < n:
-            x[basis[i]] = t[i, -1]
+            x[basis[i]] = t[i, width - 1]
     return True, x
 
 
@@ -156,7 +179,7 @@ def min_grip(p, un, c, mu, ext, ca, sa):
     for q in range(3):
         b[q] = -ext[q]
         b[q + 3] = -ext[q + 3] / rho
-    ok, lam = _solve(np.ascontiguousarray(w.T), b)
+    ok, lam = _solve(w, b)
     normal = np.zeros(k)
     forces = np.zeros((k, 3))
     if ok:
