@@ -42,11 +42,23 @@ through the wrapper's contact read.
 
     python -m benchmarks.bench_epsilon --record benchmarks/results/grasp_sets_2026-12-24.npz \
         --recorded benchmarks/results/grasp_sets_2026-12-24.npz
+
+``--grip`` (with ``--recorded``) times the compiled least-grip LP (``grip_compiled.min_grip``,
+what the envs and the wrapper call on every grasp step) on the recorded grasps instead, under
+a 1 N weight along -z (the recordings' world frame), per source and cone edges
+(:func:`compare_grip`): CPU time per call and a digest of all its outputs. ``--grip-against
+COMMIT`` runs the same timing on that commit's ``grasp_env`` (a temporary git worktree, its
+own numba cache) in alternate fresh processes, ``--rounds`` each, so the before / after
+figures come from one run, and says whether both commits' outputs are the same bit for bit:
+
+    python -m benchmarks.bench_epsilon --recorded benchmarks/results/grasp_sets_2026-12-24.npz \
+        --grip --grip-against HEAD~1 --rounds 5
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -372,6 +384,123 @@ def cold_start() -> list[tuple[float, float, float]]:
     return res
 
 
+#: The least-grip timing's load: a 1 N weight along -z (N, N m).
+GRIP_LOAD = (0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
+
+GRIP_SNIPPET = """
+import hashlib, json, sys, time
+import numpy as np
+from grasp_env.mechanics import grip_compiled
+from grasp_env.mechanics.contacts import edge_trig
+
+with np.load(sys.argv[1]) as stored:
+    z = {key: stored[key] for key in stored.files}
+load, passes, out = z["load"], int(sys.argv[2]), {}
+for key in sorted(z["sets"]):
+    first, m = z[key + "/first"], int(z[key + "/edges"])
+    ca, sa = edge_trig(m)
+    calls = [(z[key + "/positions"][a:b], z[key + "/normals"][a:b], z[key + "/center"][j],
+              z[key + "/mu"][a:b], load, ca, sa)
+             for j, (a, b) in enumerate(zip(first[:-1], first[1:]))]
+    digest = hashlib.sha256()
+    for args in calls:  # compiles or loads the kernel on the first
+        for part in grip_compiled.min_grip(*args):
+            digest.update(np.ascontiguousarray(part).tobytes())
+    times = []
+    for _ in range(passes):
+        start = time.thread_time()
+        for args in calls:
+            grip_compiled.min_grip(*args)
+        times.append((time.thread_time() - start) / len(calls))
+    out[str(key)] = [float(np.median(times)), digest.hexdigest()]
+print(json.dumps(out))
+"""
+
+
+def write_grip_inputs(grasps: dict[str, list[Grasp]], edges: tuple[int, ...], path: Path) -> None:
+    """The least-grip kernel's inputs of every recorded grasp, per source and cone edges, as
+    plain arrays (npz) that any commit's ``grip_compiled.min_grip`` takes."""
+    arrays: dict[str, np.ndarray] = {"load": np.array(GRIP_LOAD)}
+    keys = []
+    for source, found in grasps.items():
+        for m in edges:
+            key = f"{source}|{m}"
+            keys.append(key)
+            for name in ("positions", "normals", "mu"):
+                arrays[f"{key}/{name}"] = np.concatenate([getattr(g, name) for g in found])
+            arrays[f"{key}/center"] = np.array([g.center for g in found])
+            arrays[f"{key}/first"] = np.cumsum([0] + [g.count for g in found])
+            arrays[f"{key}/edges"] = np.array(m)
+    arrays["sets"] = np.array(keys)
+    np.savez(path, **arrays)
+
+
+def time_grip(inputs: Path, root: Path, passes: int, cache_dir: str | None = None
+              ) -> dict[str, tuple[float, str]]:
+    """{source|edges: (CPU s per call, output digest)} of ``min_grip`` on ``inputs``, in a
+    fresh process that imports ``grasp_env`` from ``root``."""
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run([sys.executable, "-c", GRIP_SNIPPET, str(inputs), str(passes)],
+                         env=env, cwd=root, capture_output=True, text=True, check=True)
+    return {key: (t, digest) for key, (t, digest) in json.loads(out.stdout).items()}
+
+
+def compare_grip(grasps: dict[str, list[Grasp]], against: str | None, rounds: int,
+                 passes: int, edges: tuple[int, ...] = (8, 4)) -> list[dict[str, object]]:
+    """Per source and cone edges: median over ``rounds`` fresh processes of ``min_grip``'s CPU
+    time per call on this checkout and, where ``against`` names a commit, on that commit
+    (run first in every round), with whether their outputs agree bit for bit."""
+    here = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        inputs = Path(tmp) / "grip_inputs.npz"
+        write_grip_inputs(grasps, edges, inputs)
+        roots = {"this tree": (here, None)}
+        if against is not None:
+            other = Path(tmp) / "other"
+            subprocess.run(["git", "-C", str(here), "worktree", "add", "-q", "--detach",
+                            str(other), against], check=True)
+            roots = {against: (other, str(Path(tmp) / "numba")), **roots}
+        try:
+            found: dict[str, list[dict[str, tuple[float, str]]]] = {label: [] for label in roots}
+            for _ in range(rounds):
+                for label, (root, cache) in roots.items():
+                    found[label].append(time_grip(inputs, root, passes, cache))
+        finally:
+            if against is not None:
+                subprocess.run(["git", "-C", str(here), "worktree", "remove", "--force",
+                                str(other)], check=True)
+    rows = []
+    for key in found["this tree"][0]:
+        source, m = key.rsplit("|", 1)
+        row: dict[str, object] = {"source": source, "edges": int(m),
+                                  "grasps": len(grasps[source])}
+        for label, runs in found.items():
+            row[label] = float(np.median([run[key][0] for run in runs])) * 1e6
+            row[f"{label} digest"] = {run[key][1] for run in runs}
+        rows.append(row)
+    return rows
+
+
+def grip_report(rows: list[dict[str, object]], labels: list[str]) -> str:
+    """The :func:`compare_grip` table (markdown): us per call per commit, the ratio of the
+    first to the last, and whether the outputs are the same bit for bit."""
+    head = " | ".join(f"{label}: CPU us per call" for label in labels)
+    lines = [f"| source | edges | grasps | {head} |"
+             + (" before / after | outputs bitwise equal |" if len(labels) > 1 else ""),
+             "|---|---|---|" + "---|" * len(labels) + ("---|---|" if len(labels) > 1 else "")]
+    for r in rows:
+        cells = " | ".join(f"{r[label]:.2f}" for label in labels)
+        line = f"| {r['source']} | {r['edges']} | {r['grasps']} | {cells} |"
+        if len(labels) > 1:
+            digests = [r[f"{label} digest"] for label in labels]
+            same = all(len(d) == 1 for d in digests) and len(set.union(*digests)) == 1
+            line += f" {r[labels[0]] / r[labels[-1]]:.2f} | {'yes' if same else 'NO'} |"
+        lines.append(line)
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=360, help="number of random grasps (all groups)")
@@ -384,6 +513,11 @@ def main() -> None:
     ap.add_argument("--record-rounds", type=int, default=8, help="seeded rounds per source")
     ap.add_argument("--recorded", type=Path, default=None,
                     help="profile the kernel on these recorded grasps instead")
+    ap.add_argument("--grip", action="store_true",
+                    help="with --recorded: time the least-grip LP on them instead")
+    ap.add_argument("--grip-against", default=None, metavar="COMMIT",
+                    help="with --grip: that commit's least-grip LP beside this tree's")
+    ap.add_argument("--rounds", type=int, default=5, help="--grip: fresh processes per commit")
     args = ap.parse_args()
     if args.record is not None:
         found = record_grasps(args.record_rounds)
@@ -391,6 +525,14 @@ def main() -> None:
         print(f"{args.record}: " + ", ".join(f"{len(g)} grasps of {s}" for s, g in found.items()))
     if args.recorded is not None:
         grasps = load_grasps(args.recorded)
+        if args.grip:
+            labels = ([args.grip_against] if args.grip_against else []) + ["this tree"]
+            print(f"min_grip on the recorded grasps of {args.recorded} under {GRIP_LOAD}: "
+                  f"median over {args.rounds} processes of the median over {args.repeats} "
+                  "passes of every grasp")
+            rows = compare_grip(grasps, args.grip_against, args.rounds, args.repeats)
+            print(grip_report(rows, labels))
+            return
         epsilon_fast(primitive_wrenches(next(iter(grasps.values()))[0]))  # compile or load
         print(f"the kernel on the recorded grasps of {args.recorded}, {args.repeats} calls each:")
         print(profile_report(profile_recorded(grasps, repeats=args.repeats)))
