@@ -28,9 +28,12 @@ import os
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+if TYPE_CHECKING:
+    from grasp_env.hand.params import HandParams
 
 REPO = Path(__file__).resolve().parents[1]
 MANIFEST = REPO / "agents" / "baselines" / "manifest.yml"
@@ -79,6 +82,22 @@ def hand_env_kwargs(run: dict[str, Any], hand_length: float, hand_breadth: float
         return [*own, f"hand_length_range=[{hand_length},{hand_length}]",
                 f"hand_breadth_range=[{hand_breadth},{hand_breadth}]"]
     return [*own, f"hand_length={hand_length}", f"hand_breadth={hand_breadth}"]
+
+
+def reference_hands(lengths_mm: list[float] | None) -> tuple[HandParams, ...]:
+    """The reference hands of these lengths in mm (None: all five; ValueError naming
+    the lengths that match none)."""
+    from grasp_env.envs.hand_sizes import REFERENCE_HANDS
+
+    if lengths_mm is None:
+        return REFERENCE_HANDS
+    unknown = [ln for ln in lengths_mm
+               if not any(abs(1e3 * h.hand_length - ln) < 0.5 for h in REFERENCE_HANDS)]
+    if unknown:
+        raise ValueError(f"--hands {unknown}: not a reference hand length (mm: "
+                         f"{', '.join(f'{1e3 * h.hand_length:.0f}' for h in REFERENCE_HANDS)})")
+    return tuple(h for h in REFERENCE_HANDS
+                 if any(abs(1e3 * h.hand_length - ln) < 0.5 for ln in lengths_mm))
 
 
 def evaluate_cell(run: dict[str, Any], hand_length: float, hand_breadth: float,
@@ -179,18 +198,27 @@ def save_cell(results_file: Path, row: dict[str, Any], manifest: Path
               ) -> list[dict[str, Any]]:
     """Merge ``row`` into ``results_file`` and return every cell.
 
-    The file is read again just before the write and replaced atomically, so two runs
-    measuring different cells into the same folder keep each other's cells.
+    The file is read again just before the write, under a lock, and replaced atomically,
+    so runs measuring different cells into the same folder at once keep each other's
+    cells.
     """
-    rows = json.loads(results_file.read_text())["cells"] if results_file.is_file() else []
-    rows = [r for r in rows if cell_key(r) != cell_key(row)] + [row]
+    import fcntl
+
     results_file.parent.mkdir(parents=True, exist_ok=True)
     label = (str(manifest.relative_to(REPO)) if manifest.is_relative_to(REPO)
              else str(manifest))
-    with tempfile.NamedTemporaryFile("w", dir=results_file.parent, suffix=".tmp",
-                                     delete=False) as tmp:
-        tmp.write(json.dumps({"manifest": label, "cells": rows}, indent=1) + "\n")
-    os.replace(tmp.name, results_file)
+    folder = os.open(results_file.parent, os.O_RDONLY)
+    try:
+        fcntl.flock(folder, fcntl.LOCK_EX)  # one read-merge-write at a time (freed at close)
+        rows = (json.loads(results_file.read_text())["cells"] if results_file.is_file()
+                else [])
+        rows = [r for r in rows if cell_key(r) != cell_key(row)] + [row]
+        with tempfile.NamedTemporaryFile("w", dir=results_file.parent, suffix=".tmp",
+                                         delete=False) as tmp:
+            tmp.write(json.dumps({"manifest": label, "cells": rows}, indent=1) + "\n")
+        os.replace(tmp.name, results_file)
+    finally:
+        os.close(folder)
     return rows
 
 
@@ -208,6 +236,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--agents", nargs="+", default=list(AGENTS),
                         help=f"manifest agents to evaluate (default: {' '.join(AGENTS)})")
     parser.add_argument("--envs", nargs="+", default=None, help="only these env ids")
+    parser.add_argument("--hands", nargs="+", type=float, default=None, metavar="HL_MM",
+                        help="only the reference hands of these lengths in mm (e.g. 159 205)"
+                             "; runs on different hands may share --out at once")
     parser.add_argument("--table-only", action="store_true",
                         help="rebuild table.md and the plot from --out/results.json")
     parser.add_argument("--trained-across-sizes", type=Path, default=None, metavar="RUN_DIR",
@@ -220,18 +251,17 @@ def main(argv: list[str] | None = None) -> None:
     if args.table_only:
         write_outputs(json.loads(results_file.read_text())["cells"], args.out)
         return
-    from grasp_env.envs.hand_sizes import REFERENCE_HANDS
-
     rows: list[dict[str, Any]] = []
     if results_file.is_file():  # resume / extend: keep every cell, redo those of other n
         rows = json.loads(results_file.read_text())["cells"]
     done = {cell_key(r) for r in rows if r["success"]["n"] == args.episodes}
+    hands = reference_hands(args.hands)
     runs = ([run_trained_across_sizes(args.trained_across_sizes, args.label)]
             if args.trained_across_sizes is not None else
             cells(args.manifest, tuple(args.agents), args.envs and tuple(args.envs)))
     for run in runs:
         label = run.get("label") or run.get("agent", "ppo")
-        for hand in REFERENCE_HANDS:
+        for hand in hands:
             if (run["env"], label, hand.hand_length) in done:
                 continue
             with tempfile.TemporaryDirectory() as tmp:

@@ -91,3 +91,11 @@ def test_a_row_measured_at_two_counts_names_each_cells_count() -> None:
     assert "| GraspCylinder-v0 | PPO | 100/200 | 50.0 % [20.0, 80.0] (200 ep.) | " \
            "50.0 % [20.0, 80.0] (100 ep.) |" in mixed
     assert "ep.)" not in generalisation.table([_cell(0.159, 200), _cell(0.19, 200)])
+
+
+def test_hands_are_chosen_by_their_length_in_mm() -> None:
+    assert generalisation.reference_hands(None) == REFERENCE_HANDS
+    assert generalisation.reference_hands([205, 159.0]) == (REFERENCE_HANDS[0],
+                                                            REFERENCE_HANDS[-1])
+    with pytest.raises(ValueError, match="180"):
+        generalisation.reference_hands([180])
