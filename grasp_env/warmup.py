@@ -8,9 +8,11 @@ env id and both contact models (``object_condim`` 3 point, 4 soft finger), short
 under random, half-tension (action 0) and max-squeeze (action +1) actions, and, on the
 contacts those make, the mechanics the reference agents and users call (``ferrari_canny``,
 ``is_force_closure`` point and soft, ``min_grip_forces``, the tendon statics); then the epsilon
-and force-closure API once more on a plain-numpy grasp, as a user of the mechanics calls it.
-``tests/test_cold_start.py`` checks that the reference agents and that plain mechanics call use
-no kernel signature the warm-up does not.
+and force-closure API once more on a plain-numpy grasp, as a user of the mechanics calls it;
+and the ``GraspQuality`` wrapper on one of our envs (both contact models), whose compiled
+quality pass otherwise compiles on the first wrapped step (35-80 s).
+``tests/test_cold_start.py`` checks that the reference agents, that plain mechanics call and
+the wrapper on every env id use no kernel signature the warm-up does not.
 Rerunning it on a warm cache only loads (a few seconds).
 """
 
@@ -19,7 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -32,6 +34,9 @@ CONDIMS = (3, 4)
 #: for the squeeze to make contacts with several fingers.
 STEPS = 12
 SEED = 0
+#: The env the ``GraspQuality`` wrapper is driven on (its compiled pass is the same kernel
+#: on every env).
+QUALITY_ENV_ID = "grasp_env/GraspCylinder-v0"
 
 
 def env_ids() -> list[str]:
@@ -44,6 +49,21 @@ def _actions(space: gym.spaces.Box, rng: np.random.Generator) -> Iterator[tuple[
     yield "random", [rng.uniform(-1.0, 1.0, shape).astype(dtype) for _ in range(STEPS)]
     yield "half", [np.zeros(shape, dtype) for _ in range(STEPS)]
     yield "squeeze", [np.ones(shape, dtype) for _ in range(STEPS)]
+
+
+def _episodes(env: gym.Env, rng: np.random.Generator,
+              contacts: Callable[[gym.Env, dict], int]) -> Iterator[tuple[str, int]]:
+    """Run the warm-up episodes on ``env``: per episode, the actions' name and the most
+    contacts ``contacts(env, info)`` counted after one of its steps."""
+    for name, actions in _actions(env.action_space, rng):
+        env.reset(seed=SEED)
+        touched = 0
+        for action in actions:
+            _, _, terminated, truncated, info = env.step(action)
+            touched = max(touched, contacts(env, info))
+            if terminated or truncated:
+                break
+        yield name, touched
 
 
 def exercise_mechanics(env: gym.Env) -> int:
@@ -89,6 +109,24 @@ def exercise_user_mechanics() -> float:
     return eps
 
 
+def exercise_quality_wrapper(env_id: str = QUALITY_ENV_ID) -> int:
+    """``GraspQuality`` on ``env_id``, both contact models, under the warm-up's actions; the
+    most contacts it measured in one step."""
+    from grasp_env.wrappers import DEFAULT_PREFIX, GraspQuality
+
+    rng = np.random.default_rng(SEED)
+    touched = 0
+    for condim in CONDIMS:
+        env = GraspQuality(gym.make(env_id, object_condim=condim), object_body="object")
+        try:
+            for _, count in _episodes(env, rng,
+                                      lambda _, info: info[DEFAULT_PREFIX + "contact_count"]):
+                touched = max(touched, count)
+        finally:
+            env.close()
+    return touched
+
+
 def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str, float]:
     """Run the warm-up episodes; returns seconds, episodes and kernel counts of this process."""
     t0 = time.perf_counter()
@@ -98,14 +136,7 @@ def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str,
         for condim in CONDIMS:
             env = gym.make(env_id, object_condim=condim)
             try:
-                for name, actions in _actions(env.action_space, rng):
-                    env.reset(seed=SEED)
-                    touched = 0
-                    for action in actions:
-                        _, _, terminated, truncated, _ = env.step(action)
-                        touched = max(touched, exercise_mechanics(env))
-                        if terminated or truncated:
-                            break
+                for name, touched in _episodes(env, rng, lambda env, _: exercise_mechanics(env)):
                     episodes += 1
                     if verbose:
                         print(f"  {env_id} condim {condim} {name:8s}: up to {touched} contacts",
@@ -113,6 +144,9 @@ def warm_up(ids: Sequence[str] | None = None, verbose: bool = True) -> dict[str,
             finally:
                 env.close()
     exercise_user_mechanics()
+    touched = exercise_quality_wrapper()
+    if verbose:
+        print(f"  GraspQuality on {QUALITY_ENV_ID}: up to {touched} contacts", flush=True)
     from grasp_env import numba_cache  # imported by now: the envs import numba
 
     stats = numba_cache.kernel_stats()

@@ -313,9 +313,34 @@ MECHANICS_RUN = """
 """
 
 
+WRAPPER_RUN = """
+    import json
+    import gymnasium as gym
+    import numpy as np
+    from grasp_env import numba_cache, warmup
+    from grasp_env.wrappers import GraspQuality
+
+    def half_extent(base):  # the pyramid is a mesh: its torque scale is given
+        return base.obj.shape.half_extent
+
+    for env_id in warmup.env_ids():
+        for condim in warmup.CONDIMS:
+            env = GraspQuality(gym.make(env_id, object_condim=condim), object_body="object",
+                               torque_scale=half_extent)
+            env.reset(seed=3)
+            for action in (-1.0, 1.0):  # open, then squeeze: a grasp to measure
+                for _ in range(warmup.STEPS):
+                    env.step(np.full(env.action_space.shape, action, env.action_space.dtype))
+            env.close()
+    print(json.dumps(dict(agents=["GraspQuality"], compiled=numba_cache.compiled_signatures(),
+                          loaded=numba_cache.loaded_signatures())))
+"""
+
+
 def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
     """A fresh process runs the warm-up, another every reference agent on every env id and
-    contact model, a third the epsilon/force-closure API on a plain-numpy grasp: those use no
+    contact model, a third the epsilon/force-closure API on a plain-numpy grasp, a fourth the
+    GraspQuality wrapper on every env id and contact model: those use no
     kernel signature the warm-up does not (whatever the
     cache held before: a process records what it loads or compiles, so with a warm cache
     both record their top-level kernels), and compile nothing. Uses this checkout's real
@@ -328,7 +353,7 @@ def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
     warm = _json_line(w.stdout)
     used_by_warmup = set(warm["compiled"]) | set(warm["loaded"])
     runs = {}
-    for code in (AGENTS_RUN, MECHANICS_RUN):
+    for code in (AGENTS_RUN, MECHANICS_RUN, WRAPPER_RUN):
         r = _python(code, env, tmp_path, timeout=600)
         assert r.returncode == 0, r.stderr
         out = _json_line(r.stdout)
@@ -337,6 +362,8 @@ def test_warmup_covers_every_kernel_the_reference_agents_use(tmp_path):
         assert used, f"{out['agents']} ran no kernel at all"
         assert used <= used_by_warmup, (out["agents"], sorted(used - used_by_warmup))
         assert out["compiled"] == [], out["agents"]
-    agents = next(names for names in runs if names != ("mechanics",))
+    agents = next(names for names in runs if names not in {("mechanics",), ("GraspQuality",)})
+    assert "grasp_env.wrappers.contact_quality_compiled.measure_pass" in " ".join(
+        runs[("GraspQuality",)]["loaded"])  # the wrapper ran its compiled pass, from the cache
     assert {"random", "scripted", "max_squeeze"} <= set(agents)
     assert _listing(PACKAGE) == package_before  # the package directory is never written

@@ -38,6 +38,26 @@ def _balances(g: Grasp, forces: np.ndarray, w: np.ndarray, atol: float) -> None:
     np.testing.assert_allclose(net, -w, atol=atol)
 
 
+def _compiled_agrees_with_highs(g: Grasp, w: np.ndarray, num_edges: int = 8) -> bool:
+    """Assert that the compiled LP's answer for load ``w`` on ``g`` is HiGHS's: the same
+    feasibility and objective (1e-6 relative), forces that balance the load inside the cones
+    and agree with the edge weights; whether it is feasible."""
+    ref = min_grip_forces(g, w, num_edges=num_edges)
+    got = min_grip_forces(g, w, num_edges=num_edges, backend="compiled")
+    assert got.feasible == ref.feasible
+    if not got.feasible:
+        assert got.total_normal_force == np.inf and np.isnan(got.forces).all()
+        return False
+    assert got.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-6, abs=1e-9)
+    _balances(g, got.forces, w, 1e-7)
+    assert _in_cones(g, got.forces) and np.all(got.edge_weights >= 0)
+    np.testing.assert_allclose(got.normal_forces, got.edge_weights.sum(1), atol=1e-12)
+    edges = cone_edges(g.normals, g.mu, num_edges)
+    np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
+                               got.forces, atol=1e-12)
+    return True
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_compiled_equals_highs_on_random_grasps(seed):
     rng = np.random.default_rng(seed)
@@ -49,46 +69,17 @@ def test_compiled_equals_highs_on_random_grasps(seed):
         n = -np.c_[np.cos(ang), np.sin(ang), rng.normal(0, 0.3, k)]
         g = Grasp(p, n, rng.uniform(0.1, 1.0, k), rng.normal(0, 0.005, 3))
         w = np.r_[rng.normal(0, 1, 3), rng.normal(0, 0.02, 3)]
-        ref = min_grip_forces(g, w)
-        got = min_grip_forces(g, w, backend="compiled")
-        assert got.feasible == ref.feasible
-        if not got.feasible:
-            assert got.total_normal_force == np.inf and np.isnan(got.forces).all()
-            continue
-        feasible += 1
-        assert got.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-6,
-                                                       abs=1e-9)
-        _balances(g, got.forces, w, 1e-7)
-        assert _in_cones(g, got.forces) and np.all(got.edge_weights >= 0)
-        np.testing.assert_allclose(got.normal_forces, got.edge_weights.sum(1), atol=1e-12)
-        edges = cone_edges(g.normals, g.mu, 8)
-        np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
-                                   got.forces, atol=1e-12)
+        feasible += _compiled_agrees_with_highs(g, w)
     assert feasible >= 20  # the comparison is not vacuous
 
 
 @pytest.mark.parametrize("num_edges", [8, 4])
 def test_compiled_equals_highs_on_recorded_grasps(num_edges):
     """Every other recorded grasp (437 of 873 sets; HiGHS takes ~2 ms a solve) under both
-    loads: same feasibility, same objective to 1e-6 relative, the compiled forces balance the
-    load in the cones."""
+    loads: the compiled LP agrees with HiGHS as on the random grasps."""
     grasps = [g for found in load_grasps(RECORDED).values() for g in found[::RECORDED_STRIDE]]
-    feasible = 0
-    for g in grasps:
-        edges = cone_edges(g.normals, g.mu, num_edges)
-        for w in RECORDED_LOADS:
-            ref = min_grip_forces(g, w, num_edges=num_edges)
-            got = min_grip_forces(g, w, num_edges=num_edges, backend="compiled")
-            assert got.feasible == ref.feasible
-            if not got.feasible:
-                continue
-            feasible += 1
-            assert got.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-6,
-                                                           abs=1e-9)
-            _balances(g, got.forces, w, 1e-7)
-            assert _in_cones(g, got.forces) and np.all(got.edge_weights >= 0)
-            np.testing.assert_allclose(np.einsum("km,kmd->kd", got.edge_weights, edges),
-                                       got.forces, atol=1e-12)
+    feasible = sum(_compiled_agrees_with_highs(g, w, num_edges)
+                   for g in grasps for w in RECORDED_LOADS)
     assert feasible >= 0.9 * 2 * len(grasps)  # held grasps: nearly all carry the loads
 
 
