@@ -9,14 +9,15 @@ scripted lift (``benchmarks/results/grasp_sets_2026-12-24.npz``).
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchmarks.bench_epsilon import load_grasps
-from grasp_env.mechanics import Grasp, min_grip_forces
-from grasp_env.mechanics.contacts import cone_edges
+from benchmarks.bench_epsilon import GRIP_LOAD, load_grasps, time_grip, write_grip_inputs
+from grasp_env.mechanics import Grasp, grip_compiled, min_grip_forces
+from grasp_env.mechanics.contacts import cone_edges, edge_trig
 
 RECORDED = Path(__file__).resolve().parents[1] / "benchmarks/results/grasp_sets_2026-12-24.npz"
 #: Loads on the recorded grasps (world frame, N and N m): a 1 N weight, and a heavier load
@@ -112,3 +113,22 @@ def test_empty_overflowing_and_bad_backend():
             min_grip_forces(huge, w, backend=backend)
     with pytest.raises(ValueError, match="backend"):
         min_grip_forces(empty, w, backend="simplex")
+
+
+def test_grip_benchmark_times_the_recorded_grasps_as_given(tmp_path):
+    """``bench_epsilon --grip``'s fresh process gets the recorded grasps exactly: its digest
+    of min_grip's outputs is the one of the same calls made here on the Grasps."""
+    few = {source: found[:3] for source, found in load_grasps(RECORDED).items()}
+    inputs = tmp_path / "grip_inputs.npz"
+    write_grip_inputs(few, (8,), inputs)
+    timed = time_grip(inputs, Path(__file__).resolve().parents[1], passes=1)
+    assert sorted(timed) == sorted(f"{source}|8" for source in few)
+    ca, sa = edge_trig(8)
+    for source, found in few.items():
+        digest = hashlib.sha256()
+        for g in found:
+            for part in grip_compiled.min_grip(g.positions, g.normals, g.center, g.mu,
+                                               np.array(GRIP_LOAD), ca, sa):
+                digest.update(np.ascontiguousarray(part).tobytes())
+        seconds, got = timed[f"{source}|8"]
+        assert got == digest.hexdigest() and seconds > 0.0
