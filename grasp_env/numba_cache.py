@@ -13,7 +13,10 @@ otherwise changed):
 * cache root: ``$NUMBA_CACHE_DIR`` when set, else the user cache directory
   (``$XDG_CACHE_HOME/grasp_env/numba``, default ``~/.cache/grasp_env/numba``) - the first
   that is writable; inside it numba's usual layout (``<dir name>_<sha1 of the dir's path>``,
-  so two checkouts never share entries). If neither is writable: a temporary directory for
+  so two checkouts never share entries); a kernel's cached code is stale, and compiled again,
+  whenever any source file of the package changed (:func:`sources_digest`; numba alone
+  checks only the kernel's own file, so a changed callee elsewhere would keep running its old
+  code inside a cached caller). If neither is writable: a temporary directory for
   this process only, removed at exit. Either fallback logs one line on the ``grasp_env``
   logger. The package directory itself is never written.
 * compile lock: each compile of one of our kernels (cache lookup included) holds an exclusive
@@ -36,6 +39,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import functools
+import hashlib
 import logging
 import os
 import shutil
@@ -60,7 +64,7 @@ except ImportError:  # not POSIX: numba's atomic file replacement only, no compi
 __all__ = ["DISPATCHER_INTERNALS", "NUMBA_INTERNALS", "PackageCacheLocator", "cache_root",
            "choose_root", "compiled_signatures", "default_roots", "in_package", "install",
            "installed", "kernel_stats", "loaded_signatures", "missing_internals",
-           "require_internals"]
+           "require_internals", "sources_digest"]
 
 #: numba internals used below, as ``module:attribute.path``.
 NUMBA_INTERNALS = (
@@ -174,6 +178,18 @@ def cache_root() -> Path | None:
     return _ROOT[0]
 
 
+@functools.cache
+def sources_digest(package_dir: str) -> bytes:
+    """sha256 over the relative paths and contents of the ``.py`` files below
+    ``package_dir``, in sorted order; computed once per process (~650 kB here, a few ms)."""
+    digest = hashlib.sha256()
+    root = Path(package_dir)
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.digest()
+
+
 def in_package(py_file: str) -> bool:
     """Whether ``py_file`` is one of this package's source files."""
     path = os.path.realpath(os.path.abspath(py_file))
@@ -191,6 +207,12 @@ class PackageCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
 
     def get_cache_path(self) -> str:
         return self._cache_path
+
+    def get_source_stamp(self) -> bytes:
+        """The digest of every source file of the package, not only the kernel's own: numba
+        inlines or links a kernel's callees into its cached code, so a changed callee in
+        another file must invalidate it too (numba's own stamp is the kernel's file alone)."""
+        return sources_digest(PACKAGE_DIR)
 
     @classmethod
     def from_function(cls, py_func, py_file: str):
