@@ -1,0 +1,66 @@
+train_config:
+  env: grasp_env/LiftCylinder-v0
+  timesteps: 200000
+  seed: 0
+  n_envs: null
+  run_dir: /work/hsz_runs/ppo
+  resume: null
+  eval_freq: 20000
+  eval_episodes: 20
+  checkpoint_freq: 50000
+  hyperparams: agents/hyperparams/ppo.yml
+  hp: []
+  env_kwargs:
+  - hand_length_range=[0.159,0.205]
+  - hand_breadth_range=[0.069,0.095]
+  vec_env: auto
+  device: cpu
+  torch_threads: 1
+  progress_bar: false
+  verbose: 1
+  init_policy: /work/hsz_runs/bc
+  freeze_actor_steps: 20000
+  bc_weight: 5.0
+  bc_batches: 32
+resolved:
+  env_id: grasp_env/LiftCylinder-v0
+  n_envs: 4
+  timesteps: 200000
+  seed: 0
+  env_kwargs:
+    hand_length_range:
+    - 0.159
+    - 0.205
+    hand_breadth_range:
+    - 0.069
+    - 0.095
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    clip_obs: 10.0
+    gamma: 0.99
+  train_env_seed: 0
+  validation_seed: 10000000000
+  start_states: null
+hyperparameters:
+  n_envs: 4
+  n_timesteps: 200000.0
+  policy: MlpPolicy
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  learning_rate: lin_5e-5
+  clip_range: 0.2
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    clip_obs: 10.0
+    gamma: 0.99
+  policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
+    log_std_init=-4.0, ortho_init=True)
+  target_kl: 0.02
