@@ -26,7 +26,11 @@ from run_tools.checkpoints import read_state  # noqa: E402
 from run_tools.envs import make_env  # noqa: E402
 from run_tools.errors import UsageError, run_cli  # noqa: E402
 from run_tools.provenance import collect_versions  # noqa: E402
-from run_tools.runtime import route_mujoco_warnings, set_torch_threads  # noqa: E402
+from run_tools.runtime import (  # noqa: E402
+    mujoco_warnings_to,
+    route_mujoco_warnings,
+    set_torch_threads,
+)
 from run_tools.seeds import check_seed, eval_episode_seeds  # noqa: E402
 
 #: MuJoCo's warnings during the evaluation (instead of MUJOCO_LOG.TXT in the cwd).
@@ -95,10 +99,10 @@ def evaluate(cfg: EvalConfig) -> dict[str, Any]:
         print(f"warning: {mismatch}", file=sys.stderr)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    route_mujoco_warnings(out / MUJOCO_LOG)
     t0 = time.monotonic()
     try:
-        records, videos = run_episodes(env, agent, seeds, cfg.deterministic, cfg.video)
+        with mujoco_warnings_to(out / MUJOCO_LOG):
+            records, videos = run_episodes(env, agent, seeds, cfg.deterministic, cfg.video)
     finally:
         fps = float(env.metadata.get("render_fps") or 30)
         env.close()

@@ -16,6 +16,7 @@ imported (``post_import_hooks``).
 from __future__ import annotations
 
 import logging
+import sys
 
 import mujoco
 
@@ -27,8 +28,20 @@ LOGGER = logging.getLogger(MUJOCO_LOGGER)
 
 
 def log_warning(message: str) -> None:
-    """MuJoCo warning callback: one WARNING record per message."""
-    LOGGER.warning("MuJoCo warning: %s", message)
+    """MuJoCo warning callback: one WARNING record per message.
+
+    It never raises: an exception cannot cross MuJoCo's C frames (the process aborts), and a
+    handler can fail to emit (a log file whose folder was removed). Then the message and why
+    it could not be logged go to stderr instead, so the warning is not lost.
+    """
+    try:
+        LOGGER.warning("MuJoCo warning: %s", message)
+    except Exception as exc:  # noqa: BLE001 - anything a handler raises must stay here
+        try:
+            sys.stderr.write(f"MuJoCo warning: {message} (not logged: "
+                             f"{type(exc).__name__}: {exc})\n")
+        except Exception:  # noqa: BLE001 - no stderr either: nothing left to tell
+            pass
 
 
 def install() -> None:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import signal
+from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType, TracebackType
 
@@ -113,3 +115,23 @@ def route_mujoco_warnings(log_file: Path | str | None = None) -> None:
     handler.setFormatter(logging.Formatter("%(asctime)s pid %(process)d: %(message)s"))
     logger.addHandler(handler)
     logger.propagate = False  # in the file, not once per step on the terminal
+
+
+@contextlib.contextmanager
+def mujoco_warnings_to(log_file: Path | str) -> Iterator[None]:
+    """:func:`route_mujoco_warnings` to ``log_file`` for the block only: at exit the handler is
+    closed and removed and the logger propagates as before, so a long-lived process (a test
+    session, a notebook running several evaluations) keeps no handler on a file it no longer
+    writes."""
+    import grasp_env
+
+    logger = logging.getLogger(grasp_env.MUJOCO_LOGGER)
+    handlers, propagate = list(logger.handlers), logger.propagate
+    route_mujoco_warnings(log_file)
+    try:
+        yield
+    finally:
+        for handler in [h for h in logger.handlers if h not in handlers]:
+            logger.removeHandler(handler)
+            handler.close()
+        logger.propagate = propagate

@@ -16,7 +16,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-import grasp_env  # noqa: F401 - registers the envs and installs the handler
+import grasp_env  # registers the envs and installs the handler
 from grasp_env import mujoco_log
 
 REPO = Path(__file__).resolve().parents[1]
@@ -76,3 +76,49 @@ print(len(seen), mujoco.get_mju_user_warning() is not None)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["1", "True"]
     assert "grasp_env.mujoco" not in r.stderr and "MuJoCo warning" not in r.stderr
+
+
+def test_a_handler_that_fails_does_not_abort_the_process(tmp_path):
+    """A log file whose folder is gone makes its handler raise on emit; the callback keeps
+    the exception out of MuJoCo (where it would abort the process) and writes to stderr."""
+    code = f"""
+import logging, os, shutil, mujoco, grasp_env
+gone = os.path.join({str(tmp_path)!r}, "gone")
+os.mkdir(gone)
+logger = logging.getLogger(grasp_env.MUJOCO_LOGGER)
+logger.addHandler(logging.FileHandler(os.path.join(gone, "w.log"), delay=True))
+logger.propagate = False
+shutil.rmtree(gone)
+m = mujoco.MjModel.from_xml_string({FREE_BALL!r})
+d = mujoco.MjData(m)
+d.qvel[:] = 1e30
+mujoco.mj_step(m, d)
+print("stepped", d.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number)
+"""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["stepped", "1"]
+    assert "MuJoCo warning:" in r.stderr and "not logged: FileNotFoundError" in r.stderr
+
+
+def test_an_evaluations_log_file_is_routed_for_its_block_only(tmp_path, caplog):
+    """eval writes MuJoCo's warnings to its output folder's log only while it runs: the
+    handler is removed and propagation restored afterwards (later warnings reach the usual
+    loggers, not a file in a folder that may be gone)."""
+    from run_tools.runtime import mujoco_warnings_to
+
+    logger = logging.getLogger(grasp_env.MUJOCO_LOGGER)
+    handlers, propagate = list(logger.handlers), logger.propagate
+    log = tmp_path / "out" / "mujoco_warnings.log"
+    with mujoco_warnings_to(log):
+        mujoco_log.log_warning("inside")
+        assert len(logger.handlers) == len(handlers) + 1 and not logger.propagate
+    assert logger.handlers == handlers and logger.propagate == propagate
+    assert "inside" in log.read_text()
+    with caplog.at_level(logging.WARNING, logger=grasp_env.MUJOCO_LOGGER):
+        mujoco_log.log_warning("after")
+    assert any("after" in r.getMessage() for r in _records(caplog))
+    assert "after" not in log.read_text()
