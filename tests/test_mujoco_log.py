@@ -27,6 +27,15 @@ def _records(caplog) -> list[logging.LogRecord]:
     return [r for r in caplog.records if r.name == "grasp_env.mujoco"]
 
 
+def _run_python(code: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter that imports this checkout (MuJoCo's callback is
+    process-wide, so a test that replaces or breaks it runs apart)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    return subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
 def test_the_handler_is_installed():
     assert mujoco.get_mju_user_warning() is mujoco_log.log_warning
 
@@ -69,10 +78,7 @@ d.qvel[:] = 1e30
 mujoco.mj_step(m, d)
 print(len(seen), mujoco.get_mju_user_warning() is not None)
 """
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
-                       capture_output=True, text=True, timeout=120)
+    r = _run_python(code, tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["1", "True"]
     assert "grasp_env.mujoco" not in r.stderr and "MuJoCo warning" not in r.stderr
@@ -95,10 +101,7 @@ d.qvel[:] = 1e30
 mujoco.mj_step(m, d)
 print("stepped", d.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number)
 """
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
-                       capture_output=True, text=True, timeout=120)
+    r = _run_python(code, tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["stepped", "1"]
     assert "MuJoCo warning:" in r.stderr and "not logged: FileNotFoundError" in r.stderr
