@@ -191,6 +191,17 @@ def curriculum_folders(root: Path) -> list[Path]:
     return sorted(found, key=lambda p: (p.parent.name, int(p.name[1:]), p.parent.parent.name))
 
 
+def schedule_label(s: dict[str, Any]) -> str:
+    """``every / step / span / window / threshold``; a staged schedule's step and span carry
+    each stage's own after it, e.g. ``5 (2 below 25)``."""
+    stages = sorted(s.get("stages") or (), key=lambda st: -int(st["below"]))
+    step, span = str(s.get("step")), str(s.get("span"))
+    for st in stages:
+        step += f" ({st['step']} below {st['below']})"
+        span += f" ({st['span']} below {st['below']})"
+    return f"{s.get('every')} / {step} / {span} / {s.get('window')} / {s.get('threshold')}"
+
+
 # ---------------------------------------------------------------------- frontier passage
 def first_passage(log: FrontierLog, at: int, every_worker: bool = True) -> int | None:
     """The first step count at which every worker's frontier (``every_worker=False``: some
@@ -400,9 +411,7 @@ def passage_table(runs: list[CurriculumRun]) -> list[str]:
              "frontiers at the end |",
              "|---|---|---|---|" + "---|" * len(PASSAGE_AT) + "---|---|"]
     for run in runs:
-        s = run.schedule
-        sched = (f"{s.get('every')} / {s.get('step')} / {s.get('span')} / {s.get('window')} / "
-                 f"{s.get('threshold')}")
+        sched = schedule_label(run.schedule)
         cells = []
         for x in PASSAGE_AT:
             hit = first_passage(run.frontier, x)

@@ -200,3 +200,12 @@ def test_command_on_an_archive(tmp_path):
                           str(tmp_path / "none")], env=env, cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
     assert bad.returncode == 2 and "no curriculum run" in bad.stderr
+
+
+def test_schedule_label_names_each_stage():
+    plain = {"every": 5, "step": 5, "span": 10, "window": 20, "threshold": 0.5}
+    assert lift_frontier.schedule_label(plain) == "5 / 5 / 10 / 20 / 0.5"
+    staged = dict(plain, every=2, stages=[{"below": 10, "step": 1, "span": 4},
+                                          {"below": 25, "step": 2, "span": 6}])
+    assert lift_frontier.schedule_label(staged) == (
+        "2 / 5 (2 below 25) (1 below 10) / 10 (6 below 25) (4 below 10) / 20 / 0.5")
