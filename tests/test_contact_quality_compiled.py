@@ -5,12 +5,15 @@ and random actions (the model's own pyramids, 8 and 4 cone edges, ``epsilon_ever
 own env, with cache buffers that must grow, and with the certified kernel switched off (then
 it is not used). And
 ``assess_compiled.epsilon_clears_cuts`` says True only where ``closure.certified_epsilon``
-answers the kernel's epsilon; the pass's sum of the least grip is numpy's, bit for bit; and
-the contact list ``ContactQuality`` keeps reads each step's contacts.
+answers the kernel's epsilon; the pass's sum of the least grip is numpy's, bit for bit; the
+contact list ``ContactQuality`` keeps reads each step's contacts; the contact views it keeps
+are read again only when a step has more contacts, and the pass refuses stale ones; and it
+calls the pass past numba's type dispatch once the arguments passed it.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 
 import gymnasium as gym
@@ -24,7 +27,7 @@ from grasp_env.mechanics import closure
 from grasp_env.mechanics.assess_compiled import CUT_MARGIN, epsilon_clears_cuts
 from grasp_env.mechanics.closure import ORIGIN_TOL, RANK_SAFETY, RANK_TOL, certified_epsilon
 from grasp_env.wrappers import GraspQuality, contact_quality
-from grasp_env.wrappers.contact_quality import ContactQuality
+from grasp_env.wrappers.contact_quality import ContactQuality, compiled_measure
 from grasp_env.wrappers.contact_quality_compiled import numpy_sum
 from tests.test_wrappers import robotics  # noqa: F401  (the Gymnasium-Robotics fixture)
 
@@ -189,3 +192,71 @@ def test_a_kept_contact_list_reads_each_step_s_contacts(robotics):  # noqa: F811
         assert len(counts) > 3  # the contact count changed between steps
     finally:
         env.close()
+
+
+def test_the_pass_keeps_its_contact_views_until_a_step_has_more_contacts(robotics,  # noqa: F811
+                                                                        monkeypatch):
+    """``ContactQuality`` reads ``data.contact``'s fields for the compiled pass only when a
+    step has more contacts than the kept views hold (or another MjData): over a grasp and
+    random actions far fewer reads than steps, each at a new most contacts, and the figures
+    are the stages' on every step (``_replay``). The pass refuses views that are too short
+    or point at another MjData's contacts (``VIEWS_STALE``) and reads nothing then."""
+    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object")
+    try:
+        quality = wrapper.contact_quality
+        read = quality._read_contact_views
+        reads = []
+
+        def counted():
+            reads.append(wrapper.unwrapped.data.ncon)
+            read()
+
+        monkeypatch.setattr(quality, "_read_contact_views", counted)
+        close = shadow_close_action(wrapper.unwrapped.model)
+        rng = np.random.default_rng(5)
+        _replay(wrapper, lambda seed: [close] * 30 if seed == 0 else rng.uniform(
+            -1.0, 1.0, (30, close.shape[0])).astype(np.float32), (0, 1))
+        assert 1 <= len(reads) < 20  # of 60 steps and 2 resets
+        assert reads[1:] == sorted(set(reads[1:]))  # each read at a new most contacts
+        data = wrapper.unwrapped.data
+        assert data.ncon > 1
+        twin = compiled_measure()
+        args = list(quality._args)
+        other = copy.copy(data)  # the same contacts in another MjData's memory
+        short = [field[:data.ncon - 1] for field in args[:7]]
+        for dim_now, views in ((other.contact.dim, args[:7]), (data.contact.dim, short)):
+            got = twin.measure_pass(dim_now, data.efc_force, *views, *args[7:])
+            assert got[0] == twin.VIEWS_STALE
+        assert quality._cache[1][1] == quality.measure(data).contact_count  # untouched above
+    finally:
+        wrapper.close()
+
+
+def test_the_pass_is_called_past_numbas_type_dispatch_once_checked(robotics):  # noqa: F811
+    """After one call through numba's dispatcher (which checks every argument's type) the
+    wrapper calls the compiled pass's entry directly (this numba exposes it), with the
+    same figures as through the dispatcher; new inputs (another episode) go through the
+    dispatcher again."""
+    wrapper = GraspQuality(gym.make("HandManipulateBlock-v1"), "object")
+    try:
+        twin = compiled_measure()
+        quality = wrapper.contact_quality
+        entry = contact_quality._entry_point(twin.measure_pass)
+        assert entry is not twin.measure_pass and quality._entry is entry
+        wrapper.reset(seed=0)
+        close = shadow_close_action(wrapper.unwrapped.model)
+        data = wrapper.unwrapped.data
+        for _ in range(8):
+            wrapper.env.step(close)
+            assert quality._run is entry
+            args = (data.contact.dim, data.efc_force, *quality._args)
+            state = [a.copy() for a in quality._cache]
+            direct = entry(*args)
+            for kept, saved in zip(quality._cache, state, strict=True):
+                kept[...] = saved
+            assert direct == twin.measure_pass(*args)
+            quality.measure(data)
+        quality.start(quality.torque_scale)
+        assert quality._inputs_data is None  # the next step's inputs are checked again
+    finally:
+        wrapper.close()

@@ -171,6 +171,8 @@ class ContactQuality:
         self._length = 1.0
         # resolved once for the compiled pass
         self._twin = compiled_measure() if compiled else None
+        self._entry = None if self._twin is None else _entry_point(self._twin.measure_pass)
+        self._run = self._entry
         self._reuse = np.array([self._every, 0, 0], dtype=np.int64)  # the pass's reuse rule
         self._pyramidal = pyramidal_cones(model)
         self._geom_body = model.geom_bodyid.astype(np.int64)
@@ -181,8 +183,11 @@ class ContactQuality:
         # the compiled pass's arguments after the step's contact arrays, built once per MjData,
         # episode, cache and kernel workspace (_pass_inputs)
         self._inputs_data: mujoco.MjData | None = None
-        self._contact_views = None  # data.contact (MuJoCo reads ncon on every field access)
+        self._contact_list = None  # data.contact (MuJoCo reads ncon on every field access)
+        self._contact_data: mujoco.MjData | None = None  # the MjData of _contact_list
+        self._contact_views: tuple = ()  # its fields the pass reads (_read_contact_views)
         self._inputs: tuple = ()
+        self._args: tuple = ()  # the contact views, then _inputs
         self._inputs_workspace: tuple = ()
 
     @property
@@ -252,16 +257,22 @@ class ContactQuality:
         # the epsilon kernel's workspace as it is: a step that needs more goes to the stages,
         # which grow it
         workspace = hull_epsilon.workspace_args(0)
+        run = self._run
         if data is not self._inputs_data or workspace is not self._inputs_workspace:
             self._pass_inputs(data, workspace)
-        con = self._contact_views
-        status, count, residual, epsilon, feasible, grip, flag, margin = twin.measure_pass(
-            con.geom, con.exclude, con.efc_address, con.dim, con.frame, con.friction, con.pos,
-            data.efc_force, *self._inputs)
-        if status == twin.CACHE_SHORT:
-            self._cache = _grown(self._cache, count)
-            self._inputs_data = None
-            return self.measure(data)
+            run = twin.measure_pass  # numba's type dispatch checks every argument once
+        while True:
+            status, count, residual, epsilon, feasible, grip, flag, margin = run(
+                self._contact_list.dim, data.efc_force, *self._args)
+            if status == twin.VIEWS_STALE:  # more contacts than the kept views hold
+                self._read_contact_views()
+            elif status == twin.CACHE_SHORT:
+                self._cache = _grown(self._cache, count)
+                self._pass_inputs(data, workspace)
+                run = twin.measure_pass
+            else:
+                break
+        self._run = self._entry  # these arguments' types passed numba's checks
         tally = self.tally
         tally.measured += 1
         tally.evaluated += status != twin.REUSED
@@ -283,11 +294,10 @@ class ContactQuality:
 
     def _pass_inputs(self, data: mujoco.MjData, workspace: tuple) -> None:
         """Resolve the compiled pass's arguments that stay the same from step to step: views
-        that stay valid for ``data`` (its contact list, whose fields MuJoCo reads at the
-        current ncon, the body poses, the statics' arrays), the episode's object and load, the
-        mechanics cache and the kernel's ``workspace``. :meth:`start` and a grown cache
-        resolve them again."""
-        self._contact_views = data.contact
+        that stay valid for ``data`` (the body poses, the statics' arrays, and its contact
+        views: :meth:`_read_contact_views`), the episode's object and load, the mechanics
+        cache and the kernel's ``workspace``. :meth:`start` and a grown cache resolve them
+        again (the contact views only for another MjData)."""
         self._inputs = (
             self._object_mask, self._hand_geom, self._pyramidal, self._own_pyramid, data.xipos,
             data.xmat, data.xpos, self._body, self._mass, self._gravity, self._length,
@@ -295,6 +305,22 @@ class ContactQuality:
             *self._trig, self._load, *workspace, *self._mechanics.statics.kernel_inputs(data))
         self._inputs_data = data
         self._inputs_workspace = workspace
+        if self._contact_data is data:
+            self._args = (*self._contact_views, *self._inputs)
+        else:
+            self._contact_list = data.contact
+            self._contact_data = data
+            self._read_contact_views()
+
+    def _read_contact_views(self) -> None:
+        """The contact fields the compiled pass reads, at this step's contact count. MuJoCo
+        keeps an MjData's contact array in place (only the count changes), so the pass reads
+        them up to each later step's count, until a step has more contacts than they hold or
+        the array has moved (the pass checks both): then this reads them again."""
+        con = self._contact_list
+        self._contact_views = (con.geom, con.exclude, con.efc_address, con.dim, con.frame,
+                               con.friction, con.pos)
+        self._args = (*self._contact_views, *self._inputs)
 
     def measure_stages(self, data: mujoco.MjData) -> QualityReading:
         """The quality of the contacts in ``data``: the four stages below, in order (the
@@ -354,6 +380,22 @@ class ContactQuality:
         """Stage 4: the load margin of the applied contact forces (``GraspMechanics.applied``)."""
         return self._mechanics.applied(contacts, data.xipos[self._body],
                                        self._weight_force).load_margin
+
+
+def _entry_point(dispatcher):
+    """The compiled function behind numba's dispatcher ``dispatcher`` (its one signature),
+    which skips the dispatcher's type resolution of every argument: on the wrapped step's
+    52 arguments that resolution costs more than the contact read. :meth:`ContactQuality.
+    measure` calls it only with arguments that passed the dispatcher's checks (the same
+    objects, and MuJoCo's fields of fixed type), since the entry converts by item size
+    only. The dispatcher itself where numba does not expose the entry (a numba release
+    without ``overloads``/``entry_point``, or ``NUMBA_DISABLE_JIT``)."""
+    try:
+        (signature,) = dispatcher.signatures
+        entry = dispatcher.overloads[signature].entry_point
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return dispatcher
+    return entry if callable(entry) else dispatcher
 
 
 def _cache_buffers(rows: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -37,7 +37,7 @@ from grasp_env.mechanics.grip_compiled import GRIP_FEASIBLE
 from grasp_env.wrappers.model_cone import pyramid_axes
 
 __all__ = ["CACHE_SHORT", "EVALUATED", "HIT", "MARGIN_UNSURE", "NEEDS_REFERENCE", "REUSED",
-           "measure_pass", "numpy_sum"]
+           "VIEWS_STALE", "measure_pass", "numpy_sum"]
 
 #: ``measure_pass``'s mechanics status: the cache answered (the last figures stand) ...
 HIT = 0
@@ -51,6 +51,9 @@ NEEDS_REFERENCE = 2
 CACHE_SHORT = 3
 #: ... or, ``epsilon_every`` > 1, not asked between evaluations of a lasting grasp.
 REUSED = 4
+#: ... or nothing done: the kept contact views hold fewer rows than this step's contacts,
+#: or MuJoCo's contact array is no longer where they point.
+VIEWS_STALE = 5
 #: Flag of the load margin: ``applied_margins`` doubted its input (the reference decides).
 MARGIN_UNSURE = 1
 
@@ -65,8 +68,10 @@ _RO_F2, _RO_F1 = contact_array(_F64, 2), contact_array(_F64, 1)
 _RO_L1, _RO_B1 = contact_array(_I64, 1), contact_array(_B, 1)
 _I1, _L1, _F1, _F2 = _I32[::1], _I64[::1], _F64[::1], _F64[:, ::1]
 _SIGNATURE = (
-    # the contacts (any layout: see features.contact_array) and the scene
-    _RO_I2, _RO_I1, _RO_I1, _RO_I1, _RO_F2, _RO_F2, _RO_F2, _RO_F1, _RO_B1, _RO_L1, _B, _B,
+    # this step's contacts (its dim field, efc_force), the kept contact views (any layout:
+    # see features.contact_array) and the scene
+    _RO_I1, _RO_F1, _RO_I2, _RO_I1, _RO_I1, _RO_I1, _RO_F2, _RO_F2, _RO_F2, _RO_B1, _RO_L1, _B,
+    _B,
     _F2, _F2, _F2, _I64, _F64, _F1, _F64, _L1,
     # epsilon_every's state, the cache (geoms, state, points, normals) and its tolerances
     _L1, _L1, _L1, _F2, _F2, _F64, _F64,
@@ -140,15 +145,21 @@ def numpy_sum(a):
 
 
 @numba.njit(_SIGNATURE, cache=True, nogil=True)
-def measure_pass(geom, exclude, efc_address, dim, frame, friction, pos, efc_force, obj_mask,
-                 hand_geom, pyramidal, own_pyramid, xipos, xmat, xpos, body, mass, gravity,
-                 length,
-                 geom_body, reuse, cache_geoms, cache_state, cache_p, cache_n, pos_tol,
-                 normal_tol,
-                 ca, sa, load, fi, ff, fmark, hk, hv, lists, table, resid, isvert,
-                 out_f, out_i, chain_adr, chain_num, chain_jnt, chain_row, xaxis, xanchor, qpos,
-                 qpos_ids, stiffness, spring_ref, tau):
+def measure_pass(dim_now, efc_force, geom, exclude, efc_address, dim, frame, friction, pos,
+                 obj_mask, hand_geom, pyramidal, own_pyramid, xipos, xmat, xpos, body, mass,
+                 gravity, length, geom_body, reuse, cache_geoms, cache_state, cache_p, cache_n,
+                 pos_tol, normal_tol, ca, sa, load, fi, ff, fmark, hk, hv, lists, table, resid,
+                 isvert, out_f, out_i, chain_adr, chain_num, chain_jnt, chain_row, xaxis, xanchor,
+                 qpos, qpos_ids, stiffness, spring_ref, tau):
     """One step of ``ContactQuality.measure_stages`` on the raw MuJoCo arrays.
+
+    ``dim_now`` is this step's ``data.contact.dim`` (its length is the contact count) and
+    ``efc_force`` this step's ``data.efc_force``; ``geom`` ... ``pos`` are ``data.contact``
+    fields kept from an earlier step of the same MjData (MuJoCo's contact array stays in
+    place, only its count changes): they are read up to this step's count, and only when
+    they hold that many rows and ``dim`` starts where ``dim_now`` does (else
+    :data:`VIEWS_STALE`: the caller reads the fields again). Why: each field read builds a
+    numpy view, a few microseconds of a step.
 
     ``reuse`` = [``epsilon_every``, steps since the last evaluation, whether it had the
     contacts force closure needs (0/1)]: ``ContactQuality.grasp``'s reuse rule, kept here.
@@ -161,10 +172,16 @@ def measure_pass(geom, exclude, efc_address, dim, frame, friction, pos, efc_forc
     weight's wrench (6,). Returns ``(mechanics status, contact count, residual, epsilon,
     grip feasible, the least grip's total normal force, load-margin flag, load margin)``:
     the status one of :data:`HIT`, :data:`EVALUATED`, :data:`NEEDS_REFERENCE`,
-    :data:`CACHE_SHORT`, :data:`REUSED`; epsilon and the grip only with EVALUATED (the total
-    is :func:`numpy_sum` of the least grip's normal forces, the reference's ``normal.sum()``,
-    and inf where the grip is infeasible); the flag 0 or :data:`MARGIN_UNSURE`.
+    :data:`CACHE_SHORT`, :data:`REUSED`, :data:`VIEWS_STALE`; epsilon and the grip only with
+    EVALUATED (the total is :func:`numpy_sum` of the least grip's normal forces, the
+    reference's ``normal.sum()``, and inf where the grip is infeasible); the flag 0 or
+    :data:`MARGIN_UNSURE`.
     """
+    ncon = dim_now.shape[0]
+    if ncon > dim.shape[0] or (ncon > 0 and dim_now.ctypes.data != dim.ctypes.data):
+        return VIEWS_STALE, 0, 0.0, 0.0, False, 0.0, 0, 0.0
+    geom, exclude, efc_address = geom[:ncon], exclude[:ncon], efc_address[:ncon]
+    dim, frame, friction, pos = dim_now, frame[:ncon], friction[:ncon], pos[:ncon]
     rows = hand_contact_rows(geom, exclude, efc_address, obj_mask, hand_geom)
     (positions, normals, mu, torsion, condim, forces, normal_forces, fingers,
      hand_geoms) = contact_fields(rows, geom, efc_address, dim, frame, friction, pos,
