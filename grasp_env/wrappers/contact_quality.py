@@ -272,7 +272,11 @@ class ContactQuality:
                 run = twin.measure_pass
             else:
                 break
-        self._run = self._entry  # these arguments' types passed numba's checks
+        if run is twin.measure_pass:  # numba's checks just passed: the entry of the one
+            # signature it holds (the dispatcher itself once it holds several, so that the
+            # entry is never one compiled for other argument types)
+            self._entry = _entry_point(twin.measure_pass)
+        self._run = self._entry
         tally = self.tally
         tally.measured += 1
         tally.evaluated += status != twin.REUSED
