@@ -1,10 +1,12 @@
 """The reward arms of the lift ablation: what the analytic reward buys PPO on a lift task.
 
-Every arm trains the same PPO config and budget (``agents/hyperparams/ppo_lift_scratch.yml``:
-4 ms x 10 physics, the reset-state curriculum) on the same registered id; only
-``gymnasium.make`` kwargs of the reward differ (:data:`ARMS`):
+Every arm trains the same PPO config and budget (``agents/hyperparams/ppo_lift_staged.yml``:
+the staged reset-state curriculum; :data:`BUDGET` steps) on the same registered id,
+``grasp_env/LiftCylinder-v1``; only ``gymnasium.make`` kwargs of the reward differ
+(:data:`ARMS`):
 
-* ``default``: the shipped reward;
+* ``default``: the shipped reward. Its runs are the study's ``staged`` arm (that config on
+  that id, no env kwargs), so its seeds are trained once, as that arm;
 * ``gate_load_margin``: ``lift`` and ``hold`` count only on the steps whose
   ``info["load_margin"] >= 0``: the applied forces' friction along the weight at least
   carries it, the necessary condition for the hand to hold the object (moments aside). Of
@@ -17,14 +19,17 @@ Every arm trains the same PPO config and budget (``agents/hyperparams/ppo_lift_s
   1 N (summed normal force of the finger's contacts);
 * ``no_analytic``: reach, contact, lift, hold and drop only (every term computed from the
   grasp mechanics, and ``approach``, at weight 0); the arm the study's report
-  (``benchmarks.lift_learning``) takes its Welch differences to;
+  (``benchmarks.lift_learning``) takes the ablation's Welch differences to;
 * ``sparse``: ``success`` only (:data:`SPARSE_SUCCESS_WEIGHT` on the last step of a
   successful episode, every other term 0).
 
+The study's archive keeps an arm's runs under its archive name (:func:`archive_arm`:
+``staged`` for ``default``, ``staged_<arm>`` for the others; :data:`ABLATION_ARMS`), and its
+report takes Welch differences to :data:`REFERENCE_ARM` between those arms only.
 :func:`train_command` is the ``python -m train`` command of one arm and seed (run folder
-``runs/lift_scratch/<arm>_s<seed>``, validation every 100 k steps on 50 episodes,
-checkpoints every 100 k steps); the run is archived under the arm's name with
-``python -m benchmarks.lift_learning archive RUN --arm <arm>``.
+``runs/lift_scratch/<arm>_s<seed>``, ``staged_s<seed>`` for ``default``; validation every
+100 k steps on 50 episodes, checkpoints every 100 k steps); the run is archived with
+``python -m benchmarks.lift_learning held-out RUN --arm <archive name> --episodes 200``.
 
     python -m benchmarks.lift_arms                 # every arm's command, seeds 0 1 2
     python -m benchmarks.lift_arms --arm sparse --seeds 0
@@ -52,21 +57,29 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from benchmarks.lift_learning import REFERENCE_ARM  # noqa: E402
 from benchmarks.reward_ablation import SPARSE_SUCCESS_WEIGHT  # noqa: E402
 from grasp_env.tasks.lift import DEFAULT_WEIGHTS, REWARD_TERMS, THUMB  # noqa: E402
 from grasp_env.tasks.rewards import RewardGate  # noqa: E402
 from train.hyperparams import load_hyperparams  # noqa: E402
 
-__all__ = ["ARMS", "CONFIG", "ENV_ID", "EVAL_EPISODES", "EVERY", "GateCounts", "KEPT_TERMS",
-           "LiftArm", "PROBE_SEED", "RUN_ROOT", "SPARSE_SUCCESS_WEIGHT", "arm_names",
-           "config_env_kwargs", "gate_probe", "main", "run_folder", "train_command",
-           "zero_weights"]
+__all__ = ["ABLATION_ARMS", "ARMS", "ARCHIVE_PREFIX", "BUDGET", "CONFIG", "ENV_ID",
+           "EVAL_EPISODES", "EVERY", "GateCounts", "KEPT_TERMS", "LiftArm", "PROBE_SEED",
+           "REFERENCE", "REFERENCE_ARM", "RUN_ROOT", "SHIPPED", "SPARSE_SUCCESS_WEIGHT",
+           "archive_arm", "arm_names", "config_env_kwargs", "gate_probe", "listing", "main",
+           "run_folder", "train_command", "zero_weights"]
 
 #: The ablation's env id, PPO config and run root.
-ENV_ID = "grasp_env/LiftCylinder-v0"
-CONFIG = "agents/hyperparams/ppo_lift_scratch.yml"
+ENV_ID = "grasp_env/LiftCylinder-v1"
+CONFIG = "agents/hyperparams/ppo_lift_staged.yml"
 RUN_ROOT = Path("runs/lift_scratch")
+#: Env steps per run: where the staged arm's seeds plateau (best validation 60 % and 74 %,
+#: at 1.0 M and 1.5 M steps).
+BUDGET = 1_500_000
+#: The arm whose runs are the config's own (the shipped reward), and the reference arm.
+SHIPPED = "default"
+REFERENCE = "no_analytic"
+#: The study's archive arm of the config's own runs; the other arms' are ``<prefix>_<arm>``.
+ARCHIVE_PREFIX = "staged"
 #: Validation (and checkpoint) period in env steps, and validation episodes.
 EVERY = 100_000
 EVAL_EPISODES = 50
@@ -102,7 +115,7 @@ ARMS: dict[str, LiftArm] = {
         "the shipped reward, lift and hold counting only where the thumb and another finger "
         "each press > 1 N (Isaac Lab Dexsuite's heuristic)",
         {"lift_gate": "contacts", "lift_gate_force": 1.0}),
-    REFERENCE_ARM: LiftArm(
+    REFERENCE: LiftArm(
         "no analytic terms: reach, contact, lift, hold and drop only",
         zero_weights(KEPT_TERMS)),
     "sparse": LiftArm(
@@ -117,21 +130,40 @@ def arm_names() -> tuple[str, ...]:
     return tuple(ARMS)
 
 
+def archive_arm(arm: str) -> str:
+    """The study's archive arm of ``arm`` (a KeyError names an unknown one):
+    :data:`ARCHIVE_PREFIX` for :data:`SHIPPED`, ``<prefix>_<arm>`` for the others."""
+    if arm not in ARMS:
+        raise KeyError(f"unknown arm {arm!r}; arms: {', '.join(ARMS)}")
+    return ARCHIVE_PREFIX if arm == SHIPPED else f"{ARCHIVE_PREFIX}_{arm}"
+
+
+#: The ablation's archive arms, in :data:`ARMS` order, and the one the report takes the
+#: Welch differences to (``benchmarks.lift_learning``: only between these arms).
+ABLATION_ARMS = tuple(archive_arm(a) for a in ARMS)
+REFERENCE_ARM = archive_arm(REFERENCE)
+
+
 def run_folder(arm: str, seed: int, root: Path = RUN_ROOT) -> Path:
-    """``<root>/<arm>_s<seed>``: the run folder of one arm and seed."""
-    return Path(root) / f"{arm}_s{seed}"
+    """The run folder of one arm and seed: ``<root>/<arm>_s<seed>``, and for
+    :data:`SHIPPED` the config's own run, ``<root>/staged_s<seed>``."""
+    name = ARCHIVE_PREFIX if arm == SHIPPED else arm
+    return Path(root) / f"{name}_s{seed}"
 
 
 def train_command(arm: str, seed: int, root: Path = RUN_ROOT, env_id: str = ENV_ID,
-                  python: str = "python", vec_env: str = "dummy") -> list[str]:
+                  python: str = "python", vec_env: str = "subproc",
+                  timesteps: int = BUDGET) -> list[str]:
     """The ``python -m train`` argv of ``arm`` (a KeyError names an unknown one) and
-    ``seed``: the ablation's config, the arm's env kwargs (each ``--env-kwargs KEY=VALUE``,
-    the value as JSON, which the option reads as YAML), its run folder, validation every
-    :data:`EVERY` steps on :data:`EVAL_EPISODES` episodes, checkpoints every :data:`EVERY`."""
+    ``seed``: the ablation's config for ``timesteps`` steps, its run folder, validation every
+    :data:`EVERY` steps on :data:`EVAL_EPISODES` episodes, checkpoints every :data:`EVERY`,
+    then the arm's env kwargs (each ``--env-kwargs KEY=VALUE``, the value as JSON, which the
+    option reads as YAML)."""
     if arm not in ARMS:
         raise KeyError(f"unknown arm {arm!r}; arms: {', '.join(ARMS)}")
     cmd = [python, "-m", "train", "--env", env_id, "--hyperparams", CONFIG,
-           "--seed", str(seed), "--eval-freq", str(EVERY), "--eval-episodes", str(EVAL_EPISODES),
+           "--seed", str(seed), "--timesteps", str(timesteps),
+           "--eval-freq", str(EVERY), "--eval-episodes", str(EVAL_EPISODES),
            "--checkpoint-freq", str(EVERY), "--run-dir", str(run_folder(arm, seed, root)),
            "--vec-env", vec_env, "--no-progress-bar"]
     for key, value in ARMS[arm].env_kwargs.items():
@@ -227,6 +259,29 @@ def probe_report(episodes: int, env_id: str) -> str:
     return "\n".join(lines)
 
 
+def listing(arms: Sequence[str], seeds: Sequence[int], root: Path = RUN_ROOT,
+            vec_env: str = "subproc") -> str:
+    """The training commands of ``arms`` and ``seeds`` (background, with a log), each with the
+    command that archives its run and evaluates it held out. :data:`SHIPPED`'s runs are the
+    config's own, already trained as the archive arm ``staged``: its command is printed as a
+    comment, not to be run again."""
+    lines = []
+    for seed in seeds:
+        for arm in arms:
+            run = run_folder(arm, seed, root)
+            cmd = shlex.join(train_command(arm, seed, root, vec_env=vec_env))
+            lines.append(f"# {arm} (archive arm {archive_arm(arm)}): {ARMS[arm].description}")
+            if arm == SHIPPED:
+                lines += [f"# its seed {seed} is the {ARCHIVE_PREFIX} arm's run ({run}), "
+                          f"trained as that arm: not trained again here. Its command was:",
+                          f"#   {cmd}"]
+                continue
+            lines += [f"{cmd} > {shlex.quote(str(run.with_suffix('.log')))} 2>&1 &",
+                      f"#   then: python -m benchmarks.lift_learning held-out "
+                      f"{shlex.quote(str(run))} --arm {archive_arm(arm)} --episodes 200"]
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.lift_arms",
@@ -234,6 +289,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--arm", nargs="+", choices=arm_names(), default=list(arm_names()))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--root", type=Path, default=RUN_ROOT)
+    parser.add_argument("--vec-env", choices=("subproc", "dummy"), default="subproc",
+                        help="python -m train --vec-env (default: subproc)")
     parser.add_argument("--probe", type=int, metavar="N",
                         help="instead: how often each gate is open on N scripted episodes")
     parser.add_argument("--env", default=ENV_ID, help="the probe's env id")
@@ -241,12 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.probe is not None:
         print(probe_report(args.probe, args.env))
         return 0
-    for seed in args.seeds:
-        for arm in args.arm:
-            log = run_folder(arm, seed, args.root).with_suffix(".log")
-            print(f"# {arm}: {ARMS[arm].description}")
-            print(f"{shlex.join(train_command(arm, seed, args.root))} > {shlex.quote(str(log))} "
-                  "2>&1 &")
+    print(listing(args.arm, args.seeds, args.root, args.vec_env))
     return 0
 
 

@@ -29,8 +29,13 @@ and curve from there:
   validation success over training, held-out success with its 95 % Wilson interval, and
   PPO's trust-region figures (``eval.trust_region``; a run whose median approx_kl exceeds
   0.05 or whose median clip fraction exceeds 0.3 is flagged). Per arm: the seed-level mean
-  with its 95 % t-interval and the Welch difference to the arm ``no_analytic`` (the reward
-  without analytic terms) when it is archived.
+  with its 95 % t-interval and, for the arms of the reward ablation
+  (``benchmarks.lift_arms.ABLATION_ARMS``: one PPO config, only the reward differs), the
+  Welch difference to its reference ``staged_no_analytic`` (the reward without analytic
+  terms) when that is archived; an arm of another config gets none, since its difference
+  would mix the config with the reward. ``--reference ARM`` takes the differences to
+  another arm: those of its ablation when it is one of the ablation's arms, else every arm;
+  ``--compare ARM...`` names the arms.
 * ``plot --out PNG``: validation success against env steps and against wall-clock hours,
   every arm and seed.
 
@@ -73,6 +78,7 @@ from benchmarks.learning_curves import (  # noqa: E402
     steps_to,
     validation_timeline,
 )
+from benchmarks.lift_arms import ABLATION_ARMS, REFERENCE_ARM  # noqa: E402
 from benchmarks.run_archive import (  # noqa: E402
     ARCHIVED,
     CARRIED_EXTRAS,
@@ -94,9 +100,10 @@ ARCHIVE = Path("benchmarks/results/lift_learning")
 #: own log (SB3's evaluations.npz: every validation episode's return and outcome) and a
 #: reset-state curriculum's frontier log (``start_states.jsonl``; its bank, a pickle, stays).
 LIFT_ARCHIVED = (*ARCHIVED, "logs/session_*/evaluations.npz", "start_states.jsonl")
-#: The arm every other arm is compared with: the reward without analytic terms (reach,
-#: contact, lift, hold and drop only).
-REFERENCE_ARM = "no_analytic"
+# ABLATION_ARMS and REFERENCE_ARM (benchmarks.lift_arms): the reward ablation's archive arms
+# and the one the report compares them with, the reward without analytic terms (reach,
+# contact, lift, hold and drop only) on the same config. By default the report takes Welch
+# differences between these only.
 #: Validation success levels whose first crossing the report gives.
 LEVELS = (0.5, 0.8)
 #: PPO's trust region as the study bounds it (median over a run's updates).
@@ -367,8 +374,43 @@ def arm_values(runs: list[RunSummary]) -> dict[str, list[float]]:
             "mean_validation": [m for m in means if m is not None]}
 
 
-def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> str:
-    """The report's tables, one section per env a run amounts to (:attr:`RunSummary.task`)."""
+def compared_arms(reference: str = REFERENCE_ARM,
+                  compared: list[str] | tuple[str, ...] | None = None
+                  ) -> tuple[tuple[str, ...] | None, str]:
+    """(the arms whose Welch differences to ``reference`` the report takes, None for every
+    arm; why the others get none). ``compared`` names them; without it, a reference of the
+    reward ablation compares with the ablation's arms only (:data:`ABLATION_ARMS`), any other
+    reference with every arm."""
+    if compared is not None:
+        return tuple(compared), "not in --compare"
+    if reference in ABLATION_ARMS:
+        return ABLATION_ARMS, ("trained on another config, so a difference would mix "
+                               "config and reward")
+    return None, ""
+
+
+def welch_caption(reference: str, arms: list[str], compared: tuple[str, ...] | None,
+                  why: str, archived: bool) -> str:
+    """The per-arm table's caption: what the Welch columns compare, and why an arm's are
+    "-"."""
+    text = "Per arm: seed-level mean, 95 % t-interval; "
+    diff = f"the difference to `{reference}` with its 95 % Welch interval (points)"
+    others = [a for a in arms if a != reference and compared is not None and a not in compared]
+    if others:
+        peers = ", ".join(f"`{a}`" for a in compared if a != reference) or "no arm"
+        text += (f"for the arms of the reward ablation (one PPO config, only the reward "
+                 f"differs: {peers})" if compared == ABLATION_ARMS else f"for {peers}")
+        text += f", {diff}; `-` for {', '.join(f'`{a}`' for a in others)}: {why}"
+    else:
+        text += diff
+    return text + "." + ("" if archived else f" `{reference}` is not archived.")
+
+
+def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM,
+                    compared: list[str] | tuple[str, ...] | None = None) -> str:
+    """The report's tables, one section per env a run amounts to (:attr:`RunSummary.task`);
+    Welch differences to ``reference`` for the arms :func:`compared_arms` gives."""
+    peers, why = compared_arms(reference, compared)
     lines = []
     for env in sorted({r.task for r in runs}):
         env_runs = [r for r in runs if r.task == env]
@@ -383,9 +425,7 @@ def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> s
         arms = sorted({r.arm for r in env_runs})
         values = {a: arm_values([r for r in env_runs if r.arm == a]) for a in arms}
         ref = values.get(reference)
-        lines += ["", f"Per arm: seed-level mean, 95 % t-interval; difference to "
-                      f"`{reference}` with its 95 % Welch interval (points)"
-                  + ("" if ref else f" (`{reference}` not archived)") + ".", "",
+        lines += ["", welch_caption(reference, arms, peers, why, bool(ref)), "",
                   "| arm | runs | env kwargs | reached 50 % | reached 80 % | held-out "
                   f"success | minus {reference} | mean validation over training | minus "
                   f"{reference} | trust region kept |",
@@ -393,16 +433,16 @@ def report_markdown(runs: list[RunSummary], reference: str = REFERENCE_ARM) -> s
         for arm in arms:
             arm_runs = [r for r in env_runs if r.arm == arm]
             v = values[arm]
-            is_ref = arm == reference
+            no_diff = arm == reference or (peers is not None and arm not in peers)
             kept = [r for r in arm_runs if r.trust is not None and not r.trust_outside()]
             with_trust = [r for r in arm_runs if r.trust is not None]
             lines.append(
                 f"| {arm} | {len(arm_runs)} | {fmt_env_kwargs(arm_runs)} | "
                 f"{fmt_reached(arm_runs, LEVELS[0])} | "
                 f"{fmt_reached(arm_runs, LEVELS[1])} | {fmt_seed_mean(v['held_out'])} | "
-                + ("-" if is_ref else fmt_welch(v["held_out"], ref and ref["held_out"]))
+                + ("-" if no_diff else fmt_welch(v["held_out"], ref and ref["held_out"]))
                 + f" | {fmt_seed_mean(v['mean_validation'])} | "
-                + ("-" if is_ref else fmt_welch(v["mean_validation"],
+                + ("-" if no_diff else fmt_welch(v["mean_validation"],
                                                 ref and ref["mean_validation"]))
                 + f" | {len(kept)}/{len(with_trust)} |")
         lines.append("")
@@ -485,7 +525,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     runs = archived_runs(Path(args.root), args.env, args.budget)
     if not runs:
         raise UsageError(f"no archived run under {args.root}")
-    text = report_markdown(runs, args.reference)
+    text = report_markdown(runs, args.reference, args.compare)
     print(text, end="")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -559,7 +599,12 @@ def _parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="markdown tables from the archive")
     report.add_argument("--out", default=None, help="also write the tables to this file")
     report.add_argument("--reference", default=REFERENCE_ARM,
-                        help="arm the Welch differences are taken to")
+                        help="arm the Welch differences are taken to (default: the reward "
+                             "ablation's reference, %(default)s)")
+    report.add_argument("--compare", nargs="+", default=None, metavar="ARM",
+                        help="the arms compared with --reference (default: the reward "
+                             "ablation's arms when the reference is one of them, else every "
+                             "arm)")
     plot = sub.add_parser("plot", help="validation curves of every archived run, one PNG")
     plot.add_argument("--out", required=True)
     for p in (report, plot):

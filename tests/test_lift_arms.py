@@ -2,12 +2,15 @@
 gate and success term they are made of: each arm's env passes the checkers, its reward is
 the sum of its terms, the gates open and close as defined on a scripted lift, the sparse arm
 pays only a success, bad gate arguments raise naming themselves, configs pickled before
-these arguments existed still fit, and each arm's training command."""
+these arguments existed still fit, each arm's training command (the shipped reward's is
+the staged config's own runs', the reference's the reference run's) and archive name."""
 
 from __future__ import annotations
 
 import pickle
+import shlex
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -28,6 +31,7 @@ from grasp_env.tasks.rewards import (
 from run_tools.argparse_bridge import parse_key_values
 
 ENV = lift_arms.ENV_ID
+ROOT = Path(__file__).resolve().parents[1]
 #: A scripted cylinder lift that succeeds (the golden recording's first scripted seed).
 LIFT_SEED = 8_005_000
 
@@ -35,7 +39,10 @@ LIFT_SEED = 8_005_000
 def test_the_arms_are_the_ablation_and_compare_with_no_analytic():
     assert lift_arms.arm_names() == ("default", "gate_load_margin", "gate_contacts",
                                      "no_analytic", "sparse")
-    assert lift_learning.REFERENCE_ARM in lift_arms.ARMS
+    assert (ENV, lift_arms.CONFIG) == ("grasp_env/LiftCylinder-v1",
+                                       "agents/hyperparams/ppo_lift_staged.yml")
+    # the v1 id carries the physics: the arm's kwargs are all a run passes to gym.make
+    assert lift_arms.config_env_kwargs() == {}
     assert lift_arms.ARMS["default"].env_kwargs == {}
     weights = dict(lift_arms.ARMS["no_analytic"].env_kwargs)
     assert {k.removesuffix("_weight") for k in weights} == {
@@ -45,6 +52,17 @@ def test_the_arms_are_the_ablation_and_compare_with_no_analytic():
     assert sparse["success_weight"] == lift_arms.SPARSE_SUCCESS_WEIGHT > 0
     assert all(sparse.get(f"{t}_weight", lift.DEFAULT_WEIGHTS[t]) == 0.0
                for t in lift.REWARD_TERMS if t != "success")
+
+
+def test_each_arm_has_its_archive_name_and_the_report_compares_those():
+    assert [lift_arms.archive_arm(a) for a in lift_arms.arm_names()] == [
+        "staged", "staged_gate_load_margin", "staged_gate_contacts", "staged_no_analytic",
+        "staged_sparse"]
+    assert lift_arms.ABLATION_ARMS == tuple(map(lift_arms.archive_arm, lift_arms.arm_names()))
+    assert lift_learning.REFERENCE_ARM == lift_arms.REFERENCE_ARM == "staged_no_analytic"
+    assert lift_learning.compared_arms()[0] == lift_arms.ABLATION_ARMS
+    with pytest.raises(KeyError, match="unknown arm"):
+        lift_arms.archive_arm("staged")
 
 
 @pytest.mark.parametrize("arm", lift_arms.arm_names())
@@ -237,10 +255,12 @@ def test_the_train_command_of_an_arm(arm, tmp_path):
     def value(flag):
         return cmd[cmd.index(flag) + 1]
 
+    run = "staged_s2" if arm == "default" else f"{arm}_s2"
     assert value("--env") == ENV and value("--hyperparams") == lift_arms.CONFIG
-    assert value("--seed") == "2" and value("--run-dir") == str(tmp_path / f"{arm}_s2")
+    assert value("--seed") == "2" and value("--run-dir") == str(tmp_path / run)
+    assert value("--timesteps") == str(lift_arms.BUDGET) == "1500000"
     assert value("--eval-freq") == value("--checkpoint-freq") == "100000"
-    assert value("--eval-episodes") == "50"
+    assert value("--eval-episodes") == "50" and value("--vec-env") == "subproc"
     given = [cmd[i + 1] for i, c in enumerate(cmd) if c == "--env-kwargs"]
     assert parse_key_values(given, "--env-kwargs") == dict(lift_arms.ARMS[arm].env_kwargs)
     with pytest.raises(KeyError, match="unknown arm"):
@@ -254,3 +274,43 @@ def test_the_probe_counts_where_the_gates_open():
         assert c.before_contact > 0 and c.open_before_contact == 0
         assert c.at_height > 0 and c.open_at_height == c.at_height
         assert c.never_open_at_height == 0
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_shipped_reward_arm_is_the_staged_arm_already_archived(seed):
+    """Arm (a)'s command is, flag for flag, the one the staged arm's archived runs trained
+    with (their command.txt's first line; later lines are resumes), with no env kwargs."""
+    folder = lift_learning.archive_folder(ROOT / lift_learning.ARCHIVE, ENV, "staged", seed)
+    first = (folder / "command.txt").read_text().splitlines()[0]
+    assert first == shlex.join(lift_arms.train_command("default", seed))
+    assert lift_learning.summarise_run(folder).env_kwargs == {}
+
+
+def test_the_reference_arm_command_is_the_reference_run():
+    want = ("python -m train --env grasp_env/LiftCylinder-v1 --hyperparams "
+            "agents/hyperparams/ppo_lift_staged.yml --seed 1 --timesteps 1500000 --eval-freq "
+            "100000 --eval-episodes 50 --checkpoint-freq 100000 --run-dir "
+            "runs/lift_scratch/no_analytic_s1 --vec-env subproc --no-progress-bar "
+            "--env-kwargs approach_weight=0.0 --env-kwargs closure_weight=0.0 --env-kwargs "
+            "force_closure_weight=0.0 --env-kwargs equilibrium_weight=0.0 --env-kwargs "
+            "effort_weight=0.0")
+    assert shlex.join(lift_arms.train_command("no_analytic", 1)) == want
+
+
+def test_the_listing_trains_every_arm_but_the_staged_arms_runs(capsys):
+    assert lift_arms.main(["--seeds", "0", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    runs = [ln for ln in lines if not ln.startswith("#")]
+    assert len(runs) == 2 * (len(lift_arms.ARMS) - 1)
+    assert all(ln.endswith(" 2>&1 &") and "--vec-env subproc" in ln for ln in runs)
+    assert not any("staged_s" in ln for ln in runs)
+    for seed in (0, 1):
+        i = lines.index(f"#   {shlex.join(lift_arms.train_command('default', seed))}")
+        assert "is the staged arm's run" in lines[i - 1] and "not trained again" in lines[i - 1]
+    assert ("#   then: python -m benchmarks.lift_learning held-out "
+            "runs/lift_scratch/sparse_s1 --arm staged_sparse --episodes 200") in lines
+    assert lift_arms.main(["--arm", "gate_contacts", "--seeds", "3", "--vec-env", "dummy"]) == 0
+    only = capsys.readouterr().out.splitlines()
+    assert [ln for ln in only if not ln.startswith("#")] == [
+        shlex.join(lift_arms.train_command("gate_contacts", 3, vec_env="dummy"))
+        + " > runs/lift_scratch/gate_contacts_s3.log 2>&1 &"]

@@ -1,6 +1,6 @@
 """benchmarks/lift_learning.py on a tiny synthetic archive: steps and wall-clock to a level,
-resumed sessions, seed-level means, the Welch difference, the trust-region flag, archiving
-and the ``report`` command."""
+resumed sessions, seed-level means, the Welch difference (between the reward ablation's arms
+only, or those named), the trust-region flag, archiving and the ``report`` command."""
 
 from __future__ import annotations
 
@@ -93,33 +93,84 @@ def test_a_resumed_session_replaces_the_points_it_trained_again(tmp_path):
     assert t.wall_s == pytest.approx([200.0, 400.0, 600.0 + 200.0, 600.0 + 400.0])
 
 
+REFERENCE = lift_learning.REFERENCE_ARM  # staged_no_analytic
+
+
 def test_seed_means_welch_difference_and_trust_flag_in_the_report(tmp_path):
     root = tmp_path / "archive"
     for seed, rate in enumerate((0.80, 0.85, 0.90)):
-        make_run(lift_learning.archive_folder(root, ENV, "shaped", seed), seed,
+        make_run(lift_learning.archive_folder(root, ENV, "staged", seed), seed,
                  [(100_000, 0.5), (200_000, rate)], held_out=rate)
     for seed in range(3):
-        make_run(lift_learning.archive_folder(root, ENV, "no_analytic", seed), seed,
+        make_run(lift_learning.archive_folder(root, ENV, REFERENCE, seed), seed,
                  [(100_000, 0.2), (200_000, 0.7)], held_out=0.70,
                  kl=0.1 if seed == 2 else 0.02)
     runs = lift_learning.archived_runs(root)
-    assert [(r.arm, r.seed) for r in runs] == [("no_analytic", 0), ("no_analytic", 1),
-                                               ("no_analytic", 2), ("shaped", 0),
-                                               ("shaped", 1), ("shaped", 2)]
-    assert [r.trust_outside() for r in runs] == [False, False, True, False, False, False]
-    assert runs[2].trust.kl_median == pytest.approx(0.1)
+    assert [(r.arm, r.seed) for r in runs] == [("staged", 0), ("staged", 1), ("staged", 2),
+                                               (REFERENCE, 0), (REFERENCE, 1),
+                                               (REFERENCE, 2)]
+    assert [r.trust_outside() for r in runs] == [False, False, False, False, False, True]
+    assert runs[5].trust.kl_median == pytest.approx(0.1)
     text = lift_learning.report_markdown(runs)
-    shaped = next(ln for ln in text.splitlines() if ln.startswith("| shaped | 3 |"))
+    shaped = next(ln for ln in text.splitlines() if ln.startswith("| staged | 3 |"))
     assert "| timestep=0.004, frame_skip=10 (= LiftCylinder-v1) |" in shaped
     # mean 85, sd 5: half width t(0.975, 2) * 5 / sqrt(3) = 12.42; the reference has no spread
     half = 4.302652729911275 * 5 / np.sqrt(3)
     assert f"85.0 % [{85 - half:.1f}, {85 + half:.1f}] (3 seeds)" in shaped
     assert f"+15.0 [{15 - half:+.1f}, {15 + half:+.1f}]" in shaped
     assert "| 3/3, median 100 k | 3/3, median 200 k |" in shaped
-    reference = next(ln for ln in text.splitlines() if ln.startswith("| no_analytic | 3 |"))
+    reference = next(ln for ln in text.splitlines() if ln.startswith(f"| {REFERENCE} | 3 |"))
     assert reference.endswith("| 2/3 |") and "0/3" in reference  # never reached 80 %
     assert "0.100 / 0.10 **outside**" in text
     assert text.count("**outside**") == 1
+    assert "not archived" not in text and "`-` for" not in text  # no arm outside the ablation
+
+
+def _arm_row(text: str, arm: str) -> list[str]:
+    """The cells of ``arm``'s row in the per-arm table (its second cell: the run count)."""
+    rows = ([c.strip() for c in ln.strip("|").split("|")] for ln in text.splitlines()
+            if ln.startswith(f"| {arm} | "))
+    return next(r for r in rows if r[1].isdigit())
+
+
+def test_only_the_reward_ablations_arms_are_compared_with_its_reference(tmp_path):
+    """An arm of another config (here ``default``, the old config's shipped reward) gets no
+    Welch difference to the ablation's reference, with the reason in the caption; an arm of
+    the ablation does. ``--reference`` outside the ablation compares every arm;
+    ``--compare`` names the arms."""
+    root = tmp_path / "archive"
+    for arm, rates in (("staged", (0.8, 0.9)), ("staged_sparse", (0.1, 0.2)),
+                       ("default", (0.5, 0.7)), (REFERENCE, (0.6, 0.6))):
+        for seed, rate in enumerate(rates):
+            make_run(lift_learning.archive_folder(root, ENV, arm, seed), seed,
+                     [(100_000, rate)], held_out=rate)
+    runs = lift_learning.archived_runs(root)
+    text = lift_learning.report_markdown(runs)
+    held, valid = 6, 8  # the Welch columns (held-out, mean validation)
+    assert _arm_row(text, "staged")[held].startswith("+25.0 [")
+    assert _arm_row(text, "staged_sparse")[held].startswith("-45.0 [")
+    # mean validation: from 0 at step 0 to the one point, half its rate
+    assert _arm_row(text, "staged_sparse")[valid].startswith("-22.5 [")
+    assert _arm_row(text, "default")[held] == _arm_row(text, "default")[valid] == "-"
+    assert _arm_row(text, REFERENCE)[held] == "-"
+    caption = next(ln for ln in text.splitlines() if ln.startswith("Per arm"))
+    assert "`staged`, `staged_gate_load_margin`, `staged_gate_contacts`, `staged_sparse`" in (
+        caption)
+    assert "`-` for `default`: trained on another config" in caption
+    # a reference outside the ablation: every arm is compared with it
+    other = lift_learning.report_markdown(runs, reference="default")
+    assert _arm_row(other, REFERENCE)[held].startswith("+0.0 [")  # 60, 60 against 50, 70
+    assert _arm_row(other, "staged")[held].startswith("+25.0 [")
+    assert "`-` for" not in other
+    # named arms only
+    named = lift_learning.report_markdown(runs, reference="default", compared=["staged"])
+    assert _arm_row(named, "staged")[held].startswith("+25.0 [")
+    assert _arm_row(named, "staged_sparse")[held] == "-"
+    assert "`-` for `staged_no_analytic`, `staged_sparse`: not in --compare" in named
+    # the reference not archived: said, and no difference anywhere
+    alone = lift_learning.report_markdown([r for r in runs if r.arm != REFERENCE])
+    assert f"`{REFERENCE}` is not archived." in alone
+    assert _arm_row(alone, "staged")[held] == "-"
 
 
 def test_archive_keeps_no_model_and_replaces_what_grew(tmp_path):
@@ -153,9 +204,11 @@ def test_held_out_evaluates_the_best_model_on_the_run_env(tmp_path):
 
 def test_report_command_rebuilds_the_tables_from_the_archive(tmp_path):
     root = tmp_path / "archive"
-    for seed in range(2):
-        make_run(lift_learning.archive_folder(root, ENV, "no_analytic", seed), seed,
-                 [(100_000, 0.1 * seed), (200_000, 0.6)], held_out=0.5 + 0.1 * seed)
+    for arm, offset in ((REFERENCE, 0.0), ("staged_gate_contacts", 0.2), ("default", 0.3)):
+        for seed in range(2):
+            make_run(lift_learning.archive_folder(root, ENV, arm, seed), seed,
+                     [(100_000, 0.1 * seed), (200_000, 0.6)],
+                     held_out=0.5 + 0.1 * seed + offset)
     out = tmp_path / "report.md"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     done = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
@@ -163,8 +216,18 @@ def test_report_command_rebuilds_the_tables_from_the_archive(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     assert out.read_text() == done.stdout
-    assert "| no_analytic | s1 | 200 k (0.11 h) |" in done.stdout
+    assert f"| {REFERENCE} | s1 | 200 k (0.11 h) |" in done.stdout
     assert "55.0 % [" in done.stdout  # the two seeds' held-out mean
+    assert f"| minus {REFERENCE} |" in done.stdout
+    assert _arm_row(done.stdout, "staged_gate_contacts")[6].startswith("+20.0 [")
+    assert _arm_row(done.stdout, "default")[6] == "-"
+    picked = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
+                             "--root", str(root), "--reference", "default", "--compare",
+                             REFERENCE], env=env, cwd=ROOT, capture_output=True, text=True,
+                            timeout=300)
+    assert picked.returncode == 0, picked.stdout + picked.stderr
+    assert _arm_row(picked.stdout, REFERENCE)[6].startswith("-30.0 [")
+    assert _arm_row(picked.stdout, "staged_gate_contacts")[6] == "-"
     empty = subprocess.run([sys.executable, "-m", "benchmarks.lift_learning", "report",
                             "--root", str(tmp_path / "none")], env=env, cwd=ROOT,
                            capture_output=True, text=True, timeout=300)
