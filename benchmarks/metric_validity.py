@@ -56,7 +56,8 @@ episodes: its 10 slots (as the baseline's) play in episodes appended after ``--e
 as many per slot as a mix slot gets (400 episodes of the 20-slot mix: 200 per run), cached
 apart and keyed by the model's SHA-256; the report then adds AUC intervals per slot family
 (scripted, each learned policy, the runs together) at lift_start and wrist_up, with one
-exploratory combined quality (``COMBINED``). Its calibration plot is
+exploratory combined quality (``COMBINED``), and what the hand does at its lift start per
+family (``lift_start_table``: squeeze, fingers on the object, rise). Its calibration plot is
 ``metric_validity_<id>_appended.png``:
 
     MUJOCO_GL=egl .venv/bin/python -m benchmarks.metric_validity \
@@ -817,6 +818,54 @@ def family_table(records: list[dict], boot: int, seed: int) -> list[str]:
     return lines
 
 
+def lift_start_table(records: list[dict]) -> list[str]:
+    """Markdown: what the hand is doing at its lift start, per family of :func:`slot_families`
+    (not ``all`` nor the runs together) and per learned policy's deterministic slot, over the
+    episodes with a lift start: medians of the step, of the steps on to wrist_up, of the tendon
+    tension at lift_start / wrist_up and of the object's rise; the shares with a finger and
+    with two or more on the object (at lift_start, and two or more at wrist_up); the share
+    with ``load_margin`` <= 0 at lift_start, and the success rate there and above 0."""
+    groups = {name: part for name, part in slot_families(records).items()
+              if name != "all" and "+" not in name}
+    for slot in dict.fromkeys(r["policy"] for r in records):
+        policy = learned_of(slot)
+        if policy is not None and policy.noise == 0:
+            groups[f"{slot}, deterministic"] = [r for r in records if r["policy"] == slot]
+    lines = ["| family | lift start / episodes | lift start (step, median) | steps on to "
+             "wrist_up (median, range) | tendon tension at lift_start / wrist_up (median) | "
+             "a finger on the object | two or more (lift_start / wrist_up) | object rise "
+             "(median) | load_margin <= 0: share, success there / above 0 |",
+             "|---" * 9 + "|"]
+
+    def share(values: Any) -> str:
+        return f"{np.mean(values):.0%}" if len(values) else "-"
+
+    for name, part in groups.items():
+        at = [r for r in part if "lift_start" in r]
+        if not at:
+            lines.append(f"| {name} | 0 / {len(part)} |" + " - |" * 7)
+            continue
+        up = [r for r in at if "wrist_up" in r]
+        lag = np.array([r["wrist_up_step"] - r["lift_start_step"] for r in up], int)
+        lag_cell = (f"{np.median(lag):.0f} ({lag.min()} .. {lag.max()})" if lag.size
+                    else "-")
+        tension_up = (f"{np.median([r['wrist_up']['tendon_tension'] for r in up]):.0f}"
+                      if up else "-")
+        fingers = np.array([r["lift_start"]["fingers_in_contact"] for r in at])
+        margin = np.array([r["lift_start"]["load_margin"] for r in at])
+        success = np.array([r["success"] for r in at], bool)
+        low = margin <= 0
+        lines.append(
+            f"| {name} | {len(at)} / {len(part)} | "
+            f"{np.median([r['lift_start_step'] for r in at]):.0f} | {lag_cell} | "
+            f"{np.median([r['lift_start']['tendon_tension'] for r in at]):.0f} / "
+            f"{tension_up} N | {share(fingers > 0)} | {share(fingers >= 2)} / "
+            f"{share([r['wrist_up']['fingers_in_contact'] >= 2 for r in up])} | "
+            f"{1000 * np.median([r['lift_start']['object_rise'] for r in at]):.1f} mm | "
+            f"{share(low)}, {share(success[low])} / {share(success[~low])} |")
+    return lines
+
+
 def best_analytic(rows: list[dict], name: str) -> list[str]:
     """Per moment, the :data:`ANALYTIC` metric with the highest AUC (one line each)."""
     lines = []
@@ -1004,6 +1053,10 @@ def main(argv: list[str] | None = None) -> int:
                           f"quality, {COMBINED}, fixed before its AUC was seen):")
             report.append("")
             report += family_table(records, args.boot, args.seed)
+            report.append("")
+            report.append("At the lift start, per family (the episodes with a lift start):")
+            report.append("")
+            report += lift_start_table(records)
             report.append("")
         if args.baseline is not None:
             cached = json.loads((args.baseline / f"{name}.json").read_text())

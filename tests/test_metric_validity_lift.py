@@ -171,3 +171,31 @@ def test_the_families_and_the_combined_quality_of_the_lift_report():
     table = metric_validity.family_table(records, boot=100, seed=0)
     assert len(table[0].split("|")) - 2 == 1 + 2 * len(families)
     assert table[-1].startswith(f"| *{metric_validity.COMBINED}* (exploratory")
+
+
+def test_the_lift_start_table_reads_what_the_hand_does_at_its_lift_start():
+    """Per family and per learned deterministic slot: medians of the step, of the steps on to
+    wrist_up, of the squeeze and of the rise; finger shares; the share with load_margin <= 0
+    and the success rate either side. Episodes without a lift start are counted, not read."""
+    def reading(margin, fingers, tension, rise):
+        return _reading(margin, fingers) | {"tendon_tension": tension, "object_rise": rise}
+
+    def rec(policy, success, step, lag, start, up):
+        return {"policy": policy, "success": success, "lift_start_step": step,
+                "wrist_up_step": step + lag, "lift_start": reading(*start),
+                "wrist_up": reading(*up)}
+
+    records = [rec("scripted", True, 40, 2, (1.0, 3, 200.0, 0.009), (1.0, 3, 200.0, 0.010)),
+               rec("grip_weak", False, 44, 0, (-1.0, 1, 20.0, 0.0), (-1.0, 1, 20.0, 0.0)),
+               rec("run0", True, 8, 1, (-1.0, 1, 100.0, 0.004), (2.0, 2, 160.0, 0.006)),
+               rec("run0_noise_0.1", False, 6, 3, (0.5, 0, 120.0, 0.002),
+                   (0.5, 0, 140.0, 0.002)),
+               {"policy": "run0", "success": False}]  # never lifts: no lift start
+    table = metric_validity.lift_start_table(records)
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in table[2:]}
+    assert list(rows) == ["scripted", "run0", "run0, deterministic"]
+    assert rows["scripted"] == ("| scripted | 2 / 2 | 42 | 1 (0 .. 2) | 110 / 110 N | 100% "
+                                "| 50% / 50% | 4.5 mm | 50%, 0% / 100% |")
+    assert rows["run0"] == ("| run0 | 2 / 3 | 7 | 2 (1 .. 3) | 110 / 150 N | 50% | 0% / 50% "
+                            "| 3.0 mm | 50%, 100% / 0% |")
+    assert rows["run0, deterministic"].startswith("| run0, deterministic | 1 / 2 | 8 | 1 (1 .. 1)")
