@@ -421,7 +421,7 @@ def test_v1_manifest_evaluates_the_hold_tasks_with_the_v0_agents() -> None:
 # episodes. The lowest-rate baseline, LiftPyramid-v0, lifts 76 % of 200 held-out episodes
 # (4 of these 10); a 76 % policy lifts fewer than 3 of 10 with probability 0.0003. The
 # trivial lift agents (random, frozen wrist, never closing) lift 0 of 200. LiftCylinder-v1's
-# (PPO from scratch, trained as LiftCylinder-v0 on the -v1 physics) lifts 73.5 % of 200.
+# (PPO from scratch, staged curriculum, seed 0) lifts 66.0 % of 200 (docs/lift_learning.md).
 BASELINES = sorted(p.parent for p in (REPO / "agents" / "baselines").glob("*/config.yaml"))
 
 

@@ -18,10 +18,9 @@ runs:
   - {env: grasp_env/GraspPyramid-v1, agent: half_tension}
   - {env: grasp_env/GraspPyramid-v1, agent: max_squeeze}
   - {env: grasp_env/GraspPyramid-v1, agent: random}
-  # PPO from scratch with the reset-state curriculum (agents/hyperparams/ppo_lift_scratch.yml):
-  # trained on LiftCylinder-v0 with the v1 physics as env kwargs, the same env as
-  # LiftCylinder-v1 step for step. The other Lift v1 learned baselines come from the
-  # lift-learning work (docs/lift_learning.md).
+  # PPO from scratch with the staged reset-state curriculum (agents/hyperparams/
+  # ppo_lift_staged.yml), seed 0 of three, picked by validation (docs/lift_learning.md). The
+  # LiftPyramid-v1 learned baseline comes from the lift-learning work.
   - {env: grasp_env/LiftCylinder-v1, agent: ppo, label: PPO (from scratch),
      checkpoint: agents/baselines/LiftCylinder-v1, plots: true, video: 1}
   - {env: grasp_env/LiftCylinder-v1, agent: scripted_lift}

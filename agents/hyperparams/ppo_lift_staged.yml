@@ -1,3 +1,5 @@
+# The shipped lift config: it learns LiftCylinder-v1 on 3 of 3 seeds in 1.5 M steps, and
+# agents/baselines/LiftCylinder-v1 is its seed 0 (docs/lift_learning.md).
 # PPO from scratch on the lift tasks with a staged reset-state curriculum: the -v1 entries of
 # ppo_lift_scratch.yml with one change, start_states (tests/test_start_states.py checks that
 # every other key is the same). Same parser: python -m train --hyperparams

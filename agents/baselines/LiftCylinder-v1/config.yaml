@@ -1,14 +1,14 @@
 train_config:
-  env: grasp_env/LiftCylinder-v0
-  timesteps: null
+  env: grasp_env/LiftCylinder-v1
+  timesteps: 1500000
   seed: 0
   n_envs: null
-  run_dir: runs/lift_scratch/curriculum_s0
+  run_dir: runs/lift_scratch/staged_s0
   resume: null
   eval_freq: 100000
   eval_episodes: 50
   checkpoint_freq: 100000
-  hyperparams: agents/hyperparams/ppo_lift_scratch.yml
+  hyperparams: agents/hyperparams/ppo_lift_staged.yml
   hp: []
   env_kwargs: []
   vec_env: subproc
@@ -21,13 +21,11 @@ train_config:
   bc_weight: 0.0
   bc_batches: 16
 resolved:
-  env_id: grasp_env/LiftCylinder-v0
+  env_id: grasp_env/LiftCylinder-v1
   n_envs: 4
-  timesteps: 10000000
+  timesteps: 1500000
   seed: 0
-  env_kwargs:
-    timestep: 0.004
-    frame_skip: 10
+  env_kwargs: {}
   normalize:
     norm_obs: true
     norm_reward: true
@@ -38,7 +36,7 @@ resolved:
   start_states:
     bank: start_states.pkl
     episodes: 32
-    every: 5
+    every: 2
     schedule:
       plain_fraction: 0.25
       threshold: 0.5
@@ -46,6 +44,10 @@ resolved:
       step: 5
       span: 10
       initial_frontier: null
+      stages:
+      - below: 25
+        step: 2
+        span: 6
     wraps: training envs only
 hyperparameters:
   n_envs: 4
@@ -69,14 +71,15 @@ hyperparameters:
     gamma: 0.99
   policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.Tanh,
     log_std_init=-1.0, ortho_init=True)
-  env_kwargs:
-    timestep: 0.004
-    frame_skip: 10
   start_states:
     episodes: 32
-    every: 5
+    every: 2
     plain_fraction: 0.25
     threshold: 0.5
     window: 20
     step: 5
     span: 10
+    stages:
+    - below: 25
+      step: 2
+      span: 6
