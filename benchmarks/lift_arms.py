@@ -130,11 +130,17 @@ def arm_names() -> tuple[str, ...]:
     return tuple(ARMS)
 
 
+def known_arm(arm: str) -> str:
+    """``arm`` itself, or a KeyError that names it and lists the arms."""
+    if arm not in ARMS:
+        raise KeyError(f"unknown arm {arm!r}; arms: {', '.join(ARMS)}")
+    return arm
+
+
 def archive_arm(arm: str) -> str:
     """The study's archive arm of ``arm`` (a KeyError names an unknown one):
     :data:`ARCHIVE_PREFIX` for :data:`SHIPPED`, ``<prefix>_<arm>`` for the others."""
-    if arm not in ARMS:
-        raise KeyError(f"unknown arm {arm!r}; arms: {', '.join(ARMS)}")
+    known_arm(arm)
     return ARCHIVE_PREFIX if arm == SHIPPED else f"{ARCHIVE_PREFIX}_{arm}"
 
 
@@ -146,8 +152,9 @@ REFERENCE_ARM = archive_arm(REFERENCE)
 
 def run_folder(arm: str, seed: int, root: Path = RUN_ROOT) -> Path:
     """The run folder of one arm and seed: ``<root>/<arm>_s<seed>``, and for
-    :data:`SHIPPED` the config's own run, ``<root>/staged_s<seed>``."""
-    name = ARCHIVE_PREFIX if arm == SHIPPED else arm
+    :data:`SHIPPED` the config's own run, ``<root>/staged_s<seed>`` (a KeyError names an
+    unknown arm)."""
+    name = ARCHIVE_PREFIX if known_arm(arm) == SHIPPED else arm
     return Path(root) / f"{name}_s{seed}"
 
 
@@ -159,8 +166,7 @@ def train_command(arm: str, seed: int, root: Path = RUN_ROOT, env_id: str = ENV_
     :data:`EVERY` steps on :data:`EVAL_EPISODES` episodes, checkpoints every :data:`EVERY`,
     then the arm's env kwargs (each ``--env-kwargs KEY=VALUE``, the value as JSON, which the
     option reads as YAML)."""
-    if arm not in ARMS:
-        raise KeyError(f"unknown arm {arm!r}; arms: {', '.join(ARMS)}")
+    known_arm(arm)
     cmd = [python, "-m", "train", "--env", env_id, "--hyperparams", CONFIG,
            "--seed", str(seed), "--timesteps", str(timesteps),
            "--eval-freq", str(EVERY), "--eval-episodes", str(EVAL_EPISODES),

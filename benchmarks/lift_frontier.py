@@ -67,13 +67,14 @@ DEFAULT_METRICS = ("curriculum/frontier", "curriculum/success_rate",
 #: Success probabilities and episode counts of the move-rule table.
 CHANCE_P = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 CHANCE_N = (50, 100, 200, 400)
-#: Default --plan: the study's step budgets (3 seeds x 10 M per Lift id; the ablation's
-#: 5 arms x 3 seeds x 3 M).
+#: Default --plan: the study's step budgets (3 seeds x 10 M per Lift id; the ablation on the
+#: staged config: arms (b), (c), (d) x 3 seeds and the sparse arm x 1 seed, 1.5 M each, its
+#: arm (a) being the staged seeds' first 1.5 M).
 DEFAULT_PLAN = ("3 seeds x 1.5 M (one schedule, one Lift id)=4500000",
                 "one run to 10 M=10000000", "3 seeds x 10 M (one Lift id)=30000000",
                 "3 seeds x 10 M on both Lift ids=60000000",
-                "ablation: 5 arms x 3 seeds x 3 M=45000000",
-                "both: 3 seeds x 10 M on both ids + 4 more arms x 3 seeds x 3 M=96000000")
+                "ablation: 3 arms x 3 seeds + sparse x 1, 1.5 M each=15000000",
+                "both: 3 seeds x 10 M on both ids + the ablation's 10 runs x 1.5 M=75000000")
 #: Sessions shorter than this are left out of the rate range (a resume that only saved).
 MIN_SESSION_S = 600.0
 #: Two curriculum sessions that overlapped this long count as run side by side.

@@ -265,6 +265,8 @@ def test_the_train_command_of_an_arm(arm, tmp_path):
     assert parse_key_values(given, "--env-kwargs") == dict(lift_arms.ARMS[arm].env_kwargs)
     with pytest.raises(KeyError, match="unknown arm"):
         lift_arms.train_command("hold_only", 0)
+    with pytest.raises(KeyError, match="unknown arm 'hold_only'"):
+        lift_arms.run_folder("hold_only", 0)
 
 
 def test_the_probe_counts_where_the_gates_open():
